@@ -1,0 +1,41 @@
+# `make demo` and `make test` set up .venv themselves (created when missing or older than
+# pyproject.toml), so they are the only two commands a new user needs.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+.PHONY: demo test test-all figures bench clean-venv
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	# psrsigsim 1.0.1 pins numpy<=1.17.3 and its dependency pdat pins fitsio==0.9.12 (which does not
+	# build against numpy 2); both run fine on numpy 2, so they go in without their pins. Their real
+	# runtime needs (fitsio, six, h5py, astropy, scipy) are in pyproject.toml.
+	$(BIN)/python -m pip install --quiet --no-deps psrsigsim==1.0.1 pdat==0.2.2
+	touch $(STAMP)
+
+# The main job on a small built-in default.
+demo: $(STAMP)
+	$(BIN)/python -m axionml.demo
+
+# Fast suite (no `slow` tests); CI runs this.
+test: $(STAMP)
+	$(BIN)/python -m pytest -m "not slow" -q
+
+# Everything, slow tests included.
+test-all: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+# Every paper figure as PNG under outputs/figures.
+figures: $(STAMP)
+	$(BIN)/axionml figure peak
+	$(BIN)/axionml figure sensitivity
+
+bench: $(STAMP)
+	for script in benchmarks/bench_*.py; do $(BIN)/python $$script || exit 1; done
+
+clean-venv:
+	rm -rf $(VENV)

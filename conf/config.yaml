@@ -1,0 +1,22 @@
+# Root config composed by `axionml <command>` and by `python train.py`.
+# One group per swappable part (DESIGN §1); pick options with group=option, override any key.
+defaults:
+  - paths: default
+  - physics: default          # axion/plasma delay conventions (physics.convention=paper, physics.shape=signed)
+  - sensitivity: paper        # Δt_min scenarios for the (m_a, 1/f_a) sensitivity figure
+  - pulsar: j1933             # PSR J1933−6211
+  - observation: l_band       # 1–2 GHz, 20 tiles × 32 channels, GBT
+  - noise: default            # radiometer + intrinsic red timing noise
+  - simulator: analytic       # waterfall | toa | analytic
+  - denoise: pint_gls         # PINT red-noise GLS fit and subtraction
+  - data: paper               # SNR tier set: paper (peak SNR) | matched (matched-filter SNR)
+  - model: attention_inception
+  - stage: curriculum         # pretrain | high | medium | low | extremely_low | curriculum
+  - trainer: cpu              # cpu | gpu | ddp
+  - logger: tensorboard
+  - callbacks: default
+  - evaluate: default
+  - experiment: null          # smoke | paper | ...
+  - _self_
+
+seed: 0
