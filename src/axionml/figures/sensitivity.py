@@ -1,0 +1,80 @@
+"""Figure "sensitivity" (paper Fig. "1e-8"): probeable (m_a, 1/f_a) regions and published bounds.
+
+For each scenario of ``cfg.sensitivity`` (a :class:`~axionml.physics.SensitivityStudy`) the region
+above 1/f_a,min(m_a) = sqrt(Δt_min / T(m_a, 1)) is shaded (pink: 10⁻⁸ s over 1–2 GHz; red: 10⁻¹⁹ s
+over 115 GHz), with the AxionLimits bounds of ``cfg.sensitivity.overlays`` read from
+``cfg.paths.limits_dir`` on top (a missing folder warns and draws none).  The physics convention is
+in the title; ``physics.convention=paper`` redraws it in the paper's mapping.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+
+from axionml.figures.peak import physics_settings
+from axionml.figures.style import instantiate_config, new_figure, save_figure
+from axionml.physics import SensitivityStudy, load_limits
+
+log = logging.getLogger(__name__)
+
+#: 1/f_a used to close "fill above" polygons (far above any plotted range), GeV⁻¹.
+_FILL_TOP_GEV = 1e6
+
+
+def sensitivity_study(cfg: DictConfig) -> SensitivityStudy:
+    """Instantiate ``cfg.sensitivity`` (a :class:`SensitivityStudy`)."""
+    return instantiate_config(OmegaConf.select(cfg, "sensitivity"), "sensitivity", SensitivityStudy)
+
+
+def run(cfg: DictConfig) -> Path:
+    """Draw the sensitivity figure into ``<paths.figures_dir>/sensitivity.png`` and return its path."""
+    physics = physics_settings(cfg)
+    study = sensitivity_study(cfg)
+    results = study.run(physics)
+    curves = load_limits(OmegaConf.select(cfg, "paths.limits_dir", default=None), [o.file for o in study.overlays])
+
+    fig = new_figure(7.0, 5.8)
+    ax = fig.add_subplot()
+    for overlay in study.overlays:
+        curve = curves.get(overlay.file)
+        if curve is None:
+            continue
+        x, y = curve.m_a_ev, curve.inv_fa_gev
+        if overlay.fill == "above":
+            x = np.concatenate([x, [x[-1], x[0]]])
+            y = np.concatenate([y, [_FILL_TOP_GEV, _FILL_TOP_GEV]])
+        ax.fill(x, y, facecolor=overlay.facecolor, edgecolor=overlay.edgecolor, lw=0.8, zorder=1,
+                label=overlay.label)
+    notes = []
+    # Probeable regions on top of the bounds, the largest first so the smaller one stays visible.
+    for res in sorted(results, key=lambda r: float(np.nanmin(r.inv_fa_min_gev))):
+        boundary = np.clip(res.inv_fa_min_gev, 1e-300, _FILL_TOP_GEV)
+        label = res.scenario.label or res.scenario.name
+        ax.fill_between(res.m_a_ev, boundary, _FILL_TOP_GEV, color=res.scenario.color, alpha=0.75, lw=0, zorder=2,
+                        label=label)
+        ax.plot(res.m_a_ev, boundary, color=res.scenario.color, lw=1.2, zorder=3)
+        lowest = float(np.nanmin(res.inv_fa_min_gev))
+        if lowest > study.inv_fa_max_gev:
+            notes.append(f"{res.scenario.name} ({res.scenario.color}): above the plotted range, "
+                         f"min $1/f_a$ = {lowest:.2g} GeV$^{{-1}}$")
+        i = int(np.argmin(np.abs(np.log(res.m_a_ev / 1e-5))))
+        log.info("sensitivity %s: 1/f_a,min(%.3g eV) = %.4g GeV^-1; lowest %.4g GeV^-1", res.scenario.name,
+                 res.m_a_ev[i], res.inv_fa_min_gev[i], lowest)
+    if notes:
+        ax.text(0.02, 0.02, "\n".join(notes), transform=ax.transAxes, fontsize=7, va="bottom", zorder=4,
+                bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlim(study.m_a_min_ev, study.m_a_max_ev)
+    ax.set_ylim(study.inv_fa_min_gev, study.inv_fa_max_gev)
+    ax.set_xlabel(r"$m_a$ [eV]")
+    ax.set_ylabel(r"$1/f_a$ [GeV$^{-1}$]")
+    ax.set_title(f"Probeable axion parameter space\n{physics.describe()}; grid alignment: {study.alignment}",
+                 fontsize=9)
+    ax.legend(loc="lower right", fontsize=7, framealpha=0.9)
+    ax.grid(True, which="major", alpha=0.25)
+    return save_figure(fig, cfg, "sensitivity", metadata={"Description": physics.describe()})

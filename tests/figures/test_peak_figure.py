@@ -1,0 +1,83 @@
+"""`axionml figure peak` writes a PNG; bad physics input exits 2 with a one-line message."""
+
+import shutil
+
+import pytest
+
+from axionml.cli import main
+from axionml.config import conf_dir
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture
+def physics_conf(tmp_path, monkeypatch):
+    """A conf/ tree holding only the groups the physics figures compose (paths, physics, sensitivity)."""
+    src, dst = conf_dir(), tmp_path / "conf"
+    for group in ("paths", "physics", "sensitivity"):
+        shutil.copytree(src / group, dst / group)
+    (dst / "config.yaml").write_text(
+        "defaults:\n  - paths: default\n  - physics: default\n  - sensitivity: paper\n  - _self_\nseed: 0\n")
+    monkeypatch.setenv("AXIONML_CONF_DIR", str(dst))
+    return dst
+
+
+def _assert_png(path):
+    data = path.read_bytes()
+    assert data[:8] == PNG_MAGIC and len(data) > 10_000
+    assert not path.with_name(path.name + ".tmp").exists()
+
+
+def test_peak_figure_is_written(physics_conf, tmp_path, capsys):
+    out = tmp_path / "figs"
+    assert main(["figure", "peak", f"paths.figures_dir={out}"]) == 0
+    assert capsys.readouterr().out.strip() == str(out / "peak.png")
+    _assert_png(out / "peak.png")
+
+
+def test_peak_figure_in_the_paper_convention_with_overrides(physics_conf, tmp_path):
+    out = tmp_path / "paper"
+    rc = main(["figure", "peak", f"paths.figures_dir={out}", "physics.convention=paper", "physics.shape=signed",
+               "physics.channel_response=average", "+figure.peak.resolution_hz=1e6"])
+    assert rc == 0
+    _assert_png(out / "peak.png")
+
+
+@pytest.mark.parametrize("override, words", [
+    ("physics.convention=angular", ["physics.convention", "'physical' | 'paper'"]),
+    ("physics.shape=gaussian", ["physics.shape", "'abs' | 'signed'"]),
+    ("physics.channel_response=median", ["physics.channel_response", "'sample' | 'average'"]),
+    ("physics.rho_gev_cm3=-0.38", ["physics.rho_gev_cm3", "> 0"]),
+    ("physics.distance_m=0", ["physics.distance_m", "> 0"]),
+    ("physics.ref_freq_hz=nan", ["physics.ref_freq_hz", "> 0"]),
+    ("+figure.peak.nu2_min_hz=-1", ["band.low_hz", "> 0"]),
+    ("+figure.peak.bogus=1", ["figure.peak", "unknown"]),
+])
+def test_bad_input_exits_2_with_one_line(physics_conf, tmp_path, capsys, override, words):
+    out = tmp_path / "bad"
+    assert main(["figure", "peak", f"paths.figures_dir={out}", override]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    for word in words:
+        assert word in err
+    assert not (out / "peak.png").exists()
+
+
+def test_save_figure_writes_atomically_with_provenance(tmp_path):
+    from omegaconf import OmegaConf
+    from PIL import Image
+
+    from axionml.exceptions import ConfigError
+    from axionml.figures.style import new_figure, save_figure
+
+    cfg = OmegaConf.create({"paths": {"figures_dir": str(tmp_path / "new" / "dir")}})
+    fig = new_figure(2, 2)
+    fig.add_subplot().plot([0, 1], [1, 0])
+    path = save_figure(fig, cfg, "tiny.png", metadata={"Description": "paper convention"})
+    assert path == tmp_path / "new" / "dir" / "tiny.png"
+    assert Image.open(path).text["Description"] == "paper convention"
+    assert [p.name for p in path.parent.iterdir()] == ["tiny.png"]
+    with pytest.raises(ConfigError, match="figure name"):
+        save_figure(fig, cfg, "../escape")
+    with pytest.raises(ConfigError, match="paths.figures_dir"):
+        save_figure(fig, OmegaConf.create({"paths": {"figures_dir": None}}), "x")

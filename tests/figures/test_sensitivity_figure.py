@@ -1,0 +1,74 @@
+"""`axionml figure sensitivity` writes a PNG, with and without the AxionLimits overlays."""
+
+import shutil
+
+import pytest
+
+from axionml.cli import main
+from axionml.config import conf_dir
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+FAST = ["sensitivity.n_masses=25", "sensitivity.scenarios.future.resolution_hz=1e8",
+        "sensitivity.scenarios.current.resolution_hz=1e7"]
+
+
+@pytest.fixture
+def physics_conf(tmp_path, monkeypatch):
+    """A conf/ tree holding only the groups the physics figures compose (paths, physics, sensitivity)."""
+    src, dst = conf_dir(), tmp_path / "conf"
+    for group in ("paths", "physics", "sensitivity"):
+        shutil.copytree(src / group, dst / group)
+    (dst / "config.yaml").write_text(
+        "defaults:\n  - paths: default\n  - physics: default\n  - sensitivity: paper\n  - _self_\nseed: 0\n")
+    monkeypatch.setenv("AXIONML_CONF_DIR", str(dst))
+    return dst
+
+
+def _limits_dir(tmp_path):
+    folder = tmp_path / "limits"
+    folder.mkdir()
+    for name in ("SolarCore", "WhiteDwarfs", "SN1987A", "PlanckBAO"):
+        (folder / f"{name}.txt").write_text("# test bound\n1e-30 1e-9\n1e6 1e-9\n")
+    (folder / "NeutronStarCooling.txt").write_text("1e-8 1e-14\n1e-3 1e-10\n1e-3 1e-12\n1e-8 1e-14\n")
+    (folder / "NeutronStarCooling_Kumamoto.txt").write_text("1e-8 1e-15\n1e-4 1e-11\n1e-8 1e-15\n")
+    return folder
+
+
+@pytest.mark.parametrize("convention", ["physical", "paper"])
+def test_sensitivity_figure_is_written(physics_conf, tmp_path, convention):
+    out = tmp_path / convention
+    rc = main(["figure", "sensitivity", f"paths.figures_dir={out}", f"paths.limits_dir={_limits_dir(tmp_path)}",
+               f"physics.convention={convention}", *FAST])
+    assert rc == 0
+    data = (out / "sensitivity.png").read_bytes()
+    assert data[:8] == PNG_MAGIC and len(data) > 10_000
+
+
+def test_missing_limits_folder_warns_and_still_draws(physics_conf, tmp_path):
+    out = tmp_path / "nolimits"
+    with pytest.warns(UserWarning, match="not found"):
+        rc = main(["figure", "sensitivity", f"paths.figures_dir={out}", f"paths.limits_dir={tmp_path / 'none'}",
+                   *FAST])
+    assert rc == 0
+    assert (out / "sensitivity.png").stat().st_size > 10_000
+
+
+def test_malformed_limit_file_exits_2_naming_it(physics_conf, tmp_path, capsys):
+    folder = _limits_dir(tmp_path)
+    (folder / "SN1987A.txt").write_text("# ok\n1e-30 2.5e-9\n1e6 two\n")
+    out = tmp_path / "broken"
+    assert main(["figure", "sensitivity", f"paths.figures_dir={out}", f"paths.limits_dir={folder}", *FAST]) == 2
+    err = capsys.readouterr().err
+    assert "SN1987A.txt:3" in err and len(err.strip().splitlines()) == 1
+    assert not (out / "sensitivity.png").exists()
+
+
+@pytest.mark.parametrize("override, word", [
+    ("sensitivity.alignment=best", "sensitivity.alignment"),
+    ("sensitivity.n_masses=0", "sensitivity.n_masses"),
+    ("sensitivity.scenarios.current.dt_min_s=-1e-8", "dt_min_s"),
+    ("physics.channel_response=average", "channel_width_hz"),  # abs + average: resonance inside a channel
+])
+def test_bad_sensitivity_config_exits_2(physics_conf, tmp_path, capsys, override, word):
+    assert main(["figure", "sensitivity", f"paths.figures_dir={tmp_path}", *FAST, override]) == 2
+    assert word in capsys.readouterr().err

@@ -1,0 +1,42 @@
+"""The command line dispatcher: usage, unknown commands, bad overrides."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from axionml import cli
+from axionml.config import compose_config
+from axionml.exceptions import ConfigError
+
+
+def test_unknown_command_exits_2_with_one_line(capsys):
+    assert cli.main(["no-such-command"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "unknown command" in err[0] and "build-data" in err[0]
+
+
+def test_unknown_subcommand_lists_the_figures(capsys):
+    assert cli.main(["figure", "nope"]) == 2
+    err = capsys.readouterr().err
+    assert "peak" in err and "sensitivity" in err
+
+
+def test_bad_override_is_a_config_error():
+    with pytest.raises(ConfigError, match="overrides"):
+        compose_config(["no_such_group=foo"])
+
+
+def test_help_prints_usage():
+    proc = subprocess.run([sys.executable, "-m", "axionml.cli", "--help"], capture_output=True, text=True)
+    assert "usage: axionml" in proc.stdout + proc.stderr
+
+
+def test_every_command_target_module_exists():
+    import importlib
+
+    for target in cli.COMMANDS.values():
+        module_name, func_name = target.split(":")
+        assert callable(getattr(importlib.import_module(module_name), func_name)), target
