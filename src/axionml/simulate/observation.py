@@ -40,6 +40,8 @@ class Observation:
         Number of summed polarisations in the radiometer equation.
     epoch_spacing_days
         Cadence between consecutive epochs of one pulsar, in days.
+    epochs_per_block
+        Epochs of one pulsar simulated and fitted together (one red-noise realisation, one PINT fit).
     """
 
     band_low_hz: float = 1.0e9
@@ -54,6 +56,7 @@ class Observation:
     system_temp_k: float = 35.0
     n_pol: int = 2
     epoch_spacing_days: float = 14.0
+    epochs_per_block: int = 64
 
     def __post_init__(self) -> None:
         for name in ("band_low_hz", "band_high_hz", "tile_width_hz", "sample_rate_hz", "t_obs_s",
@@ -64,7 +67,7 @@ class Observation:
         if self.band_high_hz <= self.band_low_hz:
             raise ConfigError("observation.band_high_hz", f"got {self.band_high_hz!r} <= band_low_hz "
                               f"{self.band_low_hz!r}", "> observation.band_low_hz")
-        for name in ("channels_per_tile", "n_pol"):
+        for name in ("channels_per_tile", "n_pol", "epochs_per_block"):
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
                 raise ConfigError(f"observation.{name}", f"got {value!r}", "an integer >= 1")
@@ -99,6 +102,11 @@ class Observation:
     def freqs_hz(self) -> np.ndarray:
         """Channel centre frequencies in Hz, ascending, shape ``(n_chan,)``."""
         return self.band_low_hz + (np.arange(self.n_chan) + 0.5) * self.channel_width_hz
+
+    def epochs_mjd(self, start_mjd: float, n_epochs: int | None = None) -> np.ndarray:
+        """``n_epochs`` (default ``epochs_per_block``) epochs from ``start_mjd`` at the cadence (MJD)."""
+        n = self.epochs_per_block if n_epochs is None else int(n_epochs)
+        return float(start_mjd) + np.arange(n) * self.epoch_spacing_days
 
     def tile_centres_hz(self) -> np.ndarray:
         """Centre frequency of each tile in Hz, shape ``(n_tiles,)``."""

@@ -1,0 +1,10 @@
+# Fidelity level `waterfall` (DESIGN §5): PsrSigSim fold-mode filterbanks per 50 MHz tile, ISM
+# dispersion, GBT radiometer noise calibrated to the radiometer equation, red noise as a common
+# per-epoch shift, extra per-channel (axion) delay; every channel timed by template fitting.
+# Its default denoiser is the PINT red-noise GLS fit.
+defaults:
+  - /denoise@_global_.denoise: pint_gls
+_target_: axionml.simulate.waterfall.WaterfallSimulator
+observation: ${observation}
+pulsar: ${pulsar}
+noise: ${noise}

@@ -1,0 +1,270 @@
+"""Waterfall-level simulation (DESIGN §5): PsrSigSim fold-mode filterbanks → per-channel TOAs.
+
+Per epoch and per tile (50 MHz, 32 channels by default) PsrSigSim builds a folded filterbank: the
+pulse profile scaled by the flux spectrum (``Pulsar.make_pulses``), ISM dispersion for the
+pulsar's DM plus an extra per-channel delay (the axion signal and the epoch's achromatic red-noise
+shift) applied to the signal, and the telescope's radiometer noise (``Telescope.observe``).
+The tiles are stacked into one ``(n_chan, n_bins)`` waterfall in mJy, and every channel is timed
+against the noise-free template (:mod:`axionml.simulate.toas`).
+
+**Radiometer calibration.**  PsrSigSim's fold-mode noise is ``norm·χ²(N_fold)``; relative to the
+pulse its rms shrinks like ``1/t_obs`` instead of ``1/sqrt(t_obs)`` (so S/N grows like ``t_obs``),
+and it is tied to each tile's pulse normalisation, so in flux units it scales with the tile's flux.
+For a 600 s epoch of J1933−6211 it is too small by a factor 9.0 (1 GHz tile) to 26.3 (2 GHz tile).
+We keep PsrSigSim's draw, standardise it with its own analytic mean and rms
+(:func:`~axionml.simulate.psrsigsim_compat.fold_noise_parameters`) and scale it to the
+radiometer-equation rms per phase bin, ``σ_bin = T_sys/(G sqrt(n_pol Δν t_obs/N))``
+(:mod:`axionml.simulate.radiometer`), times ``noise.radiometer_scale``.  The factor applied is
+recorded per channel (``EpochWaterfall.noise_calibration``, ``truth["noise_calibration"]``).
+
+PsrSigSim normalises each tile's profiles to the tile's brightest channel but computes its flux
+scale from the phase-averaged flux at the reference frequency; we convert every channel to mJy with
+its own known phase-averaged flux ``S(ν) = S_ref (ν/ν_ref)^α`` instead, so tiles join seamlessly.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from axionml.exceptions import ConfigError
+from axionml.simulate.base import TimingBlock
+from axionml.simulate.observation import Observation
+from axionml.simulate.pulsar import Pulsar
+from axionml.simulate.radiometer import bin_noise_mjy, gain_k_per_jy, toa_sigma_s
+from axionml.simulate.rednoise import NoiseModel
+from axionml.simulate.toas import channel_delays
+from axionml.simulate import psrsigsim_compat as compat
+
+
+@dataclass(frozen=True)
+class EpochWaterfall:
+    """One simulated epoch: the folded waterfall and what went into it.
+
+    Attributes
+    ----------
+    data_mjy
+        Folded intensity above the system baseline (mJy), shape ``(n_chan, n_bins)``.
+    freqs_hz
+        Channel centres (Hz), ``(n_chan,)``.
+    bin_time_s
+        Duration of one phase bin (s); bin ``j`` starts at ``j·bin_time_s`` after the fold start.
+    signal_delay_s
+        Delay applied to the pulse in each channel (dispersion + extra) (s), ``(n_chan,)``.
+    noise_calibration
+        Factor that scaled PsrSigSim's fold-mode noise to the radiometer equation, ``(n_chan,)``
+        (NaN where radiometer noise is off).
+    """
+
+    data_mjy: np.ndarray
+    freqs_hz: np.ndarray
+    bin_time_s: float
+    signal_delay_s: np.ndarray
+    noise_calibration: np.ndarray
+
+
+class WaterfallSimulator:
+    """PsrSigSim waterfalls timed channel by channel (``simulator=waterfall``).
+
+    Parameters
+    ----------
+    observation
+        Band, tiles, channels, sample rate, integration time and telescope system.
+    pulsar
+        The pulsar (period, DM, flux spectrum, profile).
+    noise
+        Which noise to add (radiometer with its scale, red noise with its PLRedNoise parameters).
+    """
+
+    name = "waterfall"
+    needs_denoise = True
+
+    def __init__(self, observation: Observation, pulsar: Pulsar, noise: NoiseModel):
+        for field_name, value, kind in (("simulator.observation", observation, Observation),
+                                        ("simulator.pulsar", pulsar, Pulsar),
+                                        ("simulator.noise", noise, NoiseModel)):
+            if not isinstance(value, kind):
+                raise ConfigError(field_name, f"got {type(value).__name__}", f"a {kind.__name__}")
+        self.observation = observation
+        self.pulsar = pulsar
+        self.noise = noise
+        self.n_bins = int(math.floor(pulsar.period_s * observation.sample_rate_hz + 1e-9))
+        if self.n_bins < 64:
+            raise ConfigError("observation.sample_rate_hz",
+                              f"{observation.sample_rate_hz!r} Hz gives {self.n_bins} bins per period",
+                              ">= 64 phase bins per pulse period")
+        self.bin_time_s = 1.0 / observation.sample_rate_hz
+        #: Fold period actually simulated: PsrSigSim folds into floor(P·f_s) bins of 1/f_s.
+        self.fold_period_s = self.n_bins * self.bin_time_s
+        self.freqs_hz = observation.freqs_hz
+        self.dispersion_delay_s = compat.dispersion_delay_s(self.freqs_hz, pulsar.dm_pc_cm3)
+        self._template: np.ndarray | None = None
+        #: Per tile: its PsrSigSim pulsar after the first render (profiles resampled once).
+        self._tile_pulsars: dict[int, object] = {}
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state["_tile_pulsars"] = {}  # rebuilt on demand in a worker process
+        return state
+
+    # ------------------------------------------------------------------ one tile
+    def _telescope(self, tile_centre_hz: float):
+        compat.quiet_import_psrsigsim()
+        from psrsigsim.telescope import Telescope
+        from psrsigsim.telescope.backend import Backend
+        from psrsigsim.telescope.receiver import Receiver
+
+        obs = self.observation
+        tel = Telescope(obs.aperture_m, area=obs.area_m2, Tsys=obs.system_temp_k, name=obs.telescope)
+        tel.add_system(name="tile",
+                       receiver=Receiver(fcent=tile_centre_hz / 1e6, bandwidth=obs.tile_width_hz / 1e6,
+                                         Trec=obs.system_temp_k, name="tile"),
+                       backend=Backend(samprate=obs.sample_rate_hz / 1e6, name="fold"))
+        return tel
+
+    def _tile(self, tile: int, extra_delay_s: np.ndarray, rng: np.random.Generator, radiometer: bool
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Simulate one tile; returns (data_mJy (cpt, n_bins), signal_delay_s, calibration)."""
+        obs = self.observation
+        cpt = obs.channels_per_tile
+        centre_hz = float(obs.tile_centres_hz()[tile])
+        signal = compat.filterbank_signal(centre_hz, obs.tile_width_hz, cpt, obs.sample_rate_hz,
+                                          dtype=np.float32)
+        pss_pulsar = self._tile_pulsars.get(tile)
+        if pss_pulsar is None:
+            pss_pulsar = self._tile_pulsars[tile] = compat.fresh_psrsigsim_pulsar(self.pulsar, cpt)
+        pulse_rng, noise_rng = rng.spawn(2)
+        with compat.global_numpy_seed(pulse_rng):
+            compat.render_pulses(pss_pulsar, signal, obs.t_obs_s)
+        if signal.data.shape != (cpt, self.n_bins):
+            raise RuntimeError(f"PsrSigSim made a fold of shape {signal.data.shape}, "
+                               f"expected {(cpt, self.n_bins)}")
+        freqs_hz = signal.dat_freq.to_value("Hz")
+        # mJy per data unit: the channel's phase-averaged flux over its mean noise-free fold value
+        mjy_per_unit = self.pulsar.flux_mjy_at(freqs_hz) / (
+            pss_pulsar.Profiles.profiles.mean(axis=1) * signal.Nfold)
+        compat.dispersing_ism().disperse(signal, self.pulsar.dm_pc_cm3, extra_delay_s=extra_delay_s)
+        signal_delay_s = signal.delay.to_value("s")
+        pulse = np.array(signal.data, dtype=float)
+        calibration = np.full(cpt, np.nan)
+        if not radiometer:
+            return pulse * mjy_per_unit[:, None], signal_delay_s, calibration
+        with compat.global_numpy_seed(noise_rng), contextlib.redirect_stdout(io.StringIO()):
+            self._telescope(centre_hz).observe(signal, pss_pulsar, system="tile", noise=True)
+        raw_noise = np.asarray(signal.data, dtype=float) - pulse
+        norm, df = compat.fold_noise_parameters(signal, pss_pulsar, gain_k_per_jy(obs), obs.system_temp_k)
+        pss_rms, pss_mean = norm * math.sqrt(2.0 * df), norm * df
+        target_mjy = bin_noise_mjy(obs, self.n_bins) * self.noise.radiometer_scale
+        calibration = target_mjy / (pss_rms * mjy_per_unit)
+        noise_mjy = (raw_noise - pss_mean) / pss_rms * target_mjy
+        return pulse * mjy_per_unit[:, None] + noise_mjy, signal_delay_s, calibration
+
+    # ------------------------------------------------------------------ one epoch
+    def epoch_waterfall(self, rng: np.random.Generator, extra_delay_s: np.ndarray | float = 0.0,
+                        *, radiometer: bool | None = None) -> EpochWaterfall:
+        """Simulate one epoch's folded 1–2 GHz waterfall, shape ``(n_chan, n_bins)`` in mJy.
+
+        Parameters
+        ----------
+        rng
+            Random generator (the result is a deterministic function of its state).
+        extra_delay_s
+            Delay added to the pulse on top of dispersion, per channel ``(n_chan,)`` or scalar (s):
+            the axion delay plus the epoch's red-noise shift.
+        radiometer
+            Add radiometer noise (default: ``noise.radiometer``).
+        """
+        n_chan, cpt = self.observation.n_chan, self.observation.channels_per_tile
+        extra = np.broadcast_to(np.asarray(extra_delay_s, dtype=float), (n_chan,))
+        if not np.all(np.isfinite(extra)):
+            raise ConfigError("extra_delay_s", "contains NaN or inf", "finite delays in seconds")
+        use_noise = self.noise.radiometer if radiometer is None else bool(radiometer)
+        tiles = [self._tile(t, extra[t * cpt:(t + 1) * cpt], tile_rng, use_noise)
+                 for t, tile_rng in enumerate(rng.spawn(self.observation.n_tiles))]
+        return EpochWaterfall(data_mjy=np.concatenate([t[0] for t in tiles]), freqs_hz=self.freqs_hz,
+                              bin_time_s=self.bin_time_s,
+                              signal_delay_s=np.concatenate([t[1] for t in tiles]),
+                              noise_calibration=np.concatenate([t[2] for t in tiles]))
+
+    def template(self) -> np.ndarray:
+        """Noise-free, undelayed pulse shape exactly as PsrSigSim renders it (peak 1), ``(n_bins,)``."""
+        if self._template is None:
+            signal = compat.filterbank_signal(float(self.observation.tile_centres_hz()[0]),
+                                              self.observation.tile_width_hz, 1, self.observation.sample_rate_hz,
+                                              dtype=np.float32)
+            pss_pulsar = compat.fresh_psrsigsim_pulsar(self.pulsar, 1)
+            with compat.global_numpy_seed(np.random.default_rng(0)):
+                pss_pulsar.make_pulses(signal, tobs=self.observation.t_obs_s)
+            shape = np.asarray(pss_pulsar.Profiles.profiles[0], dtype=float)
+            self._template = shape / shape.max()
+        return self._template
+
+    def time_epoch(self, waterfall: EpochWaterfall) -> tuple[np.ndarray, np.ndarray]:
+        """Per-channel delay (s) and 1σ (s) of one epoch's waterfall, unwrapped with the DM sweep."""
+        delay_s, sigma_s, _ = channel_delays(waterfall.data_mjy, self.template(),
+                                             self.observation.sample_rate_hz, self.dispersion_delay_s)
+        return delay_s, sigma_s
+
+    # ------------------------------------------------------------------ a block of epochs
+    def epochs_mjd(self, n_epochs: int) -> np.ndarray:
+        """Epochs of a block: from the pulsar's PEPOCH at the observation cadence (MJD)."""
+        return self.observation.epochs_mjd(self.pulsar.pepoch_mjd, n_epochs)
+
+    def simulate_block(self, injected_delay_s: np.ndarray, rng: np.random.Generator) -> TimingBlock:
+        """Simulate ``n_epochs`` epochs with ``injected_delay_s`` and time every channel.
+
+        Parameters
+        ----------
+        injected_delay_s
+            Extra (axion) delay per epoch and channel (s), shape ``(n_epochs, n_chan)``.
+        rng
+            Random generator; the block is a deterministic function of its state.
+
+        Red noise needs at least two epochs (its Fourier basis is defined on their span); a
+        one-epoch block has none.  Without radiometer noise (``noise.radiometer`` false or
+        ``radiometer_scale`` 0) ``sigma_s`` is the radiometer-equation σ, as at the cheaper levels.
+
+        Returns
+        -------
+        TimingBlock
+            ``delay_s`` = measured arrival delay relative to infinite frequency (dispersion
+            ``K·DM/ν²`` with PINT's ``K`` + injected + red noise + measurement noise);
+            ``truth`` holds ``red_noise_s``, ``injected_delay_s``, ``dispersion_delay_s``,
+            ``radiometer_sigma_s``, ``noise_calibration``, ``dispersion_constant`` (``"pint"``)
+            and, with red noise on, the ``TNREDAMP``/``TNREDGAM``/``TNREDC`` parameters.
+        """
+        injected = np.asarray(injected_delay_s, dtype=float)
+        if injected.ndim != 2 or injected.shape[1] != self.observation.n_chan or injected.shape[0] < 1:
+            raise ConfigError("injected_delay_s", f"shape {injected.shape}",
+                              f"(n_epochs, {self.observation.n_chan})")
+        if not np.all(np.isfinite(injected)):
+            raise ConfigError("injected_delay_s", "contains NaN or inf", "finite delays in seconds")
+        n_epochs = injected.shape[0]
+        epochs = self.epochs_mjd(n_epochs)
+        red_rng, *epoch_rngs = rng.spawn(n_epochs + 1)
+        red = (self.noise.sample_red_noise(epochs, red_rng) if n_epochs >= 2 and self.noise.red_noise
+               else np.zeros(n_epochs))
+        delay = np.empty_like(injected)
+        sigma = np.empty_like(injected)
+        calibration = None
+        noisy = self.noise.radiometer and self.noise.radiometer_scale > 0
+        radiometer_sigma = toa_sigma_s(self.observation, self.pulsar)
+        for e in range(n_epochs):
+            wf = self.epoch_waterfall(epoch_rngs[e], injected[e] + red[e], radiometer=noisy)
+            delay[e], sigma[e] = self.time_epoch(wf)
+            calibration = wf.noise_calibration
+        if not noisy:  # as the cheaper levels do: keep the radiometer σ so whitened curves exist
+            sigma[:] = radiometer_sigma
+        truth = {"red_noise_s": red, "injected_delay_s": injected,
+                 "dispersion_delay_s": self.dispersion_delay_s,
+                 "radiometer_sigma_s": radiometer_sigma * (self.noise.radiometer_scale if noisy else 1.0),
+                 "noise_calibration": calibration,
+                 # the dispersion term uses PINT's/PsrSigSim's K = 1/2.41e-4 s MHz² cm³/pc
+                 "dispersion_constant": "pint"}
+        truth.update(self.noise.red_noise_process().par_parameters() if self.noise.red_noise else {})
+        return TimingBlock(freqs_hz=self.freqs_hz.copy(), epochs_mjd=epochs, delay_s=delay, sigma_s=sigma,
+                           dm_pc_cm3=float(self.pulsar.dm_pc_cm3), truth=truth)
