@@ -8,7 +8,8 @@ defaults:
   - observation: l_band       # 1–2 GHz, 20 tiles × 32 channels, GBT
   - noise: default            # radiometer + intrinsic red timing noise
   - simulator: analytic       # waterfall | toa | analytic
-  - denoise: pint_gls         # PINT red-noise GLS fit and subtraction
+  # denoise: chosen by the simulator's own defaults list (analytic -> theory, toa/waterfall ->
+  # pint_gls); override with denoise=<option> as usual.
   - data: paper               # SNR tier set: paper (peak SNR) | matched (matched-filter SNR)
   - model: attention_inception
   - stage: curriculum         # pretrain | high | medium | low | extremely_low | curriculum

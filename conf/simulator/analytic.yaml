@@ -1,0 +1,9 @@
+# Fidelity level `analytic` (DESIGN §5): Gaussian white residuals with the radiometer-equation
+# per-channel σ, plus DM dispersion and the injected axion delay; no red noise (noise.red_noise is
+# not used at this level).  Its default denoiser is the noise-free theory subtraction.
+defaults:
+  - /denoise@_global_.denoise: theory
+_target_: axionml.simulate.surrogate.AnalyticSimulator
+observation: ${observation}
+pulsar: ${pulsar}
+noise: ${noise}

@@ -1,0 +1,300 @@
+"""The curve set: the one data contract between simulation, training and evaluation (DESIGN §3).
+
+A :class:`CurveSet` holds ``n`` whitened residual-delay curves on one channel grid, their labels and
+the parameters of every injection.  On disk it is an HDF5 file (h5py) with one dataset per field
+and the provenance in the root attributes; :meth:`CurveSet.save` writes ``<name>.tmp`` and renames
+it when complete, so a failed write never leaves a partial file, and :meth:`CurveSet.load`
+validates every field and raises :class:`~axionml.exceptions.DataFileError` naming the bad one.
+
+Fields
+------
+``freqs_hz`` (n_chan,) float64
+    Channel centre frequencies in Hz, strictly ascending.
+``x`` (n, n_chan) float32
+    The network input: the whitened residual ``(y_k − y)/σ`` (paper §3), dimensionless.
+``sigma_s`` (n_chan,) or (n, n_chan) float64
+    Per-channel 1σ timing uncertainty in seconds.
+``label`` (n,) int8
+    1 if an axion signal was injected, else 0.
+``snr_peak``, ``snr_matched`` (n,) float32
+    Injected signal's SNR, ``max_k |s_k|/σ_k`` and ``sqrt(Σ_k (s_k/σ_k)²)`` (DESIGN §4); 0 for label 0.
+``m_a_ev``, ``inv_fa_gev`` (n,) float64
+    Axion mass (eV) and coupling 1/f_a (GeV⁻¹) that produce the injected amplitude; NaN for label 0.
+``tier`` (n,) int8
+    Index into ``attrs["tier_names"]``; −1 for the pre-training pairs.
+``split`` (n,) int8
+    0 = train, 1 = validation, 2 = test (see :mod:`axionml.data.build` for how it is drawn).
+``template`` (n, n_chan) float32, optional
+    The noise-free injected signal, whitened (``s/σ``); zeros for label 0.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from axionml.exceptions import DataFileError
+
+#: Values of the ``split`` field.
+SPLIT_TRAIN, SPLIT_VAL, SPLIT_TEST = 0, 1, 2
+
+#: Per-curve fields (first axis = curve) and the dtype each is stored with.
+PER_CURVE_DTYPES: dict[str, type] = {
+    "x": np.float32,
+    "label": np.int8,
+    "snr_peak": np.float32,
+    "snr_matched": np.float32,
+    "m_a_ev": np.float64,
+    "inv_fa_gev": np.float64,
+    "tier": np.int8,
+    "split": np.int8,
+}
+
+#: Root attributes every file carries (values are str/int/list of str).
+REQUIRED_ATTRS = ("config_yaml", "seed", "version", "simulator", "convention", "tier_names",
+                  "snr_definition")
+
+
+def _package_version() -> str:
+    from axionml import __version__
+
+    return str(__version__)
+
+
+@dataclass
+class CurveSet:
+    """A set of labelled residual-delay curves on one frequency grid (DESIGN §3).
+
+    Construct it with arrays of the shapes listed in the module docstring; the constructor casts
+    them to the contract's dtypes and validates them (:class:`DataFileError` naming the field).
+    ``attrs`` holds the provenance: ``config_yaml`` (resolved config), ``seed``, ``version``,
+    ``simulator``, ``convention``, ``tier_names`` (list of str), ``snr_definition``
+    (``"peak"`` | ``"matched"``) and anything else (e.g. ``which``, ``config_hash``, ``denoise``).
+    """
+
+    freqs_hz: np.ndarray
+    x: np.ndarray
+    sigma_s: np.ndarray
+    label: np.ndarray
+    snr_peak: np.ndarray
+    snr_matched: np.ndarray
+    m_a_ev: np.ndarray
+    inv_fa_gev: np.ndarray
+    tier: np.ndarray
+    split: np.ndarray | None = None
+    template: np.ndarray | None = None
+    attrs: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.freqs_hz = np.asarray(self.freqs_hz, dtype=np.float64)
+        self.sigma_s = np.asarray(self.sigma_s, dtype=np.float64)
+        if self.split is None:
+            self.split = np.zeros(np.shape(self.label)[0], dtype=np.int8)
+        for name, dtype in PER_CURVE_DTYPES.items():
+            setattr(self, name, np.asarray(getattr(self, name), dtype=dtype))
+        if self.template is not None:
+            self.template = np.asarray(self.template, dtype=np.float32)
+        self.attrs = dict(self.attrs)
+        self.attrs.setdefault("version", _package_version())
+        self.attrs["tier_names"] = [str(t) for t in self.attrs.get("tier_names", [])]
+        self.validate()
+
+    # ------------------------------------------------------------------ properties
+    def __len__(self) -> int:
+        return int(self.x.shape[0])
+
+    @property
+    def n_chan(self) -> int:
+        """Number of frequency channels."""
+        return int(self.freqs_hz.shape[0])
+
+    @property
+    def tier_names(self) -> list[str]:
+        """Names the ``tier`` indices refer to."""
+        return list(self.attrs.get("tier_names", []))
+
+    def sigma_per_curve_s(self) -> np.ndarray:
+        """``sigma_s`` broadcast to ``(n, n_chan)`` (seconds)."""
+        return np.broadcast_to(self.sigma_s, self.x.shape)
+
+    # ------------------------------------------------------------------ validation
+    def validate(self) -> None:
+        """Check shapes, dtypes and values; raise :class:`DataFileError` naming the bad field."""
+        f = self.freqs_hz
+        if f.ndim != 1 or f.size < 2:
+            raise DataFileError("freqs_hz", f"shape {f.shape}", "a 1-D array of at least 2 channel centres")
+        if not np.all(np.isfinite(f)) or np.any(f <= 0):
+            raise DataFileError("freqs_hz", "contains NaN/inf or non-positive values", "finite values > 0 Hz")
+        if np.any(np.diff(f) <= 0):
+            raise DataFileError("freqs_hz", "not strictly ascending", "channel centres in ascending order")
+        n_chan = f.size
+        if self.x.ndim != 2 or self.x.shape[1] != n_chan:
+            raise DataFileError("x", f"shape {self.x.shape} on a grid of {n_chan} channels",
+                                f"(n, {n_chan}) float32")
+        n = self.x.shape[0]
+        if not np.all(np.isfinite(self.x)):
+            raise DataFileError("x", "contains NaN or inf", "finite values")
+        if self.sigma_s.shape not in {(n_chan,), (n, n_chan)}:
+            raise DataFileError("sigma_s", f"shape {self.sigma_s.shape}", f"({n_chan},) or ({n}, {n_chan})")
+        if not np.all(np.isfinite(self.sigma_s)) or np.any(self.sigma_s <= 0):
+            raise DataFileError("sigma_s", "contains NaN/inf or non-positive values", "finite values > 0 s")
+        for name in PER_CURVE_DTYPES:
+            if name == "x":
+                continue
+            arr = getattr(self, name)
+            if arr.shape != (n,):
+                raise DataFileError(name, f"shape {arr.shape}", f"({n},) — one value per curve")
+        if not np.all(np.isin(self.label, (0, 1))):
+            raise DataFileError("label", "values other than 0 and 1", "0 (noise) or 1 (signal)")
+        if not np.all(np.isin(self.split, (SPLIT_TRAIN, SPLIT_VAL, SPLIT_TEST))):
+            raise DataFileError("split", "values other than 0, 1, 2", "0 train | 1 validation | 2 test")
+        for name in ("snr_peak", "snr_matched"):
+            arr = getattr(self, name)
+            if not np.all(np.isfinite(arr)) or np.any(arr < 0):
+                raise DataFileError(name, "contains NaN/inf or negative values", "finite values >= 0")
+        signal = self.label == 1
+        for name in ("m_a_ev", "inv_fa_gev"):
+            arr = getattr(self, name)
+            if not np.all(np.isfinite(arr[signal])) or np.any(arr[signal] <= 0):
+                raise DataFileError(name, "non-finite or non-positive for a label-1 curve", "finite values > 0")
+            if not np.all(np.isnan(arr[~signal])):
+                raise DataFileError(name, "a value for a label-0 curve", "NaN where label == 0")
+        n_tiers = len(self.attrs.get("tier_names", []))
+        if np.any(self.tier < -1) or np.any(self.tier >= n_tiers):
+            raise DataFileError("tier", f"indices outside [-1, {n_tiers - 1}]",
+                                f"-1 (pre-training) or an index into tier_names {self.tier_names}")
+        if self.template is not None:
+            if self.template.shape != self.x.shape:
+                raise DataFileError("template", f"shape {self.template.shape}", f"{self.x.shape} like x")
+            if not np.all(np.isfinite(self.template)):
+                raise DataFileError("template", "contains NaN or inf", "finite values")
+
+    # ------------------------------------------------------------------ selection
+    def subset(self, idx: Sequence[int] | np.ndarray) -> CurveSet:
+        """The curves at ``idx`` (integer indices or a boolean mask), as a new set."""
+        idx = np.asarray(idx)
+        if idx.dtype == bool:
+            if idx.shape != (len(self),):
+                raise DataFileError("idx", f"boolean mask of shape {idx.shape}", f"({len(self)},)")
+            idx = np.flatnonzero(idx)
+        if idx.size and (idx.min() < -len(self) or idx.max() >= len(self)):
+            raise DataFileError("idx", f"indices outside [0, {len(self)})", "valid curve indices")
+        per_curve = {name: getattr(self, name)[idx] for name in PER_CURVE_DTYPES}
+        sigma = self.sigma_s[idx] if self.sigma_s.ndim == 2 else self.sigma_s
+        template = None if self.template is None else self.template[idx]
+        return replace(self, sigma_s=sigma, template=template, attrs=dict(self.attrs), **per_curve)
+
+    def split_part(self, part: int) -> CurveSet:
+        """The curves whose ``split`` is ``part`` (:data:`SPLIT_TRAIN`, ``SPLIT_VAL`` or ``SPLIT_TEST``)."""
+        return self.subset(self.split == part)
+
+    @classmethod
+    def concat(cls, sets: Sequence[CurveSet]) -> CurveSet:
+        """Concatenate sets on the same grid with the same tier names (attrs of the first kept)."""
+        if not sets:
+            raise DataFileError("sets", "empty sequence", "at least one CurveSet")
+        first = sets[0]
+        for other in sets[1:]:
+            if other.freqs_hz.shape != first.freqs_hz.shape or not np.allclose(other.freqs_hz, first.freqs_hz,
+                                                                               rtol=1e-12, atol=0):
+                raise DataFileError("freqs_hz", "sets on different channel grids", "identical grids")
+            if other.tier_names != first.tier_names:
+                raise DataFileError("tier_names", f"{other.tier_names} vs {first.tier_names}", "identical tier names")
+        per_curve = {name: np.concatenate([getattr(s, name) for s in sets]) for name in PER_CURVE_DTYPES}
+        sigmas = [s.sigma_s for s in sets]
+        if all(sg.ndim == 1 for sg in sigmas) and all(np.array_equal(sg, sigmas[0]) for sg in sigmas):
+            sigma = sigmas[0]
+        else:
+            sigma = np.concatenate([s.sigma_per_curve_s() for s in sets])
+        if any(s.template is not None for s in sets):
+            template = np.concatenate([s.template if s.template is not None else np.zeros_like(s.x)
+                                       for s in sets])
+        else:
+            template = None
+        return cls(freqs_hz=first.freqs_hz, sigma_s=sigma, template=template, attrs=dict(first.attrs),
+                   **per_curve)
+
+    # ------------------------------------------------------------------ I/O
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write the set to ``path`` (HDF5) atomically: ``<path>.<pid>.tmp`` first, then :func:`os.replace`."""
+        import h5py
+
+        self.validate()
+        missing = [key for key in REQUIRED_ATTRS if key not in self.attrs]
+        if missing:
+            raise DataFileError("attrs", f"missing {missing}", ", ".join(REQUIRED_ATTRS))
+        target = Path(path)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        tmp = target.with_name(f"{target.name}.{os.getpid()}.tmp")   # per process: concurrent builders never share it
+        try:
+            with h5py.File(tmp, "w") as h5:
+                h5.create_dataset("freqs_hz", data=self.freqs_hz)
+                h5.create_dataset("sigma_s", data=self.sigma_s)
+                for name in PER_CURVE_DTYPES:
+                    arr = getattr(self, name)
+                    opts = {"chunks": True, "compression": "lzf"} if arr.ndim == 2 else {}
+                    h5.create_dataset(name, data=arr, **opts)
+                if self.template is not None:
+                    h5.create_dataset("template", data=self.template, chunks=True, compression="lzf")
+                for key, value in self.attrs.items():
+                    h5.attrs[key] = _to_attr(value)
+            os.replace(tmp, target)
+        finally:
+            if tmp.exists():
+                tmp.unlink()
+        return target
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> CurveSet:
+        """Read and validate a curve-set file; :class:`DataFileError` names what is wrong."""
+        import h5py
+
+        source = Path(path)
+        if not source.is_file():
+            raise DataFileError(str(source), "no such file", "an existing curve-set HDF5 file")
+        try:
+            with h5py.File(source, "r") as h5:
+                required = ("freqs_hz", "sigma_s", *[k for k in PER_CURVE_DTYPES if k != "split"])
+                for name in required:
+                    if name not in h5:
+                        raise DataFileError(name, f"missing from {source}", "a curve-set file (DESIGN §3)")
+                arrays = {name: h5[name][()] for name in required}
+                arrays["split"] = h5["split"][()] if "split" in h5 else None
+                arrays["template"] = h5["template"][()] if "template" in h5 else None
+                attrs = {key: _from_attr(value) for key, value in h5.attrs.items()}
+        except DataFileError:
+            raise
+        except (OSError, KeyError, ValueError) as err:
+            raise DataFileError(str(source), f"not a readable HDF5 curve set ({err})", "a file written by "
+                                "CurveSet.save") from err
+        for name, dtype in {**PER_CURVE_DTYPES, "freqs_hz": np.float64, "sigma_s": np.float64}.items():
+            arr = arrays.get(name)
+            if arr is not None and np.dtype(arr.dtype) != np.dtype(dtype):
+                raise DataFileError(name, f"dtype {arr.dtype}", np.dtype(dtype).name)
+        missing = [key for key in REQUIRED_ATTRS if key not in attrs]
+        if missing:
+            raise DataFileError("attrs", f"{source} lacks {missing}", ", ".join(REQUIRED_ATTRS))
+        return cls(attrs=attrs, **arrays)
+
+
+def _to_attr(value: Any) -> Any:
+    if isinstance(value, (list, tuple)):
+        return np.array([str(v) for v in value], dtype=object) if value else np.array([], dtype="S1")
+    if value is None:
+        return "null"
+    return value
+
+
+def _from_attr(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return [v.decode() if isinstance(v, bytes) else str(v) for v in value.tolist()]
+    if isinstance(value, bytes):
+        return value.decode()
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
