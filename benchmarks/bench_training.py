@@ -1,0 +1,125 @@
+"""Training throughput and peak memory on the CPU: the paper-sized attention-InceptionTime versus
+the bare tsai ``InceptionTimePlus`` with the same depth, filters and kernel sizes.
+
+    .venv/bin/python benchmarks/bench_training.py [--batch 64] [--steps 10] [--threads 1] [--n-chan 640]
+
+Each model runs in its own subprocess (so peak memory is its own), ``--rounds`` times, the two
+models alternating: ``--warmup`` untimed steps, then ``--steps`` timed AdamW steps of cross-entropy
+on random curves.  Time is the process's CPU time (``time.process_time``), which with one torch
+thread does not depend on what else the machine runs; the best round counts (wall-clock
+samples/s of that round are shown too).  Peak memory is the process's high-water RSS (VmHWM)
+minus its RSS just before the first step (torch itself excluded).
+Target (issue 5): the attention model costs at most 1.5x the bare backbone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _rss_kib(field: str) -> int:
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith(field + ":"):
+            return int(line.split()[1])
+    return 0
+
+
+def _build(kind: str):
+    from omegaconf import OmegaConf
+
+    model_cfg = OmegaConf.to_container(OmegaConf.load(REPO / "conf/model/attention_inception.yaml"))
+    if kind == "attention":
+        from hydra.utils import instantiate
+
+        return instantiate(model_cfg), model_cfg
+    from tsai.models.InceptionTimePlus import InceptionTimePlus
+
+    return InceptionTimePlus(1, 2, nf=model_cfg["n_filters"], depth=model_cfg["depth"],
+                             ks=model_cfg["kernel_sizes"], bottleneck=model_cfg["bottleneck"],
+                             residual=model_cfg["residual"]), model_cfg
+
+
+def measure(kind: str, batch: int, steps: int, warmup: int, threads: int, n_chan: int) -> dict:
+    """Run one model in this process and return its numbers."""
+    import torch
+
+    torch.set_num_threads(threads)
+    torch.manual_seed(0)
+    model, model_cfg = _build(kind)
+    model.train()
+    optimiser = torch.optim.AdamW(model.parameters(), lr=1e-3, weight_decay=1e-4)
+    x = torch.randn(batch, 1, n_chan)
+    y = torch.randint(0, 2, (batch,))
+
+    def step() -> None:
+        optimiser.zero_grad(set_to_none=True)
+        torch.nn.functional.cross_entropy(model(x), y).backward()
+        optimiser.step()
+
+    rss_before = _rss_kib("VmRSS")
+    for _ in range(warmup):
+        step()
+    start, start_cpu = time.perf_counter(), time.process_time()
+    for _ in range(steps):
+        step()
+    elapsed, elapsed_cpu = time.perf_counter() - start, time.process_time() - start_cpu
+    return {"model": kind, "params": sum(p.numel() for p in model.parameters()),
+            "samples_per_s": batch * steps / elapsed_cpu, "s_per_step": elapsed_cpu / steps,
+            "wall_samples_per_s": batch * steps / elapsed,
+            "peak_mib": (_rss_kib("VmHWM") - rss_before) / 1024.0, "batch": batch, "n_chan": n_chan,
+            "threads": threads, "config": {k: model_cfg[k] for k in ("n_filters", "depth", "kernel_sizes",
+                                                                    "lstm_hidden")}}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--batch", type=int, default=64)
+    parser.add_argument("--steps", type=int, default=10)
+    parser.add_argument("--warmup", type=int, default=2)
+    parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--n-chan", type=int, default=640)
+    parser.add_argument("--rounds", type=int, default=2)
+    parser.add_argument("--one", choices=["attention", "bare"], help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.one:
+        print(json.dumps(measure(args.one, args.batch, args.steps, args.warmup, args.threads, args.n_chan)))
+        return 0
+    best: dict[str, dict] = {}
+    for _ in range(args.rounds):
+        for kind in ("bare", "attention"):
+            cmd = [sys.executable, __file__, "--one", kind, "--batch", str(args.batch), "--steps",
+                   str(args.steps), "--warmup", str(args.warmup), "--threads", str(args.threads),
+                   "--n-chan", str(args.n_chan)]
+            out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+            row = json.loads(out.strip().splitlines()[-1])
+            if kind not in best or row["samples_per_s"] > best[kind]["samples_per_s"]:
+                best[kind] = row
+    rows = [best["bare"], best["attention"]]
+    bare, attention = rows
+    cfg = attention["config"]
+    print(f"training on CPU: batch {args.batch}, {args.n_chan} channels, {args.threads} torch thread(s), "
+          f"{args.steps} AdamW steps after {args.warmup} warm-up, best of {args.rounds} rounds; "
+          f"n_filters={cfg['n_filters']} depth={cfg['depth']} kernel_sizes={cfg['kernel_sizes']} lstm_hidden={cfg['lstm_hidden']}")
+    print("| model | params | samples/CPU-s | CPU-s/step | wall samples/s | peak memory (MiB) |")
+    print("|---|---:|---:|---:|---:|---:|")
+    names = {"bare": "tsai InceptionTimePlus (bare)", "attention": "attention-InceptionTime (ours)"}
+    for row in rows:
+        print(f"| {names[row['model']]} | {row['params']:,} | {row['samples_per_s']:.1f} | {row['s_per_step']:.3f} "
+              f"| {row['wall_samples_per_s']:.1f} | {row['peak_mib']:.0f} |")
+    ratio = bare["samples_per_s"] / attention["samples_per_s"]
+    mem_ratio = attention["peak_mib"] / max(bare["peak_mib"], 1e-9)
+    verdict = "meets" if ratio <= 1.5 else "misses"
+    print(f"cost ratio (CPU time per sample, attention / bare): {ratio:.2f}x ({verdict} the <= 1.5x target); "
+          f"memory ratio {mem_ratio:.2f}x")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

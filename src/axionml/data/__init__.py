@@ -1,0 +1,1 @@
+"""Curve sets: the HDF5 data contract, signal injection and the SNR-tiered set builder."""

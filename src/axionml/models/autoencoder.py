@@ -1,0 +1,54 @@
+"""The autoencoder of the unsupervised stages (paper §3): the classifier's encoder with a
+reconstruction decoder in place of the classification head, trained with the MSE between the
+input curve and its reconstruction.  K-Means on the pooled encoder features then groups the
+curves (:mod:`axionml.training.clustering`).
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from axionml.exceptions import ConfigError
+from axionml.models.encoder import AttentionInceptionEncoder, as_curve_batch
+
+
+class ReconstructionDecoder(nn.Module):
+    """``(B, F, L)`` feature maps → ``(B, out_channels, L)`` curve.
+
+    Two convolutions: ``Conv1d(F, hidden, k) → BatchNorm → ReLU → Conv1d(hidden, out, 1)``
+    (``k`` odd, 'same' padding), so the reconstruction is on the input's channel grid.
+    """
+
+    def __init__(self, in_features: int, hidden: int = 32, kernel_size: int = 9, out_channels: int = 1):
+        super().__init__()
+        if not isinstance(hidden, int) or hidden < 1:
+            raise ConfigError("model.decoder_hidden", f"got {hidden!r}", "an integer >= 1")
+        if not isinstance(kernel_size, int) or kernel_size < 1 or kernel_size % 2 == 0:
+            raise ConfigError("model.decoder_kernel_size", f"got {kernel_size!r}", "an odd integer >= 1")
+        self.layers = nn.Sequential(
+            nn.Conv1d(in_features, hidden, kernel_size, padding=kernel_size // 2, bias=False),
+            nn.BatchNorm1d(hidden),
+            nn.ReLU(),
+            nn.Conv1d(hidden, out_channels, 1),
+        )
+
+    def forward(self, features: torch.Tensor) -> torch.Tensor:
+        return self.layers(features)
+
+
+class AttentionInceptionAutoencoder(nn.Module):
+    """Encoder plus :class:`ReconstructionDecoder`; ``(B, 1, L)`` or ``(B, L)`` → ``(B, 1, L)``.
+
+    Pass an existing ``encoder`` to share its weights, or the encoder's keyword arguments.
+    """
+
+    def __init__(self, encoder: AttentionInceptionEncoder | None = None, decoder_hidden: int = 32,
+                 decoder_kernel_size: int = 9, **encoder_kwargs):
+        super().__init__()
+        self.encoder = encoder if encoder is not None else AttentionInceptionEncoder(**encoder_kwargs)
+        self.decoder = ReconstructionDecoder(self.encoder.out_channels, decoder_hidden, decoder_kernel_size,
+                                             out_channels=1)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.decoder(self.encoder(as_curve_batch(x)))

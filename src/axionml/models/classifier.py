@@ -1,0 +1,47 @@
+"""The attention-InceptionTime classifier of the paper (§3, network figure).
+
+    encoder (Inception backbone → BLSTM attention) → global average pooling
+    → BatchNorm → Dropout(p) → Linear(F, 2)
+
+The two logits are "pure noise" (class 0) and "peak-containing signal" (class 1).
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from axionml.exceptions import ConfigError
+from axionml.models.encoder import AttentionInceptionEncoder
+
+
+class ClassificationHead(nn.Module):
+    """``(B, F, L)`` feature maps → ``(B, n_classes)`` logits: GAP → BatchNorm → Dropout → Linear."""
+
+    def __init__(self, in_features: int, dropout: float = 0.5, n_classes: int = 2):
+        super().__init__()
+        if not (isinstance(dropout, (int, float)) and 0.0 <= dropout < 1.0):
+            raise ConfigError("model.dropout", f"got {dropout!r}", "a number in [0, 1)")
+        self.norm = nn.BatchNorm1d(in_features)
+        self.dropout = nn.Dropout(float(dropout))
+        self.linear = nn.Linear(in_features, n_classes)
+
+    def forward(self, features: torch.Tensor) -> torch.Tensor:
+        pooled = features.mean(dim=-1)  # global average pooling over the channel axis
+        return self.linear(self.dropout(self.norm(pooled)))
+
+
+class AttentionInceptionClassifier(nn.Module):
+    """Encoder plus :class:`ClassificationHead`; ``(B, 1, L)`` or ``(B, L)`` → ``(B, 2)`` logits.
+
+    Pass an existing ``encoder`` to share its weights, or the encoder's keyword arguments.
+    """
+
+    def __init__(self, encoder: AttentionInceptionEncoder | None = None, dropout: float = 0.5,
+                 n_classes: int = 2, **encoder_kwargs):
+        super().__init__()
+        self.encoder = encoder if encoder is not None else AttentionInceptionEncoder(**encoder_kwargs)
+        self.head = ClassificationHead(self.encoder.out_channels, dropout, n_classes)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.head(self.encoder(x))

@@ -1,0 +1,28 @@
+"""Build the Lightning ``Trainer`` of ``conf/trainer/*.yaml`` (the group's ``_target_``).
+
+One setting is not a ``Trainer`` argument: ``torch_threads``, torch's intra-op thread count.
+The models here are small, so extra threads buy little, and when the cores are shared with
+other processes they cost a lot: 30 Adam steps of the tiny model took 4.6 s with 1 thread and
+62 s with 2 threads on a loaded 2-core machine.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+def build_trainer(torch_threads: int | None = None, **trainer_kwargs: Any):
+    """``lightning.pytorch.Trainer(**trainer_kwargs)`` after ``torch.set_num_threads(torch_threads)``.
+
+    ``torch_threads=None`` leaves torch's default (one thread per core).
+    """
+    import lightning as L
+    import torch
+
+    from axionml.exceptions import ConfigError
+
+    if torch_threads is not None:
+        if isinstance(torch_threads, bool) or not isinstance(torch_threads, int) or torch_threads < 1:
+            raise ConfigError("trainer.torch_threads", f"got {torch_threads!r}", "an integer >= 1 or null")
+        torch.set_num_threads(torch_threads)
+    return L.Trainer(**trainer_kwargs)

@@ -1,0 +1,37 @@
+"""train.py: the pure train(cfg) and the @hydra.main command line."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import os
+import subprocess
+import sys
+
+from axionml.config import repo_root
+
+
+def _train_module():
+    spec = importlib.util.spec_from_file_location("axionml_train_script", repo_root() / "train.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_train_returns_the_metric_and_prints_where_outputs_are(tiny_run, tiny_cfg_factory, capsys):
+    init = tiny_run.run_dir / "checkpoints/3_low/stage_end.ckpt"
+    metric = _train_module().train(tiny_cfg_factory("stage=extremely_low", f"init_ckpt={init}"))
+    assert isinstance(metric, float) and not math.isnan(metric) and 0.0 <= metric <= 1.0
+    out = capsys.readouterr().out
+    assert "final checkpoint:" in out and "final.ckpt" in out and "TensorBoard logs:" in out
+
+
+def test_command_line_bad_input_is_one_line_and_exit_2(tmp_path):
+    env = {**os.environ, "AXIONML_ROOT": str(tmp_path), "AXIONML_DATA_DIR": str(tmp_path / "data")}
+    proc = subprocess.run([sys.executable, str(repo_root() / "train.py"), "stage=medium",
+                           f"hydra.run.dir={tmp_path / 'run'}"], capture_output=True, text=True, env=env,
+                          cwd=tmp_path, timeout=300)
+    assert proc.returncode == 2
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("error:")]
+    assert errors == ["error: init_ckpt: required by stage=medium (allowed: a checkpoint written by train.py, "
+                      "e.g. init_ckpt=outputs/<run>/checkpoints/final.ckpt)"]

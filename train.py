@@ -1,0 +1,47 @@
+"""Train the attention-InceptionTime through the paper's curriculum (or one stage of it).
+
+    python train.py experiment=smoke                       # the whole curriculum, small and fast
+    python train.py stage=medium init_ckpt=outputs/<run>/checkpoints/final.ckpt
+    python train.py ckpt_path=outputs/<run>/checkpoints/2_medium/last.ckpt   # resume a killed run
+    python train.py -m model.dropout=0.3,0.5 stage=medium init_ckpt=...      # a sweep
+    python train.py -m hydra/sweeper=optuna_medium stage=medium init_ckpt=... # Optuna sweep
+
+Outputs (TensorBoard logs, checkpoints) go to Hydra's run folder under ``outputs/``; see
+:mod:`axionml.training.curriculum` for the layout.
+"""
+
+from __future__ import annotations
+
+import hydra
+from omegaconf import DictConfig
+
+
+def train(cfg: DictConfig) -> float:
+    """Run ``cfg.stage`` and return the optimised metric: the last stage's final ``val/acc``."""
+    from axionml.training.curriculum import run_curriculum
+
+    result = run_curriculum(cfg)
+    for name, stats in result.summary.items():
+        print(f"stage {name:>13}: {stats['epochs']:3d} epochs, val/acc last {stats['last']:.4f}, "
+              f"best {stats['best']:.4f}")
+    print(f"TensorBoard logs: {result.run_dir / 'tensorboard'}  (tensorboard --logdir {result.run_dir})")
+    print(f"checkpoints:      {result.run_dir / 'checkpoints'}")
+    print(f"final checkpoint: {result.final_ckpt}")
+    return result.metric
+
+
+@hydra.main(config_path="conf", config_name="config", version_base="1.3")
+def main(cfg: DictConfig) -> float:
+    from axionml.exceptions import ConfigError
+
+    try:
+        return train(cfg)
+    except ConfigError as err:  # bad input: one line, exit status 2 (as the axionml CLI)
+        import sys
+
+        print(f"error: {err}", file=sys.stderr)
+        raise SystemExit(2) from None
+
+
+if __name__ == "__main__":
+    main()
