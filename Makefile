@@ -17,9 +17,18 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet --no-deps psrsigsim==1.0.1 pdat==0.2.2
 	touch $(STAMP)
 
-# The main job on a small built-in default.
+# The main job on a small built-in default: the physics figures, then the smoke experiment (the whole
+# curriculum on a 100-channel analytic data set with the tiny model) and its evaluation.
+# Everything goes under outputs/ (outputs/smoke is replaced on every run).
+SMOKE_DIR := outputs/smoke
 demo: $(STAMP)
-	$(BIN)/python -m axionml.demo
+	$(BIN)/axionml figure peak
+	$(BIN)/axionml figure sensitivity
+	rm -rf $(SMOKE_DIR)
+	$(BIN)/python train.py experiment=smoke hydra.run.dir=$(SMOKE_DIR)
+	$(BIN)/axionml evaluate experiment=smoke ckpt=$(SMOKE_DIR)/checkpoints/final.ckpt
+	@echo "figures: outputs/figures  checkpoints: $(SMOKE_DIR)/checkpoints  evaluation: outputs/evaluate"
+	@echo "TensorBoard: $(BIN)/tensorboard --logdir $(SMOKE_DIR)/tensorboard"
 
 # Fast suite (no `slow` tests); CI runs this.
 test: $(STAMP)
@@ -33,6 +42,8 @@ test-all: $(STAMP)
 figures: $(STAMP)
 	$(BIN)/axionml figure peak
 	$(BIN)/axionml figure sensitivity
+	$(BIN)/axionml figure waterfall
+	$(BIN)/axionml figure snr
 
 bench: $(STAMP)
 	for script in benchmarks/bench_*.py; do $(BIN)/python $$script || exit 1; done

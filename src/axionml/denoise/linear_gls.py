@@ -1,0 +1,228 @@
+r"""The GLS red-noise subtraction as a linear operator (the fast path of the PINT denoiser).
+
+With the noise hyperparameters fixed, PINT's GLS fit of a model that is linear in its free
+parameters (offset, F0, DM) is a linear map of the data.  With the joint basis
+``M = [M_tm | F]`` (timing design matrix and red-noise Fourier basis), white-noise weights
+``N = diag(σ²)`` and the basis prior ``Φ = diag(∞ for timing, φ_i for noise)`` (van Haasteren &
+Vallisneri 2014, eq. 9–12; PINT's ``GLSState.step``):
+
+.. math:: \hat{x} = (M^T N^{-1} M + Φ^{-1})^{-1} M^T N^{-1} r, \qquad y_k - y = r - M\hat{x},
+
+where ``r = delay − d_model`` is the pre-fit residual against the reference model
+(:attr:`LinearGlsOperator.model_delay_s`, computed once by PINT).  ``r − M x̂`` is PINT's post-fit
+residual minus its fitted red-noise realisation.  :class:`LinearGlsOperator` precomputes
+``MᵀN⁻¹M`` once per (grid, epoch set, σ); applying it to many realisations costs two thin matrix
+products, and changing the hyperparameters costs one k×k Cholesky factorisation (k = free timing
+parameters + 2·TNREDC).
+
+:meth:`LinearGlsOperator.fit_hyperparameters` refits ``(TNREDAMP, TNREDGAM)`` per data block by
+maximising the Gaussian likelihood with the timing parameters marginalised (flat prior):
+
+.. math:: -2\ln L = r^T N^{-1} r - d^T A^{-1} d + \ln\det A + \ln\det Φ_\mathrm{noise} + \mathrm{const},
+          \quad A = M^T N^{-1} M + Φ^{-1},\ d = M^T N^{-1} r.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+
+from axionml.exceptions import ConfigError
+
+#: Bounds of the fast-path hyperparameter search: (TNREDAMP = log10 A, TNREDGAM = γ).
+HYPERPARAMETER_BOUNDS = ((-20.0, -8.0), (0.0, 8.0))
+
+
+def powerlaw_weights_s2(freqs_hz: np.ndarray, df_hz: np.ndarray, log10_amplitude: float,
+                        spectral_index: float) -> np.ndarray:
+    """Prior variance of each sin/cos coefficient: PINT's ``powerlaw(f, A, γ)·Δf`` (s²), sin/cos repeated."""
+    from pint.models.noise_model import powerlaw
+
+    return powerlaw(np.repeat(freqs_hz, 2), 10.0 ** log10_amplitude, spectral_index) * np.repeat(df_hz, 2)
+
+
+@dataclass
+class LinearGlsOperator:
+    """Fixed-hyperparameter GLS red-noise subtraction, applicable to many realisations.
+
+    Build it with :meth:`from_pint` (or :meth:`PintGlsDenoiser.linear_operator
+    <axionml.denoise.pint_gls.PintGlsDenoiser.linear_operator>`); the arrays are in TOA order
+    ``k·n_chan + j`` (epoch ``k``, channel ``j``).
+
+    Parameters
+    ----------
+    timing_basis
+        PINT timing design matrix ``(n_toa, p)`` (offset and free parameters), any column scaling.
+    noise_basis
+        PINT red-noise Fourier basis ``F`` ``(n_toa, 2·n_harmonics)``.
+    noise_freqs_hz, noise_df_hz
+        Harmonic frequencies and their widths (Hz), ``(n_harmonics,)`` each.
+    sigma_s
+        White-noise 1σ of every TOA (s), ``(n_toa,)``.
+    model_delay_s
+        Reference-model delay per TOA (s), shape ``(n_epochs, n_chan)``: ``r = delay − model_delay_s``.
+    log10_amplitude, spectral_index
+        Red-noise hyperparameters (``TNREDAMP``, ``TNREDGAM``).
+    timing_params
+        Names of the timing columns (for reports).
+    """
+
+    timing_basis: np.ndarray
+    noise_basis: np.ndarray
+    noise_freqs_hz: np.ndarray
+    noise_df_hz: np.ndarray
+    sigma_s: np.ndarray
+    model_delay_s: np.ndarray
+    log10_amplitude: float
+    spectral_index: float
+    timing_params: tuple[str, ...] = ()
+    _basis: np.ndarray = field(init=False, repr=False)
+    _mtnm: np.ndarray = field(init=False, repr=False)
+    _chol: tuple = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        n_toa = self.sigma_s.size
+        if self.model_delay_s.size != n_toa or self.timing_basis.shape[0] != n_toa \
+                or self.noise_basis.shape[0] != n_toa:
+            raise ConfigError("LinearGlsOperator", "bases, sigma_s and model_delay_s disagree in length",
+                              "arrays built from one set of TOAs")
+        basis = np.hstack([self.timing_basis, self.noise_basis]).astype(float)
+        self._col_norm = np.sqrt(np.sum(basis**2, axis=0))
+        self._col_norm[self._col_norm == 0] = 1.0
+        self._basis = basis / self._col_norm
+        self._ninv = 1.0 / self.sigma_s.astype(float) ** 2
+        self._mtnm = self._basis.T @ (self._ninv[:, None] * self._basis)
+        self._chol = self._factor(self.log10_amplitude, self.spectral_index)
+
+    @classmethod
+    def from_pint(cls, model, toas, shape: tuple[int, int], reference_delay_s: np.ndarray) -> "LinearGlsOperator":
+        """Build from a PINT model (with ``PLRedNoise``) and the TOAs of ``reference_delay_s``.
+
+        ``reference_delay_s`` are the delays the TOAs were made with (e.g. the model's own dispersion
+        delay); PINT's residual ``r_ref`` there gives ``model_delay_s = reference_delay_s − r_ref``.
+        """
+        from astropy import units as u
+        from pint.residuals import Residuals
+
+        if "PLRedNoise" not in model.components:
+            raise ConfigError("denoise.red_noise", "the timing model has no PLRedNoise component",
+                              "a model with TNREDAMP/TNREDGAM/TNREDC")
+        frozen = {p: getattr(model, p).frozen for p in ("TNREDAMP", "TNREDGAM")}
+        for p in frozen:  # the design matrix must hold timing columns only
+            getattr(model, p).frozen = True
+        try:
+            timing_basis, params, _ = model.designmatrix(toas)
+        finally:
+            for p, value in frozen.items():
+                getattr(model, p).frozen = value
+        component = model.components["PLRedNoise"]
+        noise_basis = component.get_noise_basis(toas)
+        _, freqs = component.get_time_frequencies(toas)
+        resid = Residuals(toas, model, subtract_mean=False).time_resids.to_value(u.s)
+        model_delay = np.asarray(reference_delay_s, dtype=float).reshape(shape) - resid.reshape(shape)
+        return cls(timing_basis=np.asarray(timing_basis, dtype=float), noise_basis=np.asarray(noise_basis),
+                   noise_freqs_hz=np.asarray(freqs, dtype=float),
+                   noise_df_hz=np.diff(np.concatenate([[0.0], freqs])),
+                   sigma_s=toas.get_errors().to_value(u.s).astype(float), model_delay_s=model_delay,
+                   log10_amplitude=float(model.TNREDAMP.value), spectral_index=float(model.TNREDGAM.value),
+                   timing_params=tuple(params))
+
+    # ------------------------------------------------------------------ linear algebra
+    @property
+    def n_timing(self) -> int:
+        return self.timing_basis.shape[1]
+
+    def noise_weights_s2(self, log10_amplitude: float, spectral_index: float) -> np.ndarray:
+        """Prior variances φ of the noise coefficients (s²) for the given hyperparameters."""
+        return powerlaw_weights_s2(self.noise_freqs_hz, self.noise_df_hz, log10_amplitude, spectral_index)
+
+    def _phiinv_normalised(self, log10_amplitude: float, spectral_index: float) -> np.ndarray:
+        phi = self.noise_weights_s2(log10_amplitude, spectral_index)
+        phiinv = np.concatenate([np.zeros(self.n_timing), 1.0 / phi])
+        return phiinv / self._col_norm**2
+
+    def _factor(self, log10_amplitude: float, spectral_index: float):
+        a = self._mtnm + np.diag(self._phiinv_normalised(log10_amplitude, spectral_index))
+        try:
+            return scipy.linalg.cho_factor(a, lower=True, check_finite=True)
+        except (np.linalg.LinAlgError, ValueError) as err:
+            raise ConfigError("denoise.fit_params", f"the GLS normal matrix is singular ({err})",
+                              "free timing parameters that the TOAs constrain") from err
+
+    def with_hyperparameters(self, log10_amplitude: float, spectral_index: float) -> "LinearGlsOperator":
+        """A copy with other ``(TNREDAMP, TNREDGAM)`` (reuses ``MᵀN⁻¹M``; one k×k factorisation)."""
+        new = object.__new__(LinearGlsOperator)
+        new.__dict__.update(self.__dict__)
+        new.log10_amplitude = float(log10_amplitude)
+        new.spectral_index = float(spectral_index)
+        new._chol = new._factor(new.log10_amplitude, new.spectral_index)
+        return new
+
+    def _prefit(self, delay_s: np.ndarray) -> tuple[np.ndarray, tuple[int, ...]]:
+        delay = np.asarray(delay_s, dtype=float)
+        shape = self.model_delay_s.shape
+        if delay.shape[-2:] != shape:
+            raise ConfigError("delay_s", f"got shape {delay.shape}", f"(..., {shape[0]}, {shape[1]})")
+        if not np.all(np.isfinite(delay)):
+            raise ConfigError("delay_s", "contains NaN or inf", "finite values")
+        lead = delay.shape[:-2]
+        return (delay - self.model_delay_s).reshape(-1, self.sigma_s.size), lead
+
+    def _coefficients(self, r: np.ndarray) -> np.ndarray:
+        d = (r * self._ninv) @ self._basis  # (n_real, k)
+        return scipy.linalg.cho_solve(self._chol, d.T)  # (k, n_real), normalised units
+
+    def apply(self, delay_s: np.ndarray) -> np.ndarray:
+        """Residual ``y_k − y`` (s) of one block ``(n_epochs, n_chan)`` or a stack ``(..., n_epochs, n_chan)``.
+
+        The block's global constant is not identifiable (it is the fit's offset), so the residual is
+        returned with zero σ⁻²-weighted mean over the block, the convention of PINT's residuals.
+        """
+        r, lead = self._prefit(delay_s)
+        out = r - (self._basis @ self._coefficients(r)).T
+        out -= ((out * self._ninv).sum(axis=1) / self._ninv.sum())[:, None]  # zero weighted mean (see doc)
+        return out.reshape(*lead, *self.model_delay_s.shape)
+
+    def red_noise_s(self, delay_s: np.ndarray) -> np.ndarray:
+        """Fitted red-noise realisation per epoch (s), shape ``(..., n_epochs)``."""
+        r, lead = self._prefit(delay_s)
+        x = self._coefficients(r)[self.n_timing:]
+        noise = (self._basis[:, self.n_timing:] @ x).T.reshape(-1, *self.model_delay_s.shape)
+        return noise[..., 0].reshape(*lead, self.model_delay_s.shape[0])
+
+    # ------------------------------------------------------------------ hyperparameters
+    def neg2_log_likelihood(self, delay_s: np.ndarray, log10_amplitude: float, spectral_index: float) -> float:
+        """−2 ln L (up to a constant) of one block, timing parameters marginalised (module docstring)."""
+        r, _ = self._prefit(delay_s)
+        r = r[0]
+        d = (r * self._ninv) @ self._basis
+        return self._neg2_loglike(float(r @ (r * self._ninv)), d, log10_amplitude, spectral_index)
+
+    def _neg2_loglike(self, rnr: float, d: np.ndarray, log10_amplitude: float, spectral_index: float) -> float:
+        phi = self.noise_weights_s2(log10_amplitude, spectral_index)
+        a = self._mtnm + np.diag(self._phiinv_normalised(log10_amplitude, spectral_index))
+        try:
+            chol = scipy.linalg.cho_factor(a, lower=True)
+        except np.linalg.LinAlgError:
+            return np.inf
+        logdet_a = 2.0 * np.sum(np.log(np.diag(chol[0])))
+        return float(rnr - d @ scipy.linalg.cho_solve(chol, d) + logdet_a + np.sum(np.log(phi)))
+
+    def fit_hyperparameters(self, delay_s: np.ndarray, start: tuple[float, float] | None = None) -> tuple[float, float]:
+        """Maximum-likelihood ``(TNREDAMP, TNREDGAM)`` for one block (bounded Nelder–Mead)."""
+        r, _ = self._prefit(delay_s)
+        if r.shape[0] != 1:
+            raise ConfigError("delay_s", f"got {r.shape[0]} blocks", "one block (n_epochs, n_chan)")
+        r = r[0]
+        d = (r * self._ninv) @ self._basis
+        rnr = float(r @ (r * self._ninv))
+        x0 = np.array(start if start is not None else (self.log10_amplitude, self.spectral_index), dtype=float)
+        lo, hi = np.array(HYPERPARAMETER_BOUNDS).T
+        x0 = np.clip(x0, lo + 1e-6, hi - 1e-6)
+        result = scipy.optimize.minimize(lambda x: self._neg2_loglike(rnr, d, x[0], x[1]), x0,
+                                         method="Nelder-Mead", bounds=HYPERPARAMETER_BOUNDS,
+                                         options={"xatol": 1e-4, "fatol": 1e-6, "maxiter": 2000})
+        return float(result.x[0]), float(result.x[1])
