@@ -32,6 +32,7 @@ COMMANDS: dict[str | tuple[str, str], str] = {
     "build-data": "axionml.data.build:run",
     "evaluate": "axionml.evaluate.run:run",
     "predict": "axionml.evaluate.predict:run",
+    "realdata": "axionml.evaluate.realdata:run",
 }
 
 
