@@ -18,5 +18,16 @@ def _isolated_outputs(tmp_path, monkeypatch):
     yield
 
 
+@pytest.fixture(scope="session")
+def one_torch_thread():
+    """One torch thread (as ``trainer=cpu`` sets): tiny models lose much from more on a shared machine."""
+    import torch
+
+    previous = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(previous)
+
+
 def pytest_configure(config):
     os.environ.setdefault("MPLBACKEND", "Agg")

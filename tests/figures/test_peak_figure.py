@@ -1,46 +1,24 @@
 """`axionml figure peak` writes a PNG; bad physics input exits 2 with a one-line message."""
 
-import shutil
-
 import pytest
 
 from axionml.cli import main
-from axionml.config import conf_dir
-
-PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
-@pytest.fixture
-def physics_conf(tmp_path, monkeypatch):
-    """A conf/ tree holding only the groups the physics figures compose (paths, physics, sensitivity)."""
-    src, dst = conf_dir(), tmp_path / "conf"
-    for group in ("paths", "physics", "sensitivity"):
-        shutil.copytree(src / group, dst / group)
-    (dst / "config.yaml").write_text(
-        "defaults:\n  - paths: default\n  - physics: default\n  - sensitivity: paper\n  - _self_\nseed: 0\n")
-    monkeypatch.setenv("AXIONML_CONF_DIR", str(dst))
-    return dst
 
-
-def _assert_png(path):
-    data = path.read_bytes()
-    assert data[:8] == PNG_MAGIC and len(data) > 10_000
-    assert not path.with_name(path.name + ".tmp").exists()
-
-
-def test_peak_figure_is_written(physics_conf, tmp_path, capsys):
+def test_peak_figure_is_written(physics_conf, tmp_path, capsys, png_ok):
     out = tmp_path / "figs"
     assert main(["figure", "peak", f"paths.figures_dir={out}"]) == 0
     assert capsys.readouterr().out.strip() == str(out / "peak.png")
-    _assert_png(out / "peak.png")
+    assert png_ok(out / "peak.png")
 
 
-def test_peak_figure_in_the_paper_convention_with_overrides(physics_conf, tmp_path):
+def test_peak_figure_in_the_paper_convention_with_overrides(physics_conf, tmp_path, png_ok):
     out = tmp_path / "paper"
     rc = main(["figure", "peak", f"paths.figures_dir={out}", "physics.convention=paper", "physics.shape=signed",
                "physics.channel_response=average", "+figure.peak.resolution_hz=1e6"])
     assert rc == 0
-    _assert_png(out / "peak.png")
+    assert png_ok(out / "peak.png")
 
 
 @pytest.mark.parametrize("override, words", [

@@ -1,27 +1,11 @@
 """`axionml figure sensitivity` writes a PNG, with and without the AxionLimits overlays."""
 
-import shutil
-
 import pytest
 
 from axionml.cli import main
-from axionml.config import conf_dir
 
-PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 FAST = ["sensitivity.n_masses=25", "sensitivity.scenarios.future.resolution_hz=1e8",
         "sensitivity.scenarios.current.resolution_hz=1e7"]
-
-
-@pytest.fixture
-def physics_conf(tmp_path, monkeypatch):
-    """A conf/ tree holding only the groups the physics figures compose (paths, physics, sensitivity)."""
-    src, dst = conf_dir(), tmp_path / "conf"
-    for group in ("paths", "physics", "sensitivity"):
-        shutil.copytree(src / group, dst / group)
-    (dst / "config.yaml").write_text(
-        "defaults:\n  - paths: default\n  - physics: default\n  - sensitivity: paper\n  - _self_\nseed: 0\n")
-    monkeypatch.setenv("AXIONML_CONF_DIR", str(dst))
-    return dst
 
 
 def _limits_dir(tmp_path):
@@ -35,13 +19,12 @@ def _limits_dir(tmp_path):
 
 
 @pytest.mark.parametrize("convention", ["physical", "paper"])
-def test_sensitivity_figure_is_written(physics_conf, tmp_path, convention):
+def test_sensitivity_figure_is_written(physics_conf, tmp_path, convention, png_ok):
     out = tmp_path / convention
     rc = main(["figure", "sensitivity", f"paths.figures_dir={out}", f"paths.limits_dir={_limits_dir(tmp_path)}",
                f"physics.convention={convention}", *FAST])
     assert rc == 0
-    data = (out / "sensitivity.png").read_bytes()
-    assert data[:8] == PNG_MAGIC and len(data) > 10_000
+    assert png_ok(out / "sensitivity.png")
 
 
 def test_missing_limits_folder_warns_and_still_draws(physics_conf, tmp_path):

@@ -1,13 +1,8 @@
-"""One torch thread: these tiny models gain nothing from more, and lose much on a shared machine."""
+"""Model tests run on one torch thread (see the root conftest)."""
 
 import pytest
 
 
 @pytest.fixture(autouse=True, scope="session")
-def _one_torch_thread():
-    import torch
-
-    previous = torch.get_num_threads()
-    torch.set_num_threads(1)
+def _one_torch_thread(one_torch_thread):
     yield
-    torch.set_num_threads(previous)

@@ -33,14 +33,9 @@ def tiny_overrides(root) -> list[str]:
 
 
 @pytest.fixture(autouse=True, scope="session")
-def _one_torch_thread():
-    """One torch thread (as trainer=cpu sets): tiny models lose much from more on a shared machine."""
-    import torch
-
-    previous = torch.get_num_threads()
-    torch.set_num_threads(1)
+def _one_torch_thread(one_torch_thread):
+    """Training tests run on one torch thread (see the root conftest)."""
     yield
-    torch.set_num_threads(previous)
 
 
 @pytest.fixture(scope="session")
