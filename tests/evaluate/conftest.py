@@ -17,7 +17,7 @@ def tiny_freqs_hz():
 
 
 @pytest.fixture(scope="session")
-def tiny_ckpt(tmp_path_factory):
+def tiny_ckpt(tmp_path_factory, one_torch_thread):
     """Path of a checkpoint written by ``Trainer.save_checkpoint`` after one epoch on toy bumps."""
     pytest.importorskip("lightning")
     import lightning as L

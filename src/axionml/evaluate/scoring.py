@@ -1,0 +1,137 @@
+"""Shared pieces of the evaluation: the signal model of a curve set, its template bank, fresh
+white-noise draws from the analytic simulation level, and the three detectors' scores.
+
+Fresh draws (efficiency curve, ensembles) follow the ``analytic`` level exactly: ``x = s/σ + n``,
+``n ~ N(0, I)``, with the signal ``s`` from :class:`axionml.data.injection.SignalModel` (mass uniform
+in channel position, scaled to the requested SNR).  For sets simulated at the ``toa``/``waterfall``
+levels these draws are the white-noise approximation of those levels; outputs say so.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from axionml.evaluate.baselines import OptimalDetector, TemplateBank, likelihood_kind, unit_snr_shapes
+from axionml.exceptions import ConfigError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from omegaconf import DictConfig
+
+    from axionml.data.curves import CurveSet
+    from axionml.data.injection import SignalModel
+
+log = logging.getLogger(__name__)
+
+
+def shared_sigma_s(curves: CurveSet) -> tuple[np.ndarray, bool]:
+    """The set's per-channel σ (n_chan,) in s, and whether it is the same for every curve.
+
+    When σ differs between curves (a per-curve fit), the median over curves is returned and the
+    optimal detector's shared template bank becomes an approximation (reported as such).
+    """
+    sigma = np.asarray(curves.sigma_s, dtype=np.float64)
+    if sigma.ndim == 2:
+        if not np.allclose(sigma, sigma[:1], rtol=1e-9, atol=0):
+            log.warning("sigma_s differs between curves; the optimal detector uses the median per channel")
+            return np.median(sigma, axis=0), False
+        sigma = sigma[0]
+    return sigma, True
+
+
+def signal_model_for(cfg: DictConfig, curves: CurveSet) -> SignalModel:
+    """The :class:`SignalModel` on ``curves``' grid and σ, with ``cfg.physics`` and ``cfg.data.edge_margin_channels``."""
+    from hydra.utils import instantiate
+
+    from axionml.data.injection import SignalModel
+
+    physics = instantiate(cfg.physics)
+    set_convention = curves.attrs.get("convention")
+    if set_convention is not None and str(set_convention) != str(physics.convention):
+        raise ConfigError("physics.convention", f"{physics.convention!r} but the curve set used {set_convention!r}",
+                          f"physics.convention={set_convention}")
+    margin = float(cfg.data.get("edge_margin_channels", 2.0))
+    sigma, _ = shared_sigma_s(curves)
+    return SignalModel(physics=physics, freqs_hz=curves.freqs_hz, sigma_s=sigma, edge_margin_channels=margin)
+
+
+def n_bank_positions(model: SignalModel, offsets_per_channel: int) -> int:
+    """Number of bank masses: ``offsets_per_channel`` per channel over the allowed resonance range."""
+    if not (isinstance(offsets_per_channel, int) and offsets_per_channel >= 1):
+        raise ConfigError("evaluate.optimal.offsets_per_channel", f"got {offsets_per_channel!r}", "an integer >= 1")
+    lo, hi = model.resonance_range_hz()
+    return max(1, int(round((hi - lo) / model.channel_width_hz * offsets_per_channel)))
+
+
+def build_bank(model: SignalModel, snr_definition: str, offsets_per_channel: int) -> TemplateBank:
+    """Template bank for the prior "mass uniform in channel position": a midpoint grid of
+    ``offsets_per_channel`` masses per channel (even counts never put a resonance on a channel centre),
+    whitened by the model's σ and scaled to unit SNR on ``snr_definition``."""
+    masses = model.mass_grid_ev(n_bank_positions(model, offsets_per_channel))
+    white = model.template_s(masses) / model.sigma_s[None, :]
+    return TemplateBank(unit_snr_shapes(white, snr_definition), masses, snr_definition)
+
+
+def fitting_factor(bank: TemplateBank, model: SignalModel, n: int, rng: np.random.Generator) -> dict[str, float]:
+    """How well the discrete bank covers the continuous prior: for ``n`` masses drawn from the prior,
+    the best normalised overlap ``max_m ⟨u, u_m⟩ / (‖u‖‖u_m‖)`` (1 = a bank template matches exactly)."""
+    masses = model.sample_mass_ev(n, rng)
+    white = model.template_s(masses) / model.sigma_s[None, :]
+    white /= np.linalg.norm(white, axis=1, keepdims=True)
+    unit = bank.shapes / np.sqrt(bank.norms2)[:, None]
+    best = np.max(white @ unit.T, axis=1)
+    return {"fitting_factor_mean": float(best.mean()), "fitting_factor_min": float(best.min())}
+
+
+def draw_white_curves(model: SignalModel, n: int, snr: float, snr_definition: str, rng: np.random.Generator,
+                      m_a_ev: float | None = None) -> np.ndarray:
+    """``n`` analytic-level curves ``x = s/σ + n`` (float32), ``s`` at SNR ``snr`` (0 = pure noise).
+
+    The mass is drawn from the prior per curve, or fixed at ``m_a_ev`` (one pulsar's epochs).
+    """
+    noise = rng.standard_normal((int(n), model.n_chan))
+    if snr > 0:
+        masses = model.sample_mass_ev(n, rng) if m_a_ev is None else np.full(int(n), float(m_a_ev))
+        signal, _ = model.scale_to_snr(model.template_s(masses), snr, snr_definition)
+        noise += signal / model.sigma_s[None, :]
+    elif snr < 0:
+        raise ConfigError("snr", f"got {snr!r}", ">= 0")
+    return noise.astype(np.float32)
+
+
+def optimal_detector(cfg: DictConfig, model: SignalModel, snr_definition: str,
+                     curves: CurveSet | None = None) -> OptimalDetector:
+    """The Bayes-optimal detector on ``model``'s grid; its ``kind`` names the likelihood's exactness.
+
+    ``curves`` is the set it will score (its ``simulator``/``denoise`` attrs decide the kind); ``None``
+    means fresh analytic-level draws (:func:`draw_white_curves`), for which it is exact.
+    """
+    kind = "exact"
+    if curves is not None:
+        kind = likelihood_kind(str(curves.attrs.get("simulator", "")), curves.attrs.get("denoise"))
+        if not shared_sigma_s(curves)[1]:
+            kind = "white-noise approximation"
+    offsets = int(cfg.evaluate.optimal.offsets_per_channel)
+    return OptimalDetector(build_bank(model, snr_definition, offsets), kind=kind)
+
+
+def null_whiteness(x_null: np.ndarray) -> dict[str, float]:
+    """Check the label-0 curves are unit white noise: mean, variance, lag-1 channel correlation."""
+    x = np.asarray(x_null, dtype=np.float64)
+    if x.size == 0:
+        return {"null_mean": float("nan"), "null_var": float("nan"), "null_lag1_corr": float("nan")}
+    centred = x - x.mean()
+    lag1 = float(np.mean(centred[:, 1:] * centred[:, :-1]) / np.mean(centred**2))
+    return {"null_mean": float(x.mean()), "null_var": float(x.var()), "null_lag1_corr": lag1}
+
+
+def network_scores(module, x: np.ndarray) -> np.ndarray:
+    """The network's P(signal) (n,) for curves ``x`` (n, n_chan), via ``module.predict_proba``."""
+    x = np.ascontiguousarray(x, dtype=np.float32)
+    scores = np.asarray(module.predict_proba(x), dtype=np.float64).ravel()
+    if scores.shape != (x.shape[0],) or not np.all(np.isfinite(scores)):
+        raise ConfigError("ckpt", f"model returned {scores.shape} scores (finite: {np.isfinite(scores).all()})",
+                          f"({x.shape[0]},) finite probabilities")
+    return scores

@@ -1,0 +1,63 @@
+"""Detection efficiency: true-positive rate at fixed false-positive rates against SNR.
+
+One panel per SNR definition (``peak``, ``matched``, DESIGN §4); one line per detector and FPR.
+Written by ``axionml evaluate`` from :func:`axionml.evaluate.run.efficiency_table` rows.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from axionml.figures.roc import DETECTOR_STYLES
+from axionml.figures.style import new_figure, save_figure
+
+if TYPE_CHECKING:  # pragma: no cover
+    from omegaconf import DictConfig
+
+_FPR_MARKERS = {0.05: "o", 0.01: "s"}
+
+
+def plot_efficiency(rows: Sequence[Mapping[str, object]], cfg: DictConfig, name: str = "efficiency",
+                    title: str | None = None) -> Path:
+    """Plot rows with keys ``definition, snr, detector, fpr, tpr`` and save ``<name>.png``.
+
+    Parameters
+    ----------
+    rows
+        One row per (SNR definition, SNR value, detector, target FPR) with the measured TPR.
+    cfg
+        Config whose ``paths.figures_dir`` receives the PNG.
+    name
+        File stem.
+    title
+        Optional figure title.
+    """
+    definitions = list(dict.fromkeys(str(r["definition"]) for r in rows))
+    fig = new_figure(5.0 * max(1, len(definitions)), 4.0)
+    axes = np.atleast_1d(fig.subplots(1, max(1, len(definitions)), squeeze=False)).ravel()
+    for ax, definition in zip(axes, definitions):
+        sub = [r for r in rows if r["definition"] == definition]
+        for detector in dict.fromkeys(str(r["detector"]) for r in sub):
+            for fpr in sorted({float(r["fpr"]) for r in sub}, reverse=True):
+                pts = sorted((float(r["snr"]), float(r["tpr"])) for r in sub
+                             if r["detector"] == detector and float(r["fpr"]) == fpr)
+                if not pts:
+                    continue
+                snr, tpr = np.array(pts).T
+                style = dict(DETECTOR_STYLES.get(detector, {}))
+                if fpr != max(float(r["fpr"]) for r in sub):
+                    style["alpha"] = 0.55
+                ax.plot(snr, tpr, marker=_FPR_MARKERS.get(fpr, "^"), ms=3.5,
+                        label=f"{detector}, FPR {fpr:.0%}", **style)
+        for fpr in sorted({float(r["fpr"]) for r in sub}):
+            ax.axhline(fpr, color="0.8", lw=0.7)
+        ax.set(xlabel=f"{definition} SNR", ylabel="true-positive rate", ylim=(0, 1.02),
+               title=f"efficiency vs {definition} SNR")
+        ax.legend(fontsize=7, loc="upper left")
+    if title:
+        fig.suptitle(title, fontsize=9)
+    return save_figure(fig, cfg, name)
