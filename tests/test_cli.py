@@ -40,3 +40,40 @@ def test_every_command_target_module_exists():
     for target in cli.COMMANDS.values():
         module_name, func_name = target.split(":")
         assert callable(getattr(importlib.import_module(module_name), func_name)), target
+
+
+def test_config_errors_wrapped_by_hydra_are_unwrapped():
+    from hydra.errors import InstantiationException
+
+    from axionml.config import config_error_from, instantiate_checked
+
+    inner = ConfigError("physics.rho_gev_cm3", "got -1", "> 0")
+    try:
+        try:
+            raise inner
+        except ConfigError as cause:
+            raise InstantiationException("Error in call to target") from cause
+    except InstantiationException as err:
+        assert config_error_from(err, "physics", "x") is inner
+    with pytest.raises(ConfigError, match="observation.tile_width_hz"):
+        instantiate_checked({"_target_": "axionml.simulate.observation.Observation", "tile_width_hz": 3e8},
+                            "observation")
+    with pytest.raises(ConfigError, match="observation._target_"):
+        instantiate_checked({"_target_": "builtins.dict"}, "observation", expected=int)
+
+
+def test_settings_from_refuses_unknown_keys():
+    from dataclasses import dataclass
+
+    from omegaconf import OmegaConf
+
+    from axionml.config import settings_from
+
+    @dataclass
+    class Settings:
+        width: float = 1.0
+
+    assert settings_from(OmegaConf.create({}), "figure.x", Settings) == Settings()
+    assert settings_from(OmegaConf.create({"figure": {"x": {"width": 2}}}), "figure.x", Settings).width == 2
+    with pytest.raises(ConfigError, match="figure.x.*unknown keys"):
+        settings_from(OmegaConf.create({"figure": {"x": {"wdth": 2}}}), "figure.x", Settings)

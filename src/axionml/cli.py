@@ -66,7 +66,9 @@ def _resolve(argv: Sequence[str]) -> tuple[str, list[str]]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``axionml`` console script; returns the exit status."""
-    from axionml.config import compose_config
+    from hydra.errors import InstantiationException
+
+    from axionml.config import compose_config, config_error_from
     from axionml.exceptions import AxionMLError
 
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -76,6 +78,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         module_name, func_name = target.split(":")
         cfg = compose_config(overrides)
         result = getattr(importlib.import_module(module_name), func_name)(cfg)
+    except InstantiationException as err:  # a _target_ refused its config: report our error, if it is one
+        print(f"axionml: error: {config_error_from(err, 'config', 'see conf/')}", file=sys.stderr)
+        return 2
     except (AxionMLError, ValueError) as err:
         print(f"axionml: error: {err}", file=sys.stderr)
         return 2

@@ -50,3 +50,65 @@ def compose_config(overrides: Sequence[str] = (), config_name: str = "config") -
         raise ConfigError("overrides", first_line, "keys and options that exist under conf/") from err
     finally:
         GlobalHydra.instance().clear()
+
+
+def config_error_from(err: BaseException, field: str, allowed: str) -> ConfigError:
+    """The :class:`ConfigError` behind a Hydra ``InstantiationException``, or a new one naming ``field``.
+
+    Hydra wraps whatever a ``_target_`` raises; our own validation errors are found among the
+    causes and returned as they are, so that the command line reports them on one line.
+    """
+    cause: BaseException | None = err
+    while cause is not None and not isinstance(cause, ConfigError):
+        cause = cause.__cause__
+    if cause is not None:
+        return cause
+    inner = err.__cause__ or err
+    first_line = str(inner).strip().splitlines()[0] if str(inner).strip() else type(inner).__name__
+    return ConfigError(field, f"cannot instantiate ({first_line})", allowed)
+
+
+def instantiate_checked(node, field: str, expected: type | None = None, **kwargs):
+    """``hydra.utils.instantiate(node, **kwargs)`` with errors reported as :class:`ConfigError`.
+
+    Parameters
+    ----------
+    node
+        The config node (with ``_target_``); ``None`` is an error naming ``field``.
+    field
+        Config path used in error messages, e.g. ``"physics"``.
+    expected
+        If given, the object built must be an instance of this class.
+    """
+    from hydra.errors import InstantiationException
+    from hydra.utils import instantiate
+
+    wanted = f"a node whose _target_ builds {expected.__name__}" if expected else f"a valid {field} config"
+    if node is None:
+        raise ConfigError(field, "missing from the config", wanted)
+    try:
+        obj = instantiate(node, **kwargs)
+    except InstantiationException as err:
+        raise config_error_from(err, field, wanted) from err
+    if expected is not None and not isinstance(obj, expected):
+        raise ConfigError(f"{field}._target_", f"built {type(obj).__name__}",
+                          f"{expected.__module__}.{expected.__name__}")
+    return obj
+
+
+def settings_from(cfg: DictConfig, path: str, settings_class: type):
+    """Build the dataclass ``settings_class`` from the optional node at ``path`` (defaults if absent).
+
+    Unknown keys are an error naming ``path`` and listing the known fields.
+    """
+    from dataclasses import fields
+
+    from omegaconf import OmegaConf
+
+    node = OmegaConf.select(cfg, path, default=None)
+    values = OmegaConf.to_container(node, resolve=True) if node is not None else {}
+    known = {f.name for f in fields(settings_class)}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise ConfigError(path, f"unknown keys {unknown}", ", ".join(sorted(known)))
+    return settings_class(**values)

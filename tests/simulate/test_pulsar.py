@@ -1,6 +1,5 @@
 """Tests of the Pulsar description: config, profiles, bad input."""
 
-from pathlib import Path
 
 import numpy as np
 import pytest

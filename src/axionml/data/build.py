@@ -74,20 +74,12 @@ def relevant_config(cfg: DictConfig) -> dict[str, Any]:
 
 def load_spec(data_cfg: Any) -> CurveSetSpec:
     """Instantiate ``cfg.data`` as a validated :class:`CurveSetSpec` (ConfigError on a bad key/value)."""
-    from hydra.errors import InstantiationException
-    from hydra.utils import instantiate
+    from axionml.config import instantiate_checked
 
     node = data_cfg if isinstance(data_cfg, DictConfig) else OmegaConf.create(data_cfg)
     if node.get("_target_") is None:
         node = OmegaConf.merge({"_target_": "axionml.data.tiers.CurveSetSpec"}, node)
-    try:
-        spec = instantiate(node, _convert_="all")
-    except InstantiationException as err:
-        cause = err.__cause__
-        if isinstance(cause, ConfigError):
-            raise cause from err
-        raise ConfigError("data", f"cannot build the curve-set spec ({cause or err})",
-                          "the keys of axionml.data.tiers.CurveSetSpec") from err
+    spec = instantiate_checked(node, "data", _convert_="all")
     if not isinstance(spec, CurveSetSpec):
         raise ConfigError("data._target_", f"built {type(spec).__name__}", "axionml.data.tiers.CurveSetSpec")
     return spec
@@ -129,16 +121,9 @@ class _Context:
 
 
 def _instantiate(group: str, node: Any) -> Any:
-    from hydra.errors import InstantiationException
-    from hydra.utils import instantiate
+    from axionml.config import instantiate_checked
 
-    try:
-        return instantiate(node)
-    except InstantiationException as err:
-        cause = err.__cause__
-        if isinstance(cause, ConfigError):
-            raise cause from err
-        raise ConfigError(group, f"cannot instantiate ({cause or err})", f"a valid {group} config") from err
+    return instantiate_checked(node, group)
 
 
 def build_context(relevant: dict[str, Any]) -> _Context:

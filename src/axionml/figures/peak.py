@@ -14,13 +14,13 @@ Settings (defaults in :class:`PeakFigure`) can be overridden with ``+figure.peak
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from axionml.exceptions import ConfigError, require_choice
+from axionml.exceptions import require_choice
 from axionml.figures.style import instantiate_config, new_figure, save_figure
 from axionml.physics import CONVENTIONS, PhysicsSettings, hz_to_ev, plasma_delay
 from axionml.physics.sensitivity import ChannelGrid, peak_contrast
@@ -54,13 +54,9 @@ class PeakFigure:
 
 def peak_settings(cfg: DictConfig) -> PeakFigure:
     """:class:`PeakFigure` from ``cfg.figure.peak`` (optional; unknown keys are an error)."""
-    node = OmegaConf.select(cfg, "figure.peak", default=None)
-    values = OmegaConf.to_container(node, resolve=True) if node is not None else {}
-    known = {f.name for f in fields(PeakFigure)}
-    unknown = sorted(set(values) - known)
-    if unknown:
-        raise ConfigError("figure.peak", f"unknown keys {unknown}", ", ".join(sorted(known)))
-    return PeakFigure(**values)
+    from axionml.config import settings_from
+
+    return settings_from(cfg, "figure.peak", PeakFigure)
 
 
 def physics_settings(cfg: DictConfig) -> PhysicsSettings:

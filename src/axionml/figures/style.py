@@ -85,28 +85,8 @@ def save_figure(fig: Figure, cfg: DictConfig, name: str, dpi: int = DEFAULT_DPI,
 
 
 def instantiate_config(node, field: str, expected: type):
-    """``hydra.utils.instantiate(node)``, checked to build an ``expected`` instance.
+    """``hydra.utils.instantiate(node)``, checked to build an ``expected`` instance (see
+    :func:`axionml.config.instantiate_checked`)."""
+    from axionml.config import instantiate_checked
 
-    Hydra wraps errors raised by the target in ``InstantiationException``; a
-    :class:`~axionml.exceptions.ConfigError` among the causes is re-raised as itself so that the
-    command line reports it on one line (exit status 2).
-    """
-    from hydra.errors import InstantiationException
-    from hydra.utils import instantiate
-
-    from axionml.exceptions import ConfigError
-
-    if node is None:
-        raise ConfigError(field, "missing from the config", f"a node with _target_ building {expected.__name__}")
-    try:
-        obj = instantiate(node)
-    except InstantiationException as err:
-        cause = err.__cause__
-        while cause is not None and not isinstance(cause, ConfigError):
-            cause = cause.__cause__
-        if cause is not None:
-            raise cause from err
-        raise ConfigError(field, str(err).strip().splitlines()[0], f"fields of {expected.__name__}") from err
-    if not isinstance(obj, expected):
-        raise ConfigError(f"{field}._target_", f"built {type(obj).__name__}", f"{expected.__module__}.{expected.__name__}")
-    return obj
+    return instantiate_checked(node, field, expected)

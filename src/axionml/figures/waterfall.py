@@ -13,7 +13,8 @@ the title states the shift applied.  Settings: ``figure.waterfall.*`` (:class:`W
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, fields
+import dataclasses
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -69,15 +70,10 @@ class WaterfallFigure:
 
 def figure_settings(cfg: DictConfig) -> WaterfallFigure:
     """:class:`WaterfallFigure` from ``cfg.figure.waterfall`` (optional; unknown keys are an error)."""
-    node = OmegaConf.select(cfg, "figure.waterfall", default=None)
-    values = OmegaConf.to_container(node, resolve=True) if node is not None else {}
-    known = {f.name for f in fields(WaterfallFigure)}
-    unknown = sorted(set(values) - known)
-    if unknown:
-        raise ConfigError("figure.waterfall", f"unknown keys {unknown}", ", ".join(sorted(known)))
-    if "colour_percentiles" in values:
-        values["colour_percentiles"] = tuple(values["colour_percentiles"])
-    return WaterfallFigure(**values)
+    from axionml.config import settings_from
+
+    settings = settings_from(cfg, "figure.waterfall", WaterfallFigure)
+    return dataclasses.replace(settings, colour_percentiles=tuple(settings.colour_percentiles))
 
 
 def build_simulator(cfg: DictConfig):
