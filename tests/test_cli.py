@@ -77,3 +77,19 @@ def test_settings_from_refuses_unknown_keys():
     assert settings_from(OmegaConf.create({"figure": {"x": {"width": 2}}}), "figure.x", Settings).width == 2
     with pytest.raises(ConfigError, match="figure.x.*unknown keys"):
         settings_from(OmegaConf.create({"figure": {"x": {"wdth": 2}}}), "figure.x", Settings)
+
+
+@pytest.mark.parametrize("node", [3, [], [1], "text"])
+def test_settings_from_refuses_a_node_that_is_not_a_mapping(node):
+    from dataclasses import dataclass
+
+    from omegaconf import OmegaConf
+
+    from axionml.config import settings_from
+
+    @dataclass
+    class Settings:
+        width: float = 1.0
+
+    with pytest.raises(ConfigError, match=r"figure\.x: got .*mapping"):
+        settings_from(OmegaConf.create({"figure": {"x": node}}), "figure.x", Settings)

@@ -106,8 +106,10 @@ def settings_from(cfg: DictConfig, path: str, settings_class: type):
     from omegaconf import OmegaConf
 
     node = OmegaConf.select(cfg, path, default=None)
-    values = OmegaConf.to_container(node, resolve=True) if node is not None else {}
     known = {f.name for f in fields(settings_class)}
+    if node is not None and not isinstance(node, DictConfig):
+        raise ConfigError(path, f"got {node!r}", f"a mapping with keys among {', '.join(sorted(known))}")
+    values = OmegaConf.to_container(node, resolve=True) if node is not None else {}
     unknown = sorted(set(values) - known)
     if unknown:
         raise ConfigError(path, f"unknown keys {unknown}", ", ".join(sorted(known)))

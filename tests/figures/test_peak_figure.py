@@ -59,3 +59,22 @@ def test_save_figure_writes_atomically_with_provenance(tmp_path):
         save_figure(fig, cfg, "../escape")
     with pytest.raises(ConfigError, match="paths.figures_dir"):
         save_figure(fig, OmegaConf.create({"paths": {"figures_dir": None}}), "x")
+
+
+@pytest.mark.parametrize("override, field", [
+    ("+figure.peak.mass_freq_hz=abc", "figure.peak.mass_freq_hz"),
+    ("+figure.peak.mass_freq_hz=-3e9", "figure.peak.mass_freq_hz"),
+    ("+figure.peak.dm_pc_cm3=abc", "figure.peak.dm_pc_cm3"),
+])
+def test_bad_peak_settings_name_their_field(physics_conf, tmp_path, capsys, override, field):
+    assert main(["figure", "peak", f"paths.figures_dir={tmp_path / 'bad'}", override]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and field in err
+
+
+def test_unusable_figures_dir_exits_2_with_one_line(physics_conf, tmp_path, capsys):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    assert main(["figure", "peak", f"paths.figures_dir={blocker / 'figs'}"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("axionml: error: paths.figures_dir")

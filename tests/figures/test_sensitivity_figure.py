@@ -55,3 +55,15 @@ def test_malformed_limit_file_exits_2_naming_it(physics_conf, tmp_path, capsys):
 def test_bad_sensitivity_config_exits_2(physics_conf, tmp_path, capsys, override, word):
     assert main(["figure", "sensitivity", f"paths.figures_dir={tmp_path}", *FAST, override]) == 2
     assert word in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("override, field", [
+    ("sensitivity.scenarios.current.color=notacolour", "scenario current.color"),
+    ("sensitivity.overlays.0.facecolor=notacolour", "overlay WhiteDwarfs.txt.facecolor"),
+])
+def test_bad_colours_name_their_field(physics_conf, tmp_path, capsys, override, field):
+    out = tmp_path / "colours"
+    assert main(["figure", "sensitivity", f"paths.figures_dir={out}", *FAST, override]) == 2
+    err = capsys.readouterr().err.strip()
+    assert field in err and len(err.splitlines()) == 1
+    assert not (out / "sensitivity.png").exists()

@@ -41,3 +41,40 @@ def test_panels_share_noise_and_differ_by_the_red_noise_shift():
 def test_bad_input_exits_2(tmp_path, override, capsys):
     assert main(["figure", "waterfall", f"paths.figures_dir={tmp_path}", *SMALL, override]) == 2
     assert not list(tmp_path.glob("*.png"))
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    ({"colour_percentiles": ("a", "b")}, "colour_percentiles"),
+    ({"colour_percentiles": (1.0, "x")}, "colour_percentiles"),
+    ({"colour_percentiles": (1.0,)}, "colour_percentiles"),
+    ({"colour_percentiles": "abc"}, "colour_percentiles"),
+    ({"cmap": "no_such_colour_map"}, "cmap"),
+    ({"freq_min_hz": "abc"}, "freq_min_hz"),
+    ({"freq_max_hz": -1.0}, "freq_max_hz"),
+])
+def test_bad_figure_settings_are_config_errors_naming_the_field(kwargs, field):
+    from axionml.exceptions import ConfigError
+    from axionml.figures.waterfall import WaterfallFigure
+
+    with pytest.raises(ConfigError, match=rf"figure\.waterfall\.{field}"):
+        WaterfallFigure(**kwargs)
+
+
+def test_more_phase_bins_per_pixel_than_bins_is_a_config_error():
+    from types import SimpleNamespace
+
+    from axionml.exceptions import ConfigError
+    from axionml.figures.waterfall import WaterfallFigure, _display
+
+    obs = SimpleNamespace(band_low_hz=1e9, band_high_hz=2e9, check_in_band=lambda field, values: values)
+    freqs = np.linspace(1.1e9, 1.9e9, 4)
+    with pytest.raises(ConfigError, match="figure.waterfall.phase_bins_per_pixel"):
+        _display(np.zeros((4, 16)), freqs, WaterfallFigure(phase_bins_per_pixel=17), SimpleNamespace(observation=obs))
+
+
+def test_non_string_cmap_is_a_config_error():
+    from axionml.exceptions import ConfigError
+    from axionml.figures.waterfall import WaterfallFigure
+
+    with pytest.raises(ConfigError, match=r"figure\.waterfall\.cmap"):
+        WaterfallFigure(cmap=["viridis"])

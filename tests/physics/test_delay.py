@@ -234,3 +234,8 @@ def test_plasma_delay_rejects_negative_dm_and_bad_frequencies():
         plasma_delay(1e9, -1.0)
     with pytest.raises(ConfigError, match="freqs_hz"):
         plasma_delay([np.nan], 1.0)
+
+
+def test_channel_widths_that_do_not_broadcast_are_a_config_error():
+    with pytest.raises(ConfigError, match="axion_delay arguments.*broadcast"):
+        axion_delay(np.array([1.2e9, 1.3e9, 1.4e9]), 1e-5, 1.0, channel_width_hz=np.array([1e5, 1e5]))

@@ -158,3 +158,9 @@ def test_full_115_ghz_band_scan_matches_candidates():
         physics = PhysicsSettings(convention=convention)
         scan = max_delay_over_band(masses, grid, physics)
         np.testing.assert_allclose(max_delay_over_band(masses, grid, physics, method="candidates"), scan, rtol=1e-12)
+
+
+@pytest.mark.parametrize("value", ["abc", None, [3]])
+def test_study_integer_fields_that_are_not_numbers_name_the_field(value):
+    with pytest.raises(ConfigError, match=r"sensitivity\.n_masses.*integer >= 1"):
+        SensitivityStudy(n_masses=value)

@@ -37,3 +37,12 @@ def test_inverse_gev_to_inverse_ev():
 def test_unknown_convention_names_the_allowed_values():
     with pytest.raises(ConfigError, match=r"convention.*'physical' \| 'paper'"):
         hz_to_ev(1e9, "angular")
+
+
+def test_non_numeric_error_states_the_range_the_field_accepts():
+    from axionml.physics.units import require_positive_finite
+
+    with pytest.raises(ConfigError, match=r"allowed: finite numbers >= 0\)"):
+        require_positive_finite("dm_pc_cm3", "abc", allow_zero=True)
+    with pytest.raises(ConfigError, match=r"got -1\.0 \(allowed"):  # a plain number, not np.float64(-1.0)
+        require_positive_finite("rho_gev_cm3", -1)

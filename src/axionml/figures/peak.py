@@ -20,10 +20,11 @@ from pathlib import Path
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from axionml.exceptions import require_choice
+from axionml.exceptions import ConfigError, require_choice
 from axionml.figures.style import instantiate_config, new_figure, save_figure
 from axionml.physics import CONVENTIONS, PhysicsSettings, hz_to_ev, plasma_delay
 from axionml.physics.sensitivity import ChannelGrid, peak_contrast
+from axionml.physics.units import require_positive_finite
 
 log = logging.getLogger(__name__)
 
@@ -41,6 +42,11 @@ class PeakFigure:
 
     def __post_init__(self):
         require_choice("figure.peak.mass_convention", self.mass_convention, CONVENTIONS)
+        for name in ("mass_freq_hz", "dm_pc_cm3"):
+            value = require_positive_finite(f"figure.peak.{name}", getattr(self, name))
+            if value.ndim != 0:
+                raise ConfigError(f"figure.peak.{name}", f"got {getattr(self, name)!r}", "one number")
+            object.__setattr__(self, name, float(value))
 
     @property
     def m_a_ev(self) -> float:

@@ -30,10 +30,24 @@ def sensitivity_study(cfg: DictConfig) -> SensitivityStudy:
     return instantiate_config(OmegaConf.select(cfg, "sensitivity"), "sensitivity", SensitivityStudy)
 
 
+def _check_colours(study: SensitivityStudy) -> None:
+    """Refuse colours matplotlib cannot draw, naming the config field (before any computing)."""
+    from matplotlib.colors import is_color_like
+
+    from axionml.exceptions import ConfigError
+
+    fields = [(f"scenario {s.name}.color", s.color) for s in study.scenarios]
+    fields += [(f"overlay {o.file}.{name}", getattr(o, name)) for o in study.overlays for name in ("facecolor", "edgecolor")]
+    for field, value in fields:
+        if not is_color_like(value):
+            raise ConfigError(field, f"got {value!r}", "a matplotlib colour, e.g. 'pink', '#ff0000' or 'none'")
+
+
 def run(cfg: DictConfig) -> Path:
     """Draw the sensitivity figure into ``<paths.figures_dir>/sensitivity.png`` and return its path."""
     physics = physics_settings(cfg)
     study = sensitivity_study(cfg)
+    _check_colours(study)
     results = study.run(physics)
     curves = load_limits(OmegaConf.select(cfg, "paths.limits_dir", default=None), [o.file for o in study.overlays])
 

@@ -42,7 +42,11 @@ def figures_dir(cfg: DictConfig) -> Path:
     if not folder:
         raise ConfigError("paths.figures_dir", f"got {folder!r}", "a folder path")
     path = Path(str(folder))
-    path.mkdir(parents=True, exist_ok=True)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ConfigError("paths.figures_dir", f"cannot create {path}: {err.strerror or err}",
+                          "a folder that exists or can be created") from err
     return path
 
 
@@ -78,6 +82,9 @@ def save_figure(fig: Figure, cfg: DictConfig, name: str, dpi: int = DEFAULT_DPI,
     try:
         fig.savefig(tmp, format="png", dpi=dpi, metadata={"Software": "axionml", **(metadata or {})})
         os.replace(tmp, target)
+    except OSError as err:
+        raise ConfigError("paths.figures_dir", f"cannot write {target}: {err.strerror or err}",
+                          "a writable folder") from err
     finally:
         if tmp.exists():
             tmp.unlink()

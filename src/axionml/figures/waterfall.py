@@ -21,6 +21,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from axionml.exceptions import ConfigError
+from axionml.physics.units import require_positive_finite
 
 log = logging.getLogger(__name__)
 
@@ -58,10 +59,23 @@ class WaterfallFigure:
         if not (isinstance(self.phase_bins_per_pixel, int) and self.phase_bins_per_pixel >= 1):
             raise ConfigError("figure.waterfall.phase_bins_per_pixel", f"got {self.phase_bins_per_pixel!r}",
                               "an integer >= 1")
-        lo, hi = self.colour_percentiles
+        try:
+            lo, hi = (float(v) for v in self.colour_percentiles)
+        except (TypeError, ValueError):
+            lo, hi = np.nan, np.nan
         if not (0 <= lo < hi <= 100):
             raise ConfigError("figure.waterfall.colour_percentiles", f"got {self.colour_percentiles!r}",
                               "[low, high] with 0 <= low < high <= 100")
+        for name in ("freq_min_hz", "freq_max_hz"):
+            value = getattr(self, name)
+            if value is not None and np.ndim(value) != 0:
+                raise ConfigError(f"figure.waterfall.{name}", f"got {value!r}", "null or one frequency in Hz")
+            if value is not None:
+                object.__setattr__(self, name, float(require_positive_finite(f"figure.waterfall.{name}", value)))
+        import matplotlib
+
+        if not isinstance(self.cmap, str) or self.cmap not in matplotlib.colormaps:
+            raise ConfigError("figure.waterfall.cmap", f"got {self.cmap!r}", "a matplotlib colour map name, e.g. 'viridis'")
         if self.red_noise_epoch is not None and not (isinstance(self.red_noise_epoch, int)
                                                      and self.red_noise_epoch >= 0):
             raise ConfigError("figure.waterfall.red_noise_epoch", f"got {self.red_noise_epoch!r}",
@@ -125,6 +139,9 @@ def _display(data: np.ndarray, freqs_hz: np.ndarray, settings: WaterfallFigure, 
                           "a range holding at least one channel")
     factor = settings.phase_bins_per_pixel
     n_cols = data.shape[1] // factor
+    if n_cols < 1:
+        raise ConfigError("figure.waterfall.phase_bins_per_pixel", f"{factor} is more than the {data.shape[1]} phase bins",
+                          f"an integer in [1, {data.shape[1]}]")
     image = data[rows, :n_cols * factor].reshape(int(rows.sum()), n_cols, factor).mean(axis=2)
     return image, freqs_hz[rows]
 

@@ -251,14 +251,14 @@ def axion_delay(freqs_hz, m_a_ev, inv_fa_gev, *, rho_gev_cm3=DEFAULT_RHO_GEV_CM3
     width = None
     if channel_width_hz is not None:
         width = require_positive_finite("channel_width_hz", channel_width_hz)
-        if np.any(np.broadcast_to(width, np.broadcast_shapes(width.shape, freqs.shape)) >= 2 * freqs):
-            raise ConfigError("channel_width_hz", "a channel extends to 0 Hz or below", "< 2 x the channel centre frequency")
     try:
         np.broadcast_shapes(freqs.shape, m.shape, inv_fa.shape, rho.shape, dist.shape, ref.shape,
                             () if width is None else width.shape)
     except ValueError as err:
         raise ConfigError("axion_delay arguments", f"shapes do not broadcast: {err}",
                           "NumPy-broadcastable arrays, e.g. freqs (n_chan,) and m_a_ev (n_m, 1)") from err
+    if width is not None and np.any(width >= 2 * freqs):
+        raise ConfigError("channel_width_hz", "a channel extends to 0 Hz or below", "< 2 x the channel centre frequency")
     prefactor = delay_prefactor_s_ev2(inv_fa, rho, dist)
     return delay_unit_coupling_s(freqs, m, ref_freq_hz=ref, convention=convention, shape=shape,
                                  channel_width_hz=width, prefactor_s_ev2=prefactor)

@@ -275,7 +275,11 @@ class SensitivityStudy:
             setattr(self, hi, b)
         for name in ("n_masses", "n_inv_fa", "chunk_channels"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not float(value).is_integer() or int(value) < 1:
+            try:
+                bad = isinstance(value, bool) or not float(value).is_integer() or int(value) < 1
+            except (TypeError, ValueError, OverflowError):
+                bad = True
+            if bad:
                 raise ConfigError(f"sensitivity.{name}", f"got {value!r}", "an integer >= 1")
             setattr(self, name, int(value))
 

@@ -80,16 +80,16 @@ def require_positive_finite(field: str, value, *, allow_zero: bool = False) -> n
     allow_zero
         Accept zeros (``>= 0``) instead of requiring ``> 0``.
     """
+    allowed = "finite numbers >= 0" if allow_zero else "finite numbers > 0"
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as err:
-        raise ConfigError(field, f"not a number or numeric array: {value!r}", "finite numbers > 0") from err
-    allowed = "finite numbers >= 0" if allow_zero else "finite numbers > 0"
+        raise ConfigError(field, f"not a number or numeric array: {value!r}", allowed) from err
     if arr.size == 0:
         raise ConfigError(field, "empty array", allowed)
     if not np.all(np.isfinite(arr)):
         raise ConfigError(field, "contains NaN or infinite values", allowed)
     bad = arr < 0 if allow_zero else arr <= 0
     if np.any(bad):
-        raise ConfigError(field, f"got {arr[bad].flat[0]!r}", allowed)
+        raise ConfigError(field, f"got {float(arr[bad].flat[0])!r}", allowed)
     return arr
