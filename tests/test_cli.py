@@ -93,3 +93,13 @@ def test_settings_from_refuses_a_node_that_is_not_a_mapping(node):
 
     with pytest.raises(ConfigError, match=r"figure\.x: got .*mapping"):
         settings_from(OmegaConf.create({"figure": {"x": node}}), "figure.x", Settings)
+
+
+def test_config_errors_survive_pickling():
+    import pickle
+
+    from axionml.exceptions import DataFileError
+
+    for err in (ConfigError("data.which", "got 'x'", "'test'"), DataFileError("input", "missing")):
+        back = pickle.loads(pickle.dumps(err))
+        assert type(back) is type(err) and str(back) == str(err) and back.field == err.field

@@ -36,6 +36,10 @@ class ConfigError(AxionMLError, ValueError):
             message += f" (allowed: {allowed})"
         super().__init__(message)
 
+    def __reduce__(self):
+        # Rebuild from the three fields, so the error survives pickling (worker processes).
+        return (type(self), (self.field, self.problem, self.allowed))
+
 
 class DataFileError(ConfigError):
     """A data file (curve set, par/tim file, profile, checkpoint) is missing, corrupt or inconsistent."""

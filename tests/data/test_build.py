@@ -168,3 +168,26 @@ def test_unknown_which_lists_the_sets(tmp_path):
 def test_theory_subtraction_with_a_red_noise_level_is_refused(tmp_path):
     with pytest.raises(ConfigError, match="denoise"):
         ensure_curve_set(small_cfg(f"paths.data_dir={tmp_path}", "simulator=toa", "denoise=theory"), "high")
+
+
+@pytest.mark.parametrize("seed", ["abc", "1.5"])
+def test_non_integer_seed_names_the_field(tmp_path, seed):
+    with pytest.raises(ConfigError, match="^seed"):
+        ensure_curve_set(small_cfg(f"paths.data_dir={tmp_path}", f"seed={seed}"), "high")
+
+
+@pytest.mark.parametrize("block", ["39", "1"])
+def test_one_epoch_block_at_a_red_noise_level_names_epochs_per_block(tmp_path, block):
+    cfg = small_cfg(f"paths.data_dir={tmp_path}", "simulator=toa", "denoise.fast_path=true",
+                    f"data.epochs_per_block={block}")
+    with pytest.raises(ConfigError, match=r"^data\.epochs_per_block"):
+        ensure_curve_set(cfg, "high")
+
+
+def test_config_error_in_a_worker_process_names_the_field(tmp_path):
+    """A ConfigError raised inside a joblib worker reaches the caller as itself, not BrokenProcessPool."""
+    cfg = small_cfg(f"paths.data_dir={tmp_path}", "simulator=toa", "denoise.fast_path=true",
+                    "data.epochs_per_block=20", "data.n_workers=2", "pulsar.ra=abc")
+    with pytest.raises(ConfigError, match="par_text"):
+        ensure_curve_set(cfg, "high")
+    assert not (tmp_path / "curves").exists() or not list((tmp_path / "curves").iterdir())

@@ -162,3 +162,17 @@ def test_users_par_file_gives_the_same_result_as_the_generated_one(tmp_path):
     np.testing.assert_allclose(from_file.residual_s, generated.residual_s, rtol=0, atol=1e-15)
     with pytest.raises(DataFileError, match="denoise.clock_dir"):
         PintGlsDenoiser(clock_dir=str(tmp_path / "no_clocks")).denoise(block, PULSAR)
+
+
+def test_toa_level_dispersion_constant_leaves_no_curve_when_dm_is_not_fitted():
+    """The toa level disperses with the physical K; PINT's model must match it (fit_params=[F0])."""
+    from axionml.simulate.observation import Observation
+    from axionml.simulate.rednoise import NoiseModel
+    from axionml.simulate.surrogate import ToaSimulator
+
+    obs = Observation(channels_per_tile=4)
+    sim = ToaSimulator(obs, PULSAR, NoiseModel(radiometer=False, red_noise=False))
+    block = sim.simulate_block(np.zeros((8, obs.n_chan)), np.random.default_rng(0))
+    assert block.truth["dispersion_constant"] == "physical"
+    residual = PintGlsDenoiser(fit_params=["F0"], fit_noise=False, fast_path=True).denoise(block, PULSAR).residual_s
+    assert np.abs(residual).max() < 1e-3 * sim.sigma_s.min()

@@ -32,3 +32,9 @@ def test_non_positive_values_name_the_field(field):
 def test_out_of_band_frequencies_are_refused():
     with pytest.raises(ConfigError, match="inject.freqs"):
         Observation().check_in_band("inject.freqs", np.array([0.5e9, 1.5e9]))
+
+
+@pytest.mark.parametrize("field", ["band_low_hz", "n_pol", "channels_per_tile"])
+def test_booleans_are_not_numbers(field):
+    with pytest.raises(ConfigError, match=f"observation\\.{field}"):
+        Observation(**{field: True})

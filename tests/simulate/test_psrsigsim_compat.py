@@ -163,3 +163,16 @@ def test_fold_noise_parameters_match_psrsigsim_draw():
     norm, df = compat.fold_noise_parameters(signal, pss, gain_k_per_jy(obs), 35.0)
     assert noise.mean() == pytest.approx(norm * df, rel=1e-4)
     assert noise.std() == pytest.approx(norm * np.sqrt(2 * df), rel=0.01)
+
+
+def test_render_pulses_draws_again_on_every_call():
+    """render_pulses has side effects: a repeated call must draw new pulses, not be a cached no-op."""
+    obs = Observation()
+    pss = compat.fresh_psrsigsim_pulsar(Pulsar(), 4)
+    signal = compat.filterbank_signal(obs.tile_centres_hz()[0], obs.tile_width_hz, 4, obs.sample_rate_hz)
+    with compat.global_numpy_seed(np.random.default_rng(1)):
+        compat.render_pulses(pss, signal, obs.t_obs_s)
+    first = np.array(signal.data, dtype=float)
+    with compat.global_numpy_seed(np.random.default_rng(2)):
+        compat.render_pulses(pss, signal, obs.t_obs_s)
+    assert not np.array_equal(first, np.asarray(signal.data, dtype=float))

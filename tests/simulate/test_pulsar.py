@@ -69,3 +69,9 @@ def test_two_dimensional_profile_rejected(tmp_path):
 def test_bad_values_name_the_field(field, value):
     with pytest.raises(ConfigError, match=f"pulsar.{field}"):
         Pulsar(**{field: value})
+
+
+@pytest.mark.parametrize("field", ["duty_cycle", "peak_phase"])
+def test_non_numeric_shape_parameters_name_the_field(field):
+    with pytest.raises(ConfigError, match=f"pulsar\\.{field}"):
+        Pulsar(**{field: "abc"})

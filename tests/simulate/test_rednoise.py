@@ -51,7 +51,10 @@ def test_noise_model_switches():
 
 @pytest.mark.parametrize("kwargs, field", [({"radiometer_scale": -1.0}, "noise.radiometer_scale"),
                                            ({"n_harmonics": 0}, "noise.n_harmonics"),
-                                           ({"log10_amplitude": float("inf")}, "noise.log10_amplitude")])
+                                           ({"log10_amplitude": float("inf")}, "noise.log10_amplitude"),
+                                           ({"radiometer": "false"}, "noise.radiometer"),
+                                           ({"red_noise": "no"}, "noise.red_noise"),
+                                           ({"radiometer_scale": True}, "noise.radiometer_scale")])
 def test_bad_noise_config(kwargs, field):
     with pytest.raises(ConfigError, match=field):
         NoiseModel(**kwargs)

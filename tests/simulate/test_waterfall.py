@@ -196,3 +196,14 @@ def test_data_profile_waterfall_is_timed_honestly():
     pull = (block.delay_s - t["dispersion_delay_s"] - t["injected_delay_s"] - t["red_noise_s"][:, None]) / block.sigma_s
     assert abs(pull.mean()) < 0.3 and 0.8 < pull.std() < 1.2
     assert np.median(block.sigma_s / t["radiometer_sigma_s"]) == pytest.approx(1.0, abs=0.05)
+
+
+def test_signal_sigma_includes_the_radiometer_scale():
+    """The SNR of an injection is measured against the noise the waterfall really adds (× radiometer_scale)."""
+    from axionml.data.build import build_context, relevant_config
+    from axionml.simulate.radiometer import toa_sigma_s
+
+    cfg = compose_config(["simulator=waterfall", "observation.channels_per_tile=8", "noise.radiometer_scale=2.0"])
+    ctx = build_context(relevant_config(cfg))
+    nominal = toa_sigma_s(ctx.simulator.observation, ctx.simulator.pulsar)
+    np.testing.assert_allclose(ctx.signal.sigma_s, 2.0 * nominal, rtol=1e-12)

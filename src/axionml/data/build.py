@@ -68,7 +68,10 @@ def relevant_config(cfg: DictConfig) -> dict[str, Any]:
             out[group] = OmegaConf.to_container(cfg[group], resolve=True)
         except Exception as err:  # omegaconf raises several types for unresolvable interpolations
             raise ConfigError(group, f"cannot be resolved ({err})", "a complete config group") from err
-    out["seed"] = int(cfg.get("seed", 0))
+    seed = cfg.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ConfigError("seed", f"got {seed!r}", "an integer >= 0")
+    out["seed"] = seed
     return out
 
 
@@ -282,6 +285,10 @@ def build_curve_set(cfg: DictConfig, which: str) -> CurveSet:
     plan = make_plan(spec, which, relevant["seed"])
     n = plan.label.size
     size = spec.epochs_per_block
+    if ctx.simulator.needs_denoise and (size == 1 or n % size == 1):
+        raise ConfigError("data.epochs_per_block", f"{size} leaves a last block of 1 epoch for the {n} curves "
+                          f"of set {which!r}, which the {ctx.simulator.name} level's red-noise fit cannot use",
+                          "a block size that does not leave one curve over (e.g. one that divides the set size)")
     blocks = []
     for index, start in enumerate(range(0, n, size)):
         rows = slice(start, min(start + size, n))

@@ -174,7 +174,7 @@ class PintGlsDenoiser:
 
         pint.logging.setup(level="WARNING")
         check_block(block)
-        dm = float(getattr(pulsar, "dm_pc_cm3", block.dm_pc_cm3))
+        dm = _model_dm(block, pulsar)
         freqs = np.asarray(block.freqs_hz, dtype=float)
         k_s_hz2 = (DMconst * u.pc / u.cm**3).to_value(u.s * u.Hz**2)
         reference = np.broadcast_to(k_s_hz2 * dm / freqs**2, (block.n_epochs, block.n_chan)).copy()
@@ -198,7 +198,7 @@ class PintGlsDenoiser:
             if red_noise is not None:
                 model.TNREDAMP.value, model.TNREDGAM.value = amp, gam
         else:
-            dm = float(getattr(pulsar, "dm_pc_cm3", block.dm_pc_cm3))
+            dm = _model_dm(block, pulsar)
             text = par_text(pulsar, dm_pc_cm3=dm, tzr_mjd=float(block.epochs_mjd[0]), site=self.site,
                             fit_params=self.fit_params, red_noise=(amp, gam, n_harm))
             model = load_model(text)
@@ -229,7 +229,7 @@ class PintGlsDenoiser:
         for arr in (block.freqs_hz, block.epochs_mjd, block.sigma_s):
             h.update(np.ascontiguousarray(arr, dtype=float).tobytes())
         h.update(repr((getattr(pulsar, "name", None), getattr(pulsar, "period_s", None),
-                       getattr(pulsar, "dm_pc_cm3", block.dm_pc_cm3), self.par_file, self.site)).encode())
+                       _model_dm(block, pulsar), self.par_file, self.site)).encode())
         return h.hexdigest()
 
     def _denoise_fast(self, block: TimingBlock, pulsar) -> DenoisedBlock:
@@ -250,6 +250,22 @@ class PintGlsDenoiser:
                   "method": "linear_gls", "red_noise_s": red}
         return DenoisedBlock(residual_s=residual, sigma_s=np.asarray(block.sigma_s, dtype=float).copy(),
                              fitted=fitted)
+
+
+def _model_dm(block: TimingBlock, pulsar) -> float:
+    """DM (pc cm⁻³) for PINT's model, so that PINT's ``DMconst·DM/ν²`` is the block's dispersion delay.
+
+    A block whose simulator used the physical constant (``truth["dispersion_constant"] ==
+    "physical"``, the ``toa`` level) has ``K_phys·DM/ν²``; PINT's K is 1.4e−4 larger, which would
+    leave a µs-level 1/ν² curve in the residuals whenever DM is not fitted.
+    """
+    dm = float(getattr(pulsar, "dm_pc_cm3", block.dm_pc_cm3))
+    if block.truth.get("dispersion_constant") == "physical":
+        from axionml.denoise.theory import pint_dispersion_constant_s_hz2
+        from axionml.physics import DISPERSION_CONSTANT_S_HZ2
+
+        dm *= DISPERSION_CONSTANT_S_HZ2 / pint_dispersion_constant_s_hz2()
+    return dm
 
 
 def _uncertainty(param) -> float:

@@ -109,7 +109,6 @@ def quiet_import_psrsigsim():
     return psrsigsim
 
 
-@functools.lru_cache(maxsize=1)
 def render_pulses(pss_pulsar, signal, tobs_s: float) -> None:
     """Fill ``signal`` with folded pulses from ``pss_pulsar`` (PsrSigSim's fold-mode draw).
 

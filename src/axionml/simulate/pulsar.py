@@ -83,13 +83,17 @@ class Pulsar:
     def __post_init__(self) -> None:
         for name in ("period_s", "flux_mjy", "ref_freq_hz"):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ConfigError(f"pulsar.{name}", f"got {value!r}", "a finite number > 0")
         if not (isinstance(self.dm_pc_cm3, (int, float)) and math.isfinite(self.dm_pc_cm3)
                 and self.dm_pc_cm3 >= 0):
             raise ConfigError("pulsar.dm_pc_cm3", f"got {self.dm_pc_cm3!r}", "a finite number >= 0")
         if not (isinstance(self.spectral_index, (int, float)) and math.isfinite(self.spectral_index)):
             raise ConfigError("pulsar.spectral_index", f"got {self.spectral_index!r}", "a finite number")
+        for name in ("duty_cycle", "peak_phase"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ConfigError(f"pulsar.{name}", f"got {value!r}", "a number")
         if not (0 < self.duty_cycle < 0.5):
             raise ConfigError("pulsar.duty_cycle", f"got {self.duty_cycle!r}", "0 < duty_cycle < 0.5")
         if not (0 <= self.peak_phase < 1):

@@ -133,7 +133,10 @@ class NoiseModel:
     n_harmonics: int = 30
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.radiometer_scale, (int, float)) and math.isfinite(self.radiometer_scale)
+        for name in ("radiometer", "red_noise"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ConfigError(f"noise.{name}", f"got {getattr(self, name)!r}", "true | false")
+        if isinstance(self.radiometer_scale, bool) or not (isinstance(self.radiometer_scale, (int, float)) and math.isfinite(self.radiometer_scale)
                 and self.radiometer_scale >= 0):
             raise ConfigError("noise.radiometer_scale", f"got {self.radiometer_scale!r}",
                               "a finite number >= 0")

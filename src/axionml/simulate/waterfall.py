@@ -106,6 +106,13 @@ class WaterfallSimulator:
         #: Per tile: its PsrSigSim pulsar after the first render (profiles resampled once).
         self._tile_pulsars: dict[int, object] = {}
 
+    @property
+    def sigma_s(self) -> np.ndarray:
+        """Per-channel 1σ (s) of the radiometer noise this simulator adds: the radiometer-equation σ
+        times ``noise.radiometer_scale`` (unscaled when radiometer noise is off), as at the cheaper levels."""
+        noisy = self.noise.radiometer and self.noise.radiometer_scale > 0
+        return toa_sigma_s(self.observation, self.pulsar) * (self.noise.radiometer_scale if noisy else 1.0)
+
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
         state["_tile_pulsars"] = {}  # rebuilt on demand in a worker process
@@ -261,7 +268,7 @@ class WaterfallSimulator:
             sigma[:] = radiometer_sigma
         truth = {"red_noise_s": red, "injected_delay_s": injected,
                  "dispersion_delay_s": self.dispersion_delay_s,
-                 "radiometer_sigma_s": radiometer_sigma * (self.noise.radiometer_scale if noisy else 1.0),
+                 "radiometer_sigma_s": self.sigma_s,
                  "noise_calibration": calibration,
                  # the dispersion term uses PINT's/PsrSigSim's K = 1/2.41e-4 s MHz² cm³/pc
                  "dispersion_constant": "pint"}
