@@ -32,14 +32,20 @@ def train(cfg: DictConfig) -> float:
 
 @hydra.main(config_path="conf", config_name="config", version_base="1.3")
 def main(cfg: DictConfig) -> float:
+    import sys
+
+    from hydra.errors import InstantiationException
+
+    from axionml.config import config_error_from
     from axionml.exceptions import ConfigError
 
     try:
         return train(cfg)
     except ConfigError as err:  # bad input: one line, exit status 2 (as the axionml CLI)
-        import sys
-
         print(f"error: {err}", file=sys.stderr)
+        raise SystemExit(2) from None
+    except InstantiationException as err:  # e.g. trainer.torch_threads=0: Hydra wraps our ConfigError
+        print(f"error: {config_error_from(err, 'config', 'a valid _target_ config')}", file=sys.stderr)
         raise SystemExit(2) from None
 
 

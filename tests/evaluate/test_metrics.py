@@ -86,3 +86,10 @@ def test_bad_inputs_raise_config_error():
         detection_metrics(np.array([0, 2]), np.array([0.1, 0.2]), 0.5)
     with pytest.raises(ConfigError):
         tpr_at_fpr(np.array([0, 1]), np.array([0.1, 0.2]), 1.5)
+
+
+def test_detector_that_fires_but_is_never_right_has_f1_zero():
+    # P = R = 0 with both defined: F1 = 2TP/(2TP+FP+FN) = 0; it used to be 0/0 = NaN ("n/a" in Table 1)
+    c = confusion(np.array([1, 1, 0, 0]), np.array([0, 0, 1, 0]))
+    row = table1_from_confusion(c)
+    assert row["precision"] == 0.0 and row["recall"] == 0.0 and row["f1"] == 0.0

@@ -124,3 +124,21 @@ def test_predict_input_by_set_name(tmp_path, tiny_ckpt, capsys):
     assert main(["predict", f"ckpt={tiny_ckpt}", "input=bogus", f"output={tmp_path / 'b.csv'}",
                  "experiment=smoke"]) == 2
     assert "set name" in capsys.readouterr().err
+
+
+def test_reader_refuses_non_numeric_x(tmp_path):
+    # a string-typed x used to escape as a TypeError traceback from np.isfinite
+    path = tmp_path / "strings.h5"
+    write_h5(path, freqs_hz=FREQS_HZ, x=np.array([[b"a"] * N_CHAN] * 2))
+    with pytest.raises(DataFileError, match="dtype"):
+        read_curves_for_scoring(path)
+
+
+def test_predict_non_numeric_threshold_names_the_field(tmp_path, tiny_ckpt, capsys):
+    # used to print "could not convert string to float: 'abc'" without naming the field
+    src = tmp_path / "curves.h5"
+    write_h5(src, freqs_hz=FREQS_HZ, x=np.zeros((2, N_CHAN), dtype=np.float32))
+    out = tmp_path / "scores.csv"
+    code = main(["predict", f"ckpt={tiny_ckpt}", f"input={src}", f"output={out}", "evaluate.predict.threshold=abc"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "evaluate.predict.threshold" in err and not out.exists()

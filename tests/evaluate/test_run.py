@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+from pathlib import Path
 
 import numpy as np
 
@@ -86,3 +87,17 @@ def test_bound_only_needs_no_checkpoint():
     assert names == {"table1.md", "table1.csv", "roc.png", "summary.json"}
     rows = list(csv.DictReader((paths[0].parent / "table1.csv").open()))
     assert {r["detector"] for r in rows} == {"optimal", "peak search"}
+
+
+def test_bad_control_settings_are_refused_before_any_output(tiny_ckpt):
+    # a bad ensemble / efficiency setting used to be refused only after table1 and roc.png were written
+    import pytest
+
+    from axionml.exceptions import ConfigError
+
+    for override in ("evaluate.ensemble.min_positive_fraction=1.5", "evaluate.efficiency.n_null=1"):
+        cfg = compose_config([f"ckpt={tiny_ckpt}", *TINY, "evaluate.output_subdir=refused", override])
+        out = Path(str(cfg.paths.output_dir)) / "evaluate" / "refused"
+        with pytest.raises(ConfigError):
+            run(cfg)
+        assert not out.exists() or not any(out.iterdir())

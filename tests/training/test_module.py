@@ -85,3 +85,11 @@ def test_cluster_accuracy_is_near_chance_on_unrelated_labels():
     features = rng.normal(size=(400, 4))
     accuracy, _ = cluster_accuracy(features, rng.integers(0, 2, 400))
     assert 0.4 < accuracy < 0.62
+
+
+@pytest.mark.parametrize("override,field", [({"dropout": 2.0}, "model.dropout"), ({"no_such_arg": 1}, "model")])
+def test_bad_model_settings_raise_config_error_not_hydra_wrapper(override, field):
+    # Hydra's instantiate used to wrap the network's ConfigError in an InstantiationException,
+    # so train.py printed a traceback with exit status 1 instead of one line with status 2
+    with pytest.raises(ConfigError, match=f"^{field}"):
+        AxionModule({**TINY_MODEL, **override}, np.linspace(1e9, 2e9, 32))

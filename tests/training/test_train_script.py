@@ -35,3 +35,18 @@ def test_command_line_bad_input_is_one_line_and_exit_2(tmp_path):
     errors = [line for line in proc.stderr.splitlines() if line.startswith("error:")]
     assert errors == ["error: init_ckpt: required by stage=medium (allowed: a checkpoint written by train.py, "
                       "e.g. init_ckpt=outputs/<run>/checkpoints/final.ckpt)"]
+
+
+def test_command_line_config_error_inside_hydra_instantiate_is_one_line_and_exit_2(tmp_path):
+    # trainer.torch_threads=0 is refused inside hydra.utils.instantiate, which wraps the ConfigError
+    # in an InstantiationException: it used to escape as a traceback with exit status 1
+    env = {**os.environ, "AXIONML_ROOT": str(tmp_path), "AXIONML_DATA_DIR": str(tmp_path / "data")}
+    args = ["experiment=smoke", f"paths.root_dir={tmp_path}", f"paths.data_dir={tmp_path}/data",
+            "observation.channels_per_tile=4", "data.n_pretrain_pairs=48", "data.n_workers=1", "stage=pretrain",
+            "trainer.torch_threads=0", f"hydra.run.dir={tmp_path / 'run'}"]
+    proc = subprocess.run([sys.executable, str(repo_root() / "train.py"), *args], capture_output=True, text=True,
+                          env=env, cwd=tmp_path, timeout=300, check=False)
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("error:")]
+    assert errors == ["error: trainer.torch_threads: got 0 (allowed: an integer >= 1 or null)"]
+    assert "Traceback" not in proc.stderr

@@ -91,7 +91,8 @@ def table1_from_confusion(c: Confusion) -> dict[str, float]:
     """Accuracy, precision, recall, F1 and FPR (paper Table 1 definitions) from counts."""
     precision = _ratio(c.tp, c.tp + c.fp)
     recall = _ratio(c.tp, c.tp + c.fn)
-    f1 = _ratio(2 * precision * recall, precision + recall) if np.isfinite(precision + recall) else float("nan")
+    # 2PR/(P+R) = 2TP/(2TP+FP+FN); the count form is 0 (not 0/0) when P = R = 0 (fires, never right)
+    f1 = _ratio(2 * c.tp, 2 * c.tp + c.fp + c.fn) if np.isfinite(precision + recall) else float("nan")
     return {
         "accuracy": _ratio(c.tp + c.tn, c.n),
         "precision": precision,

@@ -87,6 +87,8 @@ def read_curves_for_scoring(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
         x = delay / sigma
     if x.ndim != 2 or x.shape[1] != n_chan or x.shape[0] == 0:
         raise DataFileError(f"{source}: x", f"shape {x.shape} on a grid of {n_chan} channels", f"(n >= 1, {n_chan})")
+    if not (np.issubdtype(x.dtype, np.floating) or np.issubdtype(x.dtype, np.integer)):
+        raise DataFileError(f"{source}: x", f"dtype {x.dtype}", "real numbers (float32/float64)")
     _finite("x", x, source)
     return x.astype(np.float32), freqs
 
@@ -127,9 +129,13 @@ def run(cfg: DictConfig) -> Path:
     target = Path(str(output)) if output else Path(str(cfg.paths.output_dir)) / "predict" / f"{source.stem}.csv"
     if target.suffix.lower() != ".csv":
         raise ConfigError("output", f"got {str(target)!r}", "a path ending in .csv")
-    threshold = float(cfg.evaluate.predict.threshold)
+    raw = cfg.evaluate.predict.threshold
+    try:
+        threshold = float(raw)
+    except (TypeError, ValueError):
+        threshold = float("nan")
     if not 0.0 <= threshold <= 1.0:
-        raise ConfigError("evaluate.predict.threshold", f"got {threshold!r}", "a probability in [0, 1]")
+        raise ConfigError("evaluate.predict.threshold", f"got {raw!r}", "a probability in [0, 1]")
     x, freqs = read_curves_for_scoring(source)  # cheap checks before the model loads
     module = _safe_load_model(cfg)
     check_grid(module.freqs_hz, freqs, str(source))

@@ -134,15 +134,37 @@ def tier_table(curves, net: np.ndarray | None, detector, definition: str, tiers:
     return rows, rocs, optimal_all
 
 
+def _efficiency_counts(eff) -> tuple[int, int]:
+    n_sig, n_null = int(eff.n_signal_per_point), int(eff.n_null)
+    if n_sig < 1 or n_null < 2:
+        raise ConfigError("evaluate.efficiency", f"n_signal_per_point={n_sig}, n_null={n_null}",
+                          "n_signal_per_point >= 1 and n_null >= 2")
+    return n_sig, n_null
+
+
+def _negative_control_rule(ev) -> NegativeControlRule:
+    nc = ev.negative_control
+    return NegativeControlRule(float(nc.extra_noise_sigma), tuple(nc.ambiguous_band), float(nc.ambiguous_min_fraction),
+                               float(nc.null_max_positive_fraction), float(ev.ensemble.min_positive_fraction))
+
+
+def _check_enabled_settings(cfg: DictConfig, with_network: bool) -> None:
+    """Refuse bad efficiency / negative-control / ensemble settings before any output is written."""
+    ev = cfg.evaluate
+    if ev.efficiency.enabled:
+        _efficiency_counts(ev.efficiency)
+    if with_network and ev.negative_control.enabled:
+        _negative_control_rule(ev)
+    if with_network and ev.ensemble.enabled:
+        EnsembleRule(float(ev.ensemble.min_positive_fraction), int(ev.ensemble.min_epochs))
+
+
 def efficiency_table(cfg: DictConfig, model, module, rng: np.random.Generator) -> list[dict]:
     """TPR at the configured FPRs for SNR values ``snr_min..snr_max`` (both definitions), three detectors."""
     eff = cfg.evaluate.efficiency
     snrs = np.round(np.arange(float(eff.snr_min), float(eff.snr_max) + 1e-9, float(eff.snr_step)), 6)
     fprs = [float(f) for f in eff.fprs]
-    n_sig, n_null = int(eff.n_signal_per_point), int(eff.n_null)
-    if n_sig < 1 or n_null < 2:
-        raise ConfigError("evaluate.efficiency", f"n_signal_per_point={n_sig}, n_null={n_null}",
-                          "n_signal_per_point >= 1 and n_null >= 2")
+    n_sig, n_null = _efficiency_counts(eff)
     null_x = draw_white_curves(model, n_null, 0.0, "peak", rng)
     null_net = network_scores(module, null_x) if module is not None else None
     null_peak = peak_statistic(null_x)
@@ -203,8 +225,7 @@ def negative_control_summary(cfg: DictConfig, module, detector, tiers: dict, cur
 
     ev = cfg.evaluate
     nc = ev.negative_control
-    rule = NegativeControlRule(float(nc.extra_noise_sigma), tuple(nc.ambiguous_band), float(nc.ambiguous_min_fraction),
-                               float(nc.null_max_positive_fraction), float(ev.ensemble.min_positive_fraction))
+    rule = _negative_control_rule(ev)
     null_mask = curves.label == 0
     x_null = curves.x[null_mask][: int(nc.n_curves)]
     noise_seed = int(rng.integers(2**32))
@@ -241,6 +262,7 @@ def run(cfg: DictConfig) -> list[Path]:
 
     ev = cfg.evaluate
     bound_only = bool(ev.get("bound_only", False))
+    _check_enabled_settings(cfg, with_network=not bound_only)
     module = None if bound_only else load_model(cfg)
     test_path = ensure_curve_set(cfg, "test")
     curves = CurveSet.load(test_path)

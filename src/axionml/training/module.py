@@ -54,7 +54,15 @@ def build_network(model_cfg: dict) -> torch.nn.Module:
     if "_target_" not in model_cfg:
         raise ConfigError("model._target_", "missing", "a network class, e.g. "
                           "axionml.models.network.AttentionInceptionNet")
-    return instantiate(model_cfg, _convert_="all")
+    from hydra.errors import InstantiationException
+
+    from axionml.config import config_error_from
+
+    try:
+        return instantiate(model_cfg, _convert_="all")
+    except InstantiationException as err:  # Hydra wraps the network's own ConfigError: surface it
+        raise config_error_from(err, "model", "the keyword arguments of the model's _target_ "
+                                "(conf/model/*.yaml)") from None
 
 
 def cosine_anneal_factor(lr: float, lr_end: float, n_epochs: int):
