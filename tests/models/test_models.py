@@ -7,9 +7,7 @@ import torch
 
 from axionml.exceptions import ConfigError
 from axionml.models.attention import TemporalAttention
-from axionml.models.autoencoder import AttentionInceptionAutoencoder
 from axionml.models.backbone import InceptionBackbone
-from axionml.models.classifier import AttentionInceptionClassifier
 from axionml.models.network import AttentionInceptionNet
 
 TINY = dict(n_filters=4, depth=3, kernel_sizes=[9, 5, 3], lstm_hidden=8, decoder_hidden=8, decoder_kernel_size=3)
@@ -68,14 +66,14 @@ def test_attention_gate_depends_on_context():
     assert not torch.allclose(attention.gate(features)[0, :10], attention.gate(changed)[0, :10])
 
 
-def test_classifier_and_autoencoder_share_an_encoder():
-    classifier = AttentionInceptionClassifier(dropout=0.5, n_filters=4, depth=3, kernel_sizes=[9, 5, 3],
-                                              lstm_hidden=8)
-    autoencoder = AttentionInceptionAutoencoder(encoder=classifier.encoder, decoder_hidden=8, decoder_kernel_size=3)
-    assert autoencoder.encoder is classifier.encoder
+def test_head_and_decoder_share_one_encoder():
+    net = AttentionInceptionNet(**TINY)
     x = torch.randn(2, 64)
-    assert classifier(x).shape == (2, 2)
-    assert autoencoder(x).shape == (2, 1, 64)
+    assert net(x).shape == (2, 2)
+    assert net.reconstruct(x).shape == (2, 1, 64)
+    encoder_params = {id(p) for p in net.encoder.parameters()}
+    assert encoder_params and not encoder_params & {id(p) for p in net.head.parameters()}
+    assert not encoder_params & {id(p) for p in net.decoder.parameters()}
 
 
 def test_head_has_paper_layers_and_dropout_is_config():

@@ -10,7 +10,6 @@ import torch
 from torch import nn
 
 from axionml.exceptions import ConfigError
-from axionml.models.encoder import AttentionInceptionEncoder, as_curve_batch
 
 
 class ReconstructionDecoder(nn.Module):
@@ -35,20 +34,3 @@ class ReconstructionDecoder(nn.Module):
 
     def forward(self, features: torch.Tensor) -> torch.Tensor:
         return self.layers(features)
-
-
-class AttentionInceptionAutoencoder(nn.Module):
-    """Encoder plus :class:`ReconstructionDecoder`; ``(B, 1, L)`` or ``(B, L)`` → ``(B, 1, L)``.
-
-    Pass an existing ``encoder`` to share its weights, or the encoder's keyword arguments.
-    """
-
-    def __init__(self, encoder: AttentionInceptionEncoder | None = None, decoder_hidden: int = 32,
-                 decoder_kernel_size: int = 9, **encoder_kwargs):
-        super().__init__()
-        self.encoder = encoder if encoder is not None else AttentionInceptionEncoder(**encoder_kwargs)
-        self.decoder = ReconstructionDecoder(self.encoder.out_channels, decoder_hidden, decoder_kernel_size,
-                                             out_channels=1)
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.decoder(self.encoder(as_curve_batch(x)))

@@ -12,7 +12,6 @@ import torch
 from torch import nn
 
 from axionml.exceptions import ConfigError
-from axionml.models.encoder import AttentionInceptionEncoder
 
 
 class ClassificationHead(nn.Module):
@@ -29,19 +28,3 @@ class ClassificationHead(nn.Module):
     def forward(self, features: torch.Tensor) -> torch.Tensor:
         pooled = features.mean(dim=-1)  # global average pooling over the channel axis
         return self.linear(self.dropout(self.norm(pooled)))
-
-
-class AttentionInceptionClassifier(nn.Module):
-    """Encoder plus :class:`ClassificationHead`; ``(B, 1, L)`` or ``(B, L)`` → ``(B, 2)`` logits.
-
-    Pass an existing ``encoder`` to share its weights, or the encoder's keyword arguments.
-    """
-
-    def __init__(self, encoder: AttentionInceptionEncoder | None = None, dropout: float = 0.5,
-                 n_classes: int = 2, **encoder_kwargs):
-        super().__init__()
-        self.encoder = encoder if encoder is not None else AttentionInceptionEncoder(**encoder_kwargs)
-        self.head = ClassificationHead(self.encoder.out_channels, dropout, n_classes)
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.head(self.encoder(x))
