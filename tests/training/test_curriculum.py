@@ -70,6 +70,19 @@ def test_pretrain_stops_on_sustained_perfect_accuracy(tiny_cfg_factory, tiny_roo
         assert not (len(history) > 2 and all(v >= 0.5 for v in history[-3:-1]))
 
 
+def test_same_seed_gives_the_same_weights(tiny_cfg_factory, tiny_root):
+    """Initial weights, shuffling and K-Means are all seeded from ``seed``: a rerun is identical."""
+    import torch
+
+    weights = []
+    for name in ("seeded_a", "seeded_b"):
+        cfg = tiny_cfg_factory("stage=pretrain", "stage.protocol.pretrain.max_epochs=1")
+        result = run_curriculum(cfg, run_dir=tiny_root / name)
+        weights.append(read_checkpoint(result.final_ckpt)["state_dict"])
+    assert weights[0].keys() == weights[1].keys()
+    assert all(torch.equal(weights[0][k], weights[1][k]) for k in weights[0])
+
+
 def test_single_stage_from_init_ckpt(tiny_run, tiny_cfg_factory, tiny_root):
     init = tiny_run.run_dir / "checkpoints/2_medium/stage_end.ckpt"
     cfg = tiny_cfg_factory("stage=low", f"init_ckpt={init}", "model.dropout=0.3")

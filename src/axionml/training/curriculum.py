@@ -308,6 +308,8 @@ def run_curriculum(cfg: Any, run_dir: str | os.PathLike | None = None,
 
     from axionml.training.callbacks import CurriculumState
 
+    seed = int(cfg.get("seed", 0))
+    L.seed_everything(seed, workers=True, verbose=False)  # the network's initial weights come from here
     plan = plan_run(cfg, run_dir)
     module, run_dir = plan.module, plan.run_dir
     ckpt_root = run_dir / "checkpoints"
@@ -316,7 +318,6 @@ def run_curriculum(cfg: Any, run_dir: str | os.PathLike | None = None,
     if plan.state is not None:
         state.load_state_dict(plan.state)
     stage_ckpts: dict[str, Path] = {}
-    seed = int(cfg.get("seed", 0))
     is_global_zero = True
     for position in range(plan.start, len(plan.specs)):
         spec = plan.specs[position]
