@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from axionml.exceptions import DataFileError
+from axionml.exceptions import ConfigError, DataFileError
 
 #: Values of the ``split`` field.
 SPLIT_TRAIN, SPLIT_VAL, SPLIT_TEST = 0, 1, 2
@@ -298,3 +298,17 @@ def _from_attr(value: Any) -> Any:
     if isinstance(value, np.generic):
         return value.item()
     return value
+
+
+def check_same_grid(field: str, got_hz: np.ndarray, expected_hz: np.ndarray, *,
+                    error: type[ConfigError] = ConfigError,
+                    allowed: str = "the observation the model was trained on (same observation.* settings)") -> None:
+    """Raise ``error`` (naming ``field``, both grids briefly) unless two channel grids agree to 1e-9 relative."""
+    got, expected = np.asarray(got_hz, dtype=float), np.asarray(expected_hz, dtype=float)
+    if got.shape == expected.shape and np.allclose(got, expected, rtol=1e-9, atol=0.0):
+        return
+
+    def describe(f: np.ndarray) -> str:
+        return f"{f.size} channels [{f.min():.6g}, {f.max():.6g}] Hz" if f.size else "no channels"
+
+    raise error(field, f"grid of {describe(got)} differs from the model's {describe(expected)}", allowed)

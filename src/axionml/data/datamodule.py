@@ -24,23 +24,11 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader, TensorDataset
 
+from axionml.data.curves import check_same_grid
 from axionml.exceptions import ConfigError
 
 #: ``split`` values of a curve set (see :mod:`axionml.data.curves`).
 SPLIT_TRAIN, SPLIT_VAL = 0, 1
-
-
-def check_same_grid(field: str, got_hz: np.ndarray, expected_hz: np.ndarray) -> None:
-    """Raise :class:`ConfigError` unless two channel grids agree to 1e-9 relative."""
-    got, expected = np.asarray(got_hz, dtype=float), np.asarray(expected_hz, dtype=float)
-    if got.shape == expected.shape and np.allclose(got, expected, rtol=1e-9, atol=0.0):
-        return
-
-    def describe(f: np.ndarray) -> str:
-        return f"{f.size} channels [{f.min():.6g}, {f.max():.6g}] Hz" if f.size else "no channels"
-
-    raise ConfigError(field, f"grid of {describe(got)} differs from the model's {describe(expected)}",
-                      "the observation the model was trained on (same observation.* settings)")
 
 
 def split_indices(labels: np.ndarray, val_fraction: float, seed: int) -> tuple[np.ndarray, np.ndarray]:

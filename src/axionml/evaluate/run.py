@@ -68,20 +68,11 @@ def load_model(cfg: DictConfig):
 
 def check_grid(model_freqs_hz: np.ndarray, file_freqs_hz: np.ndarray, source: str) -> None:
     """Raise ``DataFileError`` unless the file's channel grid equals the model's (both listed briefly)."""
+    from axionml.data.curves import check_same_grid
     from axionml.exceptions import DataFileError
 
-    a = np.asarray(model_freqs_hz, dtype=np.float64)
-    b = np.asarray(file_freqs_hz, dtype=np.float64)
-    if a.shape == b.shape and np.allclose(a, b, rtol=1e-9, atol=1.0):
-        return
-
-    def brief(f: np.ndarray) -> str:
-        if f.size < 2:
-            return f"{f.size} channels"
-        return f"{f.size} channels {f[0] / 1e6:.4f}–{f[-1] / 1e6:.4f} MHz, step {(f[1] - f[0]) / 1e6:.4f} MHz"
-
-    raise DataFileError(f"{source}: freqs_hz", f"grid {brief(b)} differs from the model's grid {brief(a)}",
-                        "curves on the channel grid the model was trained on")
+    check_same_grid(f"{source}: freqs_hz", file_freqs_hz, model_freqs_hz, error=DataFileError,
+                    allowed="curves on the channel grid the model was trained on")
 
 
 def default_run_name(ckpt: Path) -> str:

@@ -156,7 +156,7 @@ def model_grid_hz(cfg: Any) -> np.ndarray:
 
 def check_checkpoint_fits(field_name: str, checkpoint: dict, module: Any) -> None:
     """Raise :class:`ConfigError` unless ``checkpoint`` has ``module``'s grid and weight shapes."""
-    from axionml.data.datamodule import check_same_grid
+    from axionml.data.curves import check_same_grid
 
     check_same_grid(field_name, np.asarray(checkpoint["hyper_parameters"]["freqs_hz"]), module.freqs_hz)
     ours = {k: tuple(v.shape) for k, v in module.state_dict().items()}
