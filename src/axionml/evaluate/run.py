@@ -255,6 +255,10 @@ def run(cfg: DictConfig) -> list[Path]:
     bound_only = bool(ev.get("bound_only", False))
     _check_enabled_settings(cfg, with_network=not bound_only)
     module = None if bound_only else load_model(cfg)
+    if module is not None:  # refuse a mismatched observation before building a test set for it
+        from axionml.config import instantiate_checked
+
+        check_grid(module.freqs_hz, instantiate_checked(cfg.observation, "observation").freqs_hz, "observation")
     test_path = ensure_curve_set(cfg, "test")
     curves = CurveSet.load(test_path)
     if module is not None:
