@@ -1,13 +1,14 @@
-"""Train the attention-InceptionTime through the paper's curriculum (or one stage of it).
+"""Train the attention-InceptionTime through the paper's curriculum (or one stage of it), in one fit.
 
     python train.py experiment=smoke                       # the whole curriculum, small and fast
-    python train.py stage=medium init_ckpt=outputs/<run>/checkpoints/final.ckpt
-    python train.py ckpt_path=outputs/<run>/checkpoints/2_medium/last.ckpt   # resume a killed run
-    python train.py -m model.dropout=0.3,0.5 stage=medium init_ckpt=...      # a sweep
+    python train.py stage=medium init_ckpt=outputs/<run>/checkpoints/1_high/stage_end.ckpt
+    python train.py ckpt_path=outputs/<run>/checkpoints/last.ckpt     # resume a killed run
+    python train.py -m experiment=smoke_ablation                        # the ablation (conf/ablation/)
+    python train.py -m model.dropout=0.3,0.5 stage=medium init_ckpt=... # a sweep
     python train.py -m hydra/sweeper=optuna_medium stage=medium init_ckpt=... # Optuna sweep
 
-Outputs (TensorBoard logs, checkpoints) go to Hydra's run folder under ``outputs/``; see
-:mod:`axionml.training.curriculum` for the layout.
+Outputs (TensorBoard logs, checkpoints, curriculum.json) go to Hydra's run folder under ``outputs/``;
+see :mod:`axionml.training.curriculum` for the layout.
 """
 
 from __future__ import annotations
@@ -17,14 +18,18 @@ from omegaconf import DictConfig
 
 
 def train(cfg: DictConfig) -> float:
-    """Run ``cfg.stage`` and return the optimised metric: the last stage's final ``val/acc``."""
-    from axionml.training.curriculum import run_curriculum
+    """Run ``cfg.stage`` and return the optimised metric: the last stage's best monitored value."""
+    from axionml.training.run import run_curriculum
 
     result = run_curriculum(cfg)
     for name, stats in result.summary.items():
-        print(f"stage {name:>13}: {stats['epochs']:3d} epochs, val/acc last {stats['last']:.4f}, "
-              f"best {stats['best']:.4f}")
-    print(f"TensorBoard logs: {result.run_dir / 'tensorboard'}  (tensorboard --logdir {result.run_dir})")
+        print(f"stage {name:>13}: {stats['epochs']:3d} epochs ({stats.get('reason')}), best {stats['best']:.4f}, "
+              f"last {stats['last']:.4f}")
+    point = result.operating_point
+    if point is not None:
+        print(f"operating threshold {point.threshold:.4g} (FPR {point.target_fpr:g} on {point.n_null} validation "
+              f"noise curves)")
+    print(f"TensorBoard logs: {result.run_dir / 'tensorboard'}  (tensorboard --logdir {result.run_dir / 'tensorboard'})")
     print(f"checkpoints:      {result.run_dir / 'checkpoints'}")
     print(f"final checkpoint: {result.final_ckpt}")
     return result.metric

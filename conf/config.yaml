@@ -12,7 +12,8 @@ defaults:
   # pint_gls); override with denoise=<option> as usual.
   - data: paper               # SNR tier set: paper (peak SNR) | matched (matched-filter SNR)
   - model: attention_inception
-  - stage: curriculum         # pretrain | high | medium | low | extremely_low | curriculum
+  - stage: curriculum         # curriculum | pretrain | high | medium | low | extremely_low | mixed
+  - datamodule: default
   - trainer: cpu              # cpu | gpu | ddp
   - logger: tensorboard
   - callbacks: default

@@ -18,7 +18,6 @@ data:
   n_test_per_tier: 2000
   n_pretrain_pairs: 1000
 
-stage:
-  datamodule:
-    batch_size: 128
-    num_workers: 2
+datamodule:
+  batch_size: 128
+  num_workers: 2

@@ -19,9 +19,10 @@ data:
   n_test_per_tier: 500
   n_pretrain_pairs: 1000      # the paper's 1,000 pairs
 
+datamodule:
+  batch_size: 64
+
 stage:
-  datamodule:
-    batch_size: 64
   protocol:
     pretrain:
       max_epochs: 10
@@ -35,6 +36,8 @@ stage:
       max_epochs: 4           # paper: 50
     extremely_low:
       max_epochs: 4           # paper: 50
+    mixed:
+      max_epochs: 12          # the no-curriculum ablation: as many epochs as medium + low + extremely_low
 
 trainer:
   log_every_n_steps: 5

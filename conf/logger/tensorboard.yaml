@@ -1,5 +1,6 @@
-# TensorBoard: one version folder per curriculum stage under <run dir>/tensorboard/
-# (save_dir and version are filled in by axionml.training.curriculum).
+# TensorBoard: one run for the whole curriculum in <run dir>/tensorboard/ (save_dir filled in by
+# axionml.training.run); the stage is the logged scalar `stage`.
 _target_: lightning.pytorch.loggers.TensorBoardLogger
 name: tensorboard
+version: ""
 default_hp_metric: false

@@ -1,6 +1,6 @@
 # @package _global_
-# The whole protocol of conf/stage/protocol.yaml in one process: pretrain -> high -> medium -> low
-# -> extremely_low.  A killed run resumes with ckpt_path=<run dir>/checkpoints/<i>_<stage>/last.ckpt.
+# The whole protocol of conf/stage/protocol.yaml in one Trainer.fit: pretrain -> high -> medium -> low
+# -> extremely_low.  A killed run resumes with ckpt_path=<run dir>/checkpoints/last.ckpt.
 defaults:
   - protocol
   - _self_

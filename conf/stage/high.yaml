@@ -3,7 +3,7 @@
 defaults:
   - protocol
   - _self_
-init_ckpt: ???       # required: the checkpoint of the previous stage (…/checkpoints/final.ckpt)
+init_ckpt: ???       # required: the checkpoint of the previous stage (…/checkpoints/<i>_<stage>/stage_end.ckpt)
 stage:
   name: high
   run: [high]

@@ -10,5 +10,5 @@ enable_progress_bar: true
 enable_model_summary: false
 limit_train_batches: 1.0   # fraction or number of batches per epoch (tests use a few)
 limit_val_batches: 1.0
-deterministic: false
+deterministic: true         # bit-identical resume on the CPU (torch deterministic algorithms)
 gradient_clip_val: null

@@ -1,5 +1,6 @@
-# Data-parallel over all local GPUs.  find_unused_parameters: each mode trains only one of the two
-# heads (classifier head or reconstruction decoder), so the other's parameters receive no gradient.
+# Data-parallel over all local GPUs.  find_unused_parameters: each stage trains only some parts of
+# the network (supervised: encoder + head; autoencoder: encoder + latent + decoder), so the others
+# receive no gradient.
 defaults:
   - cpu
   - _self_
@@ -8,4 +9,5 @@ accelerator: gpu
 devices: auto
 strategy: ddp_find_unused_parameters_true
 precision: bf16-mixed
+deterministic: false       # some CUDA kernels (adaptive pooling backward) have no deterministic version
 sync_batchnorm: true

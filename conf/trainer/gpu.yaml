@@ -6,3 +6,4 @@ torch_threads: null
 accelerator: gpu
 devices: 1
 precision: bf16-mixed
+deterministic: false       # some CUDA kernels (adaptive pooling backward) have no deterministic version

@@ -28,6 +28,7 @@ def tiny_ckpt(tmp_path_factory, one_torch_thread):
     from axionml.training.module import AxionModule
 
     model_cfg = OmegaConf.to_container(OmegaConf.load(conf_dir() / "model" / "tiny.yaml"))
+    model_cfg.pop("_target_")  # the module takes the shape settings (a NetworkSpec's fields)
     rng = np.random.default_rng(0)
     n = 64
     x = rng.normal(size=(n, N_CHAN)).astype(np.float32)
@@ -35,7 +36,7 @@ def tiny_ckpt(tmp_path_factory, one_torch_thread):
     x[n // 2:, 40:44] += 3.0
     data = torch.utils.data.TensorDataset(torch.from_numpy(x).unsqueeze(1), torch.from_numpy(y))
     loader = torch.utils.data.DataLoader(data, batch_size=32, shuffle=True)
-    module = AxionModule(model=model_cfg, freqs_hz=FREQS_HZ.tolist(), mode="supervised", max_epochs=1)
+    module = AxionModule(model=model_cfg, freqs_hz=FREQS_HZ.tolist())
     folder = tmp_path_factory.mktemp("ckpt")
     trainer = L.Trainer(max_epochs=1, accelerator="cpu", devices=1, logger=False, enable_checkpointing=False,
                         enable_progress_bar=False, enable_model_summary=False, default_root_dir=str(folder))

@@ -17,4 +17,4 @@ params:
   model.dropout: interval(0.2, 0.6)
   stage.protocol.medium.lr: tag(log, interval(3.0e-4, 3.0e-3))
   stage.protocol.medium.lr_end: tag(log, interval(1.0e-4, 1.0e-3))
-  stage.datamodule.batch_size: choice(32, 64, 128)
+  datamodule.batch_size: choice(32, 64, 128)

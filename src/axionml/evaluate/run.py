@@ -58,7 +58,7 @@ DETECTORS = ("network", "optimal", "peak search")
 
 def load_model(cfg: DictConfig):
     """Load ``cfg.ckpt`` with H5's ``load_for_inference`` (``ConfigError`` when unset)."""
-    from axionml.training.module import load_for_inference
+    from axionml.training.checkpoint import load_for_inference
 
     ckpt = cfg.get("ckpt")
     if not ckpt:

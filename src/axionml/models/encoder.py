@@ -1,8 +1,8 @@
 """The shared encoder: Inception backbone followed by BLSTM temporal attention.
 
-The classifier (:mod:`axionml.models.classifier`) and the autoencoder
-(:mod:`axionml.models.autoencoder`) put different heads on this same encoder, so the weights learnt
-in the unsupervised stages carry over to the supervised ones.
+The classification head (:mod:`axionml.models.classifier`) and the autoencoder's bottleneck
+(:mod:`axionml.models.autoencoder`) sit on this same encoder, so the weights learnt in the
+unsupervised stages carry over to the supervised ones.
 """
 
 from __future__ import annotations
@@ -43,7 +43,3 @@ class AttentionInceptionEncoder(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         """Attention-weighted feature maps, ``(B, F, L)``."""
         return self.attention(self.backbone(as_curve_batch(x)))
-
-    def embed(self, x: torch.Tensor) -> torch.Tensor:
-        """Global-average-pooled features ``(B, F)`` (what K-Means clusters)."""
-        return self.forward(x).mean(dim=-1)

@@ -1,67 +1,82 @@
-"""The full network trained by the curriculum: one encoder with both heads.
+"""The full network trained by the curriculum: one encoder, a classification head and an autoencoder.
 
-:class:`AttentionInceptionNet` owns a single :class:`~axionml.models.encoder.AttentionInceptionEncoder`,
-the classification head and the reconstruction decoder.  The autoencoder stages train
-``encoder + decoder``, the supervised stages ``encoder + head``; keeping both heads in one module
-keeps the state dict, and so every checkpoint of the curriculum, the same shape.
-This is the ``_target_`` of ``conf/model/*.yaml``.
+:class:`AttentionInceptionNet` owns a single :class:`~axionml.models.encoder.AttentionInceptionEncoder`
+and the parts the two training modes put on it:
+
+``head`` (supervised)
+    GAP → BatchNorm → Dropout → Linear(F, 2) (paper §3).
+``latent`` + ``decoder`` (autoencoder)
+    the bottleneck (:class:`~axionml.models.autoencoder.LatentProjection`, ``latent_dim`` numbers)
+    and a decoder that rebuilds the curve from the latent alone.
+
+The supervised stages therefore start from the encoder the autoencoder stages trained.  Keeping every
+part in one module keeps the state dict, and so every checkpoint of the curriculum, the same shape.
+Built from a validated :class:`~axionml.models.spec.NetworkSpec` and the grid's channel count.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from typing import Any
 
 import torch
 from torch import nn
 
-from axionml.models.autoencoder import ReconstructionDecoder
+from axionml.models.autoencoder import LatentDecoder, LatentProjection
 from axionml.models.classifier import ClassificationHead
-from axionml.models.encoder import AttentionInceptionEncoder
+from axionml.models.encoder import AttentionInceptionEncoder, as_curve_batch
+from axionml.models.spec import NetworkSpec
+
+#: Named parts whose parameters a curriculum stage can train.
+PARTS = ("encoder", "head", "latent", "decoder")
 
 
 class AttentionInceptionNet(nn.Module):
-    """Attention-InceptionTime with a classification head and a reconstruction decoder.
+    """Attention-InceptionTime with a classification head and a bottleneck autoencoder.
 
     Parameters
     ----------
-    n_filters, depth, kernel_sizes, bottleneck, residual
-        Backbone (see :class:`~axionml.models.backbone.InceptionBackbone`).
-    lstm_hidden
-        Hidden size per direction of the attention BLSTM.
-    dropout
-        Dropout rate before the linear classifier (paper: 0.5).
-    decoder_hidden, decoder_kernel_size
-        Reconstruction decoder width and kernel size.
-    n_classes, in_channels
-        2 logits; 1 input curve per sample.
+    spec
+        Shape settings (a :class:`NetworkSpec` or a mapping of its fields, validated).
+    n_chan
+        Channels of the curves (the decoder's output length).
     """
 
-    def __init__(self, n_filters: int = 32, depth: int = 6, kernel_sizes: Sequence[int] | int = (39, 19, 9),
-                 bottleneck: bool = True, residual: bool = True, lstm_hidden: int = 64, dropout: float = 0.5,
-                 decoder_hidden: int = 32, decoder_kernel_size: int = 9, n_classes: int = 2,
-                 in_channels: int = 1):
+    def __init__(self, spec: NetworkSpec | dict[str, Any], n_chan: int):
         super().__init__()
-        if not isinstance(kernel_sizes, int):
-            kernel_sizes = list(kernel_sizes)
-        self.encoder = AttentionInceptionEncoder(in_channels, n_filters, depth, kernel_sizes, bottleneck,
-                                                 residual, lstm_hidden)
-        self.head = ClassificationHead(self.encoder.out_channels, dropout, n_classes)
-        self.decoder = ReconstructionDecoder(self.encoder.out_channels, decoder_hidden, decoder_kernel_size,
-                                             out_channels=in_channels)
+        self.spec = NetworkSpec.from_mapping(spec)
+        s = self.spec
+        self.encoder = AttentionInceptionEncoder(s.in_channels, s.n_filters, s.depth, list(s.kernel_sizes),
+                                                 s.bottleneck, s.residual, s.lstm_hidden)
+        features = self.encoder.out_channels
+        self.head = ClassificationHead(features, s.dropout, s.n_classes)
+        self.latent = LatentProjection(features, s.latent_dim, s.latent_pool)
+        self.decoder = LatentDecoder(s.latent_dim, n_chan, s.decoder_hidden, out_channels=s.in_channels)
+        self.n_chan = n_chan
 
     @property
-    def feature_dim(self) -> int:
-        """Length ``F`` of the pooled feature vector :meth:`embed` returns."""
-        return self.encoder.out_channels
+    def latent_dim(self) -> int:
+        """Length ``D`` of the latent vector :meth:`embed` returns."""
+        return self.spec.latent_dim
+
+    def part(self, name: str) -> nn.Module:
+        """The sub-module ``name`` (one of :data:`PARTS`)."""
+        return getattr(self, name)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        """Class logits ``(B, 2)``."""
+        """Class logits ``(B, 2)`` for curves ``(B, 1, L)`` or ``(B, L)``."""
         return self.head(self.encoder(x))
 
-    def reconstruct(self, x: torch.Tensor) -> torch.Tensor:
-        """Reconstructed curve ``(B, 1, L)``."""
-        return self.decoder(self.encoder(x))
-
     def embed(self, x: torch.Tensor) -> torch.Tensor:
-        """Pooled encoder features ``(B, F)``."""
-        return self.encoder.embed(x)
+        """Latent vectors ``(B, latent_dim)`` (what the decoder and K-Means see)."""
+        return self.latent(self.encoder(x))
+
+    def decode(self, latent: torch.Tensor) -> torch.Tensor:
+        """Curves ``(B, 1, L)`` rebuilt from latent vectors ``(B, latent_dim)`` alone."""
+        return self.decoder(latent)
+
+    def reconstruct(self, x: torch.Tensor) -> torch.Tensor:
+        """``decode(embed(x))``: the reconstruction ``(B, 1, L)``, through the bottleneck only."""
+        x = as_curve_batch(x)
+        if x.shape[-1] != self.n_chan:
+            raise ValueError(f"x: {x.shape[-1]} channels, the decoder rebuilds {self.n_chan}")
+        return self.decode(self.embed(x))

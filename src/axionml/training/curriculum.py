@@ -1,356 +1,248 @@
-"""The paper's multi-stage training protocol (paper §3, DESIGN §6) as stage configs + callbacks.
+"""The curriculum as one callback in one ``Trainer.fit`` (DESIGN §9), in the style of Lightning's ``BaseFinetuning``.
 
-    pretrain (autoencoder, 1,000 noise / noiseless-signal pairs, until val acc = 100% for 5 epochs)
-    → high (autoencoder, Adam 1e-3, early stopping, patience 5)
-    → medium (supervised, AdamW wd 1e-4, 50 epochs, lr 1e-3 → 3e-4)
-    → low (1e-4, 50 epochs) → extremely_low (1e-4, 50 epochs)
+:class:`Curriculum` holds the run's stages (:class:`~axionml.training.protocol.Protocol`) and, at
+every epoch, what a stage decides:
 
-Every stage's settings live in ``conf/stage/protocol.yaml`` (``stage.protocol.<name>``);
-``stage.run`` lists the stages one run trains.  Each stage is one ``Trainer.fit`` of the same
-:class:`~axionml.training.module.AxionModule` (weights carry over) with its own data module,
-optimiser, lr schedule and stop rule (Lightning's ``EarlyStopping`` or our
-:class:`~axionml.training.callbacks.SustainedThresholdStopping`), ``ModelCheckpoint`` (``last.ckpt``
-every epoch, ``best.ckpt``) and ``LearningRateMonitor``; :class:`CurriculumState` rides along in
-every checkpoint.  Layout of a run folder::
+``on_fit_start``
+    apply the current stage to the module (mode, trainable parts), build its optimiser (on a resume
+    Lightning then loads the saved optimiser state into it) and activate the data of the next epoch.
+``on_train_epoch_start``
+    if the previous stage ended, start the next one: mode, trainable parts, a fresh optimiser; then
+    seed the global random streams from ``(seed, epoch)`` (dropout) and set the stage's learning
+    rate for this epoch (:meth:`StageSpec.lr_at`).
+``on_train_epoch_end``
+    record the monitored metric (logged and rank-synced by the module, so every rank decides the
+    same), write ``best.ckpt`` when it improved, and apply the stage's stop rule; when the stage
+    ends, restore its best weights, write ``stage_end.ckpt`` and ``curriculum.json``, and activate
+    the next stage's data (the Trainer reloads the loaders every epoch).  After the last stage the
+    operating threshold is calibrated on the validation noise curves and the fit stops.
 
-    <run dir>/tensorboard/<i>_<stage>/          TensorBoard events of stage i
-    <run dir>/checkpoints/<i>_<stage>/last.ckpt  latest epoch (resume a killed run from it)
-    <run dir>/checkpoints/<i>_<stage>/best.ckpt  best val/acc of the stage
-    <run dir>/checkpoints/<i>_<stage>/stage_end.ckpt   weights when the stage finished
-    <run dir>/checkpoints/final.ckpt             stage_end of the last stage run (for evaluation)
-    <run dir>/curriculum.json                    per-stage epochs and val/acc (last, best)
+Everything the decisions depend on is in :meth:`state_dict` (position, stage start, histories, best
+values) or is a function of the checkpointed epoch counter (data order, dropout streams), so a run
+resumed with ``Trainer.fit(ckpt_path=...)`` continues bit for bit (on the CPU with deterministic
+algorithms).  Layout of a run folder::
 
-Resuming (``ckpt_path=...``): a ``last.ckpt`` of an unfinished stage continues that stage at its
-epoch, learning rate and stop-rule state (``Trainer.fit(ckpt_path=...)``); a ``stage_end.ckpt``
-continues with the next stage.  Everything that can be checked — stage names, learning rates,
-epochs, checkpoint shape and grid, every data set's grid — is checked before any training starts.
+    <run>/tensorboard/                          one TensorBoard run; `stage` is a logged scalar
+    <run>/checkpoints/last.ckpt                 every epoch (resume a killed run from it)
+    <run>/checkpoints/<i>_<stage>/best.ckpt     best epoch of the stage (by its monitor)
+    <run>/checkpoints/<i>_<stage>/stage_end.ckpt   the stage's best weights, when it ended (resumable)
+    <run>/checkpoints/final.ckpt                stage_end of the last stage, with the operating point
+    <run>/curriculum.json                       per-stage epochs, stop reason, best/last values
 """
 
 from __future__ import annotations
 
 import json
 import logging
-import math
 import os
 import shutil
-from collections.abc import Sequence
-from dataclasses import dataclass, field
-from datetime import datetime
+import tempfile
 from pathlib import Path
 from typing import Any
 
-import numpy as np
+import lightning as L
+from lightning.pytorch.callbacks import Callback
 
-from axionml.exceptions import ConfigError, DataFileError, require_choice
+from axionml.data.datamodule import epoch_seed
+from axionml.exceptions import ConfigError, DataFileError
+from axionml.training.protocol import Protocol, StageSpec
 
 log = logging.getLogger(__name__)
 
-#: The protocol's stages in order; ``i`` of ``<i>_<stage>`` folders is the position here.
-STAGES = ("pretrain", "high", "medium", "low", "extremely_low")
-STOP_RULES = ("none", "sustained", "early_stopping")
+#: Random stream of :func:`epoch_seed` used for the global (dropout) seed of each epoch.
+DROPOUT_STREAM = 3
 
 
-@dataclass(frozen=True)
-class StageSpec:
-    """One validated entry of ``stage.protocol``."""
+def atomic_write(path: Path, data: bytes | None = None, source: Path | None = None) -> None:
+    """Write ``data`` (or copy ``source``) to ``path`` through a unique temporary file and ``os.replace``."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            if source is not None:
+                with open(source, "rb") as src:
+                    shutil.copyfileobj(src, handle)
+            else:
+                handle.write(data or b"")
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
 
-    name: str
-    data: str
-    mode: str
-    optimizer: str
-    lr: float
-    lr_end: float | None
-    weight_decay: float
-    max_epochs: int
-    stop: str
-    threshold: float | None
-    patience: int | None
+
+class Curriculum(Callback):
+    """Switch tier, mode, trainable parameters and optimiser at stage boundaries inside one fit.
+
+    Parameters
+    ----------
+    protocol
+        The validated stages and run-wide settings (``cfg.stage``).
+    run_dir
+        The run folder (checkpoints, ``curriculum.json``).
+    seed
+        The run's seed (data order and dropout streams of every epoch derive from it).
+    """
+
+    def __init__(self, protocol: Protocol, run_dir: str | os.PathLike, seed: int = 0):
+        super().__init__()
+        self.protocol, self.stages = protocol, protocol.stages
+        self.run_dir, self.seed = Path(run_dir), int(seed)
+        self.position = 0            # index of the current stage in self.stages
+        self.stage_start_epoch = 0   # global epoch at which it started
+        self.pending = False         # the current stage ended; the next epoch starts the next one
+        self.finished = False        # every stage ended
+        self.history: dict[str, list[float]] = {}
+        self.best: dict[str, dict[str, float | int]] = {}
+        self.ended: dict[str, dict[str, Any]] = {}
+
+    # ------------------------------------------------------------------ helpers
+    @property
+    def state_key(self) -> str:
+        return "Curriculum"
 
     @property
-    def index(self) -> int:
-        return STAGES.index(self.name)
+    def current(self) -> StageSpec:
+        return self.stages[self.position]
 
-    @property
-    def folder(self) -> str:
-        return f"{self.index}_{self.name}"
+    def stage_dir(self, position: int) -> Path:
+        return self.run_dir / "checkpoints" / self.protocol.folder(position)
 
-    def module_settings(self) -> dict[str, Any]:
-        return {"stage": self.name, "stage_index": self.index, "mode": self.mode, "optimizer": self.optimizer,
-                "lr": self.lr, "lr_end": self.lr_end, "weight_decay": self.weight_decay,
-                "max_epochs": self.max_epochs}
+    def _activate_upcoming(self, trainer: L.Trainer) -> None:
+        upcoming = self.stages[min(self.position + int(self.pending), len(self.stages) - 1)]
+        trainer.datamodule.activate(upcoming.data, upcoming.label_fraction)
 
+    def _switch_to(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        pl_module.apply_stage(self.current, self.position)
+        trainer.strategy.setup_optimizers(trainer)  # a fresh optimiser over this stage's trainable parameters
 
-def _number(field_name: str, value: Any, *, positive: bool = True, allow_none: bool = False) -> float | None:
-    if value is None and allow_none:
-        return None
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-            or (positive and value <= 0) or (not positive and value < 0):
-        raise ConfigError(field_name, f"got {value!r}", ("a finite number > 0" if positive else "a number >= 0")
-                          + (" or null" if allow_none else ""))
-    return float(value)
+    def _save(self, trainer: L.Trainer, name: str) -> Path:
+        path = self.stage_dir(self.position) / name
+        trainer.save_checkpoint(path, weights_only=False)  # full state (resumable); rank 0 writes, all wait
+        return path
 
+    # ------------------------------------------------------------------ hooks
+    def setup(self, trainer: L.Trainer, pl_module: L.LightningModule, stage: str) -> None:
+        if stage != "fit":
+            return
+        if trainer.reload_dataloaders_every_n_epochs != 1:
+            raise ConfigError("trainer.reload_dataloaders_every_n_epochs",
+                              f"got {trainer.reload_dataloaders_every_n_epochs}", "1 (the curriculum switches data)")
+        if not hasattr(trainer.datamodule, "activate"):
+            raise ConfigError("datamodule", f"{type(trainer.datamodule).__name__} has no activate()",
+                              "axionml.data.datamodule.CurveDataModule")
 
-def parse_stage(name: str, node: Any) -> StageSpec:
-    """Validate ``stage.protocol.<name>``; :class:`ConfigError` names the bad field."""
-    from axionml.training.module import MODES, OPTIMIZERS
+    def on_fit_start(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        if self.finished:
+            raise ConfigError("ckpt_path", "this run has already finished every stage",
+                              "a last.ckpt or stage_end.ckpt of an unfinished run, or init_ckpt=... for a new one")
+        self.history.setdefault(self.current.name, [])
+        self._switch_to(trainer, pl_module)
+        self._activate_upcoming(trainer)
 
-    prefix = f"stage.protocol.{name}"
-    require_choice("stage.run", name, STAGES)
-    if node is None:
-        raise ConfigError(prefix, "missing", "a stage mapping with data, mode, optimizer, lr, max_epochs, stop")
-    get = node.get
-    for key in ("data", "mode", "optimizer", "lr", "max_epochs", "stop"):
-        if get(key) is None:
-            raise ConfigError(f"{prefix}.{key}", "missing", "see conf/stage/protocol.yaml")
-    max_epochs = get("max_epochs")
-    if isinstance(max_epochs, bool) or not isinstance(max_epochs, int) or max_epochs < 1:
-        raise ConfigError(f"{prefix}.max_epochs", f"got {max_epochs!r}", "an integer >= 1")
-    stop = require_choice(f"{prefix}.stop", get("stop"), STOP_RULES)
-    patience = get("patience")
-    if stop != "none" and (isinstance(patience, bool) or not isinstance(patience, int) or patience < 1):
-        raise ConfigError(f"{prefix}.patience", f"got {patience!r}", f"an integer >= 1 (stop: {stop})")
-    threshold = get("threshold")
-    if stop == "sustained":
-        threshold = _number(f"{prefix}.threshold", threshold, positive=True)
-    return StageSpec(name=name, data=str(get("data")), mode=require_choice(f"{prefix}.mode", get("mode"), MODES),
-                     optimizer=require_choice(f"{prefix}.optimizer", get("optimizer"), OPTIMIZERS),
-                     lr=_number(f"{prefix}.lr", get("lr")),
-                     lr_end=_number(f"{prefix}.lr_end", get("lr_end"), allow_none=True),
-                     weight_decay=_number(f"{prefix}.weight_decay", get("weight_decay", 0.0), positive=False),
-                     max_epochs=max_epochs, stop=stop, threshold=threshold,
-                     patience=patience if stop != "none" else None)
+    def on_train_epoch_start(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        epoch = trainer.current_epoch
+        if self.pending:
+            self.position, self.pending, self.stage_start_epoch = self.position + 1, False, epoch
+            self.history[self.current.name] = []
+            self._switch_to(trainer, pl_module)
+            log.info("stage %s (%s) from epoch %d on %s", self.current.name, self.current.mode, epoch,
+                     "+".join(self.current.data))
+        L.seed_everything(epoch_seed(self.seed, epoch, DROPOUT_STREAM), workers=True, verbose=False)
+        lr = self.current.lr_at(epoch - self.stage_start_epoch)
+        for optimizer in trainer.optimizers:
+            for group in optimizer.param_groups:
+                group["lr"] = lr
 
+    def on_train_epoch_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        spec = self.current
+        value = trainer.callback_metrics.get(spec.monitor)
+        if value is None:
+            raise ConfigError(f"stage.protocol.{spec.name}.monitor", f"{spec.monitor!r} was not logged",
+                              ", ".join(sorted(trainer.callback_metrics)) or "a validation metric")
+        history = self.history[spec.name]
+        history.append(float(value))
+        best = self.best.get(spec.name)
+        if spec.improved(float(value), None if best is None else float(best["value"])):
+            self.best[spec.name] = {"value": float(value), "stage_epoch": len(history) - 1,
+                                    "epoch": int(trainer.current_epoch)}
+            self._save(trainer, "best.ckpt")
+        reason = spec.stop_reason(history)
+        if reason is not None:
+            self._end_stage(trainer, pl_module, reason)
 
-def parse_protocol(stage_cfg: Any) -> list[StageSpec]:
-    """The validated stages of ``stage.run``, in order."""
-    run = stage_cfg.get("run") if stage_cfg is not None else None
-    if not run:
-        raise ConfigError("stage.run", f"got {run!r}", f"a non-empty list of {', '.join(STAGES)}")
-    names = [str(n) for n in run]
-    for name in names:
-        require_choice("stage.run", name, STAGES)
-    if len(set(names)) != len(names):
-        raise ConfigError("stage.run", f"repeats a stage: {names}", "each stage at most once")
-    protocol = stage_cfg.get("protocol") or {}
-    return [parse_stage(name, protocol.get(name)) for name in names]
+    def _end_stage(self, trainer: L.Trainer, pl_module: L.LightningModule, reason: str) -> None:
+        from axionml.training.checkpoint import read_checkpoint
 
-
-def _optional_path(cfg: Any, key: str) -> str | None:
-    from omegaconf import OmegaConf
-
-    if key in cfg or OmegaConf.is_missing(cfg, key):
-        if OmegaConf.is_missing(cfg, key):
-            raise ConfigError(key, f"required by stage={cfg.stage.get('name')}",
-                              f"a checkpoint written by train.py, e.g. {key}=outputs/<run>/checkpoints/final.ckpt")
-        value = cfg[key]
-        return None if value in (None, "") else str(value)
-    return None
-
-
-def model_grid_hz(cfg: Any) -> np.ndarray:
-    """Channel centres (Hz) of ``cfg.observation`` — the grid a new model is built for."""
-    from hydra.utils import instantiate
-
-    return np.asarray(instantiate(cfg.observation).freqs_hz, dtype=np.float64)
-
-
-def check_checkpoint_fits(field_name: str, checkpoint: dict, module: Any) -> None:
-    """Raise :class:`ConfigError` unless ``checkpoint`` has ``module``'s grid and weight shapes."""
-    from axionml.data.curves import check_same_grid
-
-    check_same_grid(field_name, np.asarray(checkpoint["hyper_parameters"]["freqs_hz"]), module.freqs_hz)
-    ours = {k: tuple(v.shape) for k, v in module.state_dict().items()}
-    theirs = {k: tuple(v.shape) for k, v in checkpoint["state_dict"].items()}
-    if ours != theirs:
-        diffs = [f"{k}: checkpoint {theirs.get(k)} vs model {ours.get(k)}"
-                 for k in sorted(set(ours) | set(theirs)) if ours.get(k) != theirs.get(k)]
-        raise ConfigError(field_name, f"checkpoint of a model of another shape ({len(diffs)} tensors differ, "
-                          f"e.g. {diffs[0]})", "a checkpoint trained with the same model.* shape settings")
-
-
-@dataclass
-class RunPlan:
-    """What :func:`run_curriculum` will do, fixed (and validated) before any training."""
-
-    specs: list[StageSpec]
-    start: int
-    module: Any
-    run_dir: Path
-    resume_ckpt: str | None = None
-    state: dict | None = None
-    datamodules: dict[str, Any] = field(default_factory=dict)
-
-
-def _read(field_name: str, path: str) -> dict:
-    from axionml.training.module import read_checkpoint
-
-    try:
-        return read_checkpoint(path)
-    except DataFileError as err:
-        raise DataFileError(field_name, err.problem, err.allowed) from err
-
-
-def _run_dir_of(ckpt: Path) -> Path | None:
-    """``<run>`` for ``<run>/checkpoints/<i>_<stage>/<file>.ckpt``, else None."""
-    if ckpt.parent.parent.name == "checkpoints" and ckpt.parent.name.split("_", 1)[-1] in STAGES:
-        return ckpt.parent.parent.parent
-    return None
-
-
-def default_run_dir(cfg: Any) -> Path:
-    """Hydra's run folder under ``@hydra.main``; otherwise ``<paths.output_dir>/train/<timestamp>``."""
-    try:
-        from hydra.core.hydra_config import HydraConfig
-
-        return Path(HydraConfig.get().runtime.output_dir)
-    except (ImportError, ValueError):
-        stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S-%f")
-        return Path(str(cfg.paths.output_dir)) / "train" / stamp
-
-
-def plan_run(cfg: Any, run_dir: str | os.PathLike | None = None) -> RunPlan:
-    """Validate the whole run (stages, checkpoints, data grids) and build the module and data."""
-    from hydra.utils import instantiate
-
-    from axionml.training.module import AxionModule
-
-    specs = parse_protocol(cfg.stage)
-    init_ckpt, resume_ckpt = _optional_path(cfg, "init_ckpt"), _optional_path(cfg, "ckpt_path")
-    if init_ckpt and resume_ckpt:
-        raise ConfigError("ckpt_path", "given together with init_ckpt", "one of init_ckpt (new run from "
-                          "weights) or ckpt_path (resume a run)")
-    grid = model_grid_hz(cfg)
-    module = AxionModule(model=cfg.model, freqs_hz=grid, seed=int(cfg.get("seed", 0)),
-                         **specs[0].module_settings())
-    start, state, resume = 0, None, None
-    if resume_ckpt:
-        checkpoint = _read("ckpt_path", resume_ckpt)
-        check_checkpoint_fits("ckpt_path", checkpoint, module)
-        state = (checkpoint.get("callbacks") or {}).get("CurriculumState")
-        if state is None:
-            raise DataFileError("ckpt_path", f"{resume_ckpt} carries no curriculum state",
-                                "a last.ckpt or stage_end.ckpt written by train.py")
-        names = [s.name for s in specs]
-        if state["stage"] not in names:
-            raise ConfigError("ckpt_path", f"checkpoint is from stage {state['stage']!r}, which this run "
-                              f"({names}) does not train", f"stage=curriculum or stage={state['stage']}")
-        start = names.index(state["stage"])
-        if state["stage_complete"]:
-            start += 1
-            module.load_state_dict(checkpoint["state_dict"])
-            module.on_load_checkpoint(checkpoint)
+        spec = self.current
+        best = read_checkpoint(self.stage_dir(self.position) / "best.ckpt", field="best.ckpt")
+        pl_module.load_state_dict(best["state_dict"])
+        pl_module.on_load_checkpoint(best)  # the best epoch's K-Means read-out
+        history = self.history[spec.name]
+        self.ended[spec.name] = {"reason": reason, "epochs": len(history), "first_epoch": self.stage_start_epoch,
+                                 "last_epoch": int(trainer.current_epoch), "best": self.best[spec.name]["value"],
+                                 "best_stage_epoch": self.best[spec.name]["stage_epoch"], "last": history[-1]}
+        log.info("stage %s ended after %d epochs (%s); best %s = %.4f at its epoch %d", spec.name, len(history),
+                 reason, spec.monitor, self.best[spec.name]["value"], self.best[spec.name]["stage_epoch"])
+        last = self.position == len(self.stages) - 1
+        if last:
+            self.finished = True
+            point = pl_module.calibrate(trainer.datamodule.null_curves(), self.protocol.target_fpr)
+            log.info("operating threshold %.4g for FPR %.3g on %d validation noise curves", point.threshold,
+                     point.target_fpr, point.n_null)
+            trainer.should_stop = True
         else:
-            resume = resume_ckpt
-        run_dir = run_dir or _run_dir_of(Path(resume_ckpt))
-    elif init_ckpt:
-        checkpoint = _read("init_ckpt", init_ckpt)
-        check_checkpoint_fits("init_ckpt", checkpoint, module)
-        module.load_state_dict(checkpoint["state_dict"])
-        module.on_load_checkpoint(checkpoint)
-    plan = RunPlan(specs=specs, start=start, module=module, run_dir=Path(run_dir or default_run_dir(cfg)),
-                   resume_ckpt=resume, state=state)
-    make_datamodule = instantiate(cfg.stage.datamodule, _partial_=True)  # cfg itself must not be instantiated
-    for spec in specs[start:]:
-        datamodule = make_datamodule(cfg=cfg, which=spec.data, expected_freqs_hz=grid, seed=int(cfg.get("seed", 0)))
-        datamodule.prepare_data()
-        datamodule.setup("fit")  # loads the set and checks its grid against the model's
-        plan.datamodules[spec.name] = datamodule
-    return plan
+            self.pending = True
+            self._activate_upcoming(trainer)
+        stage_end = self._save(trainer, "stage_end.ckpt")
+        if trainer.is_global_zero:
+            if last:
+                atomic_write(self.run_dir / "checkpoints" / "final.ckpt", source=stage_end)
+            self.write_summary(pl_module)
+
+    # ------------------------------------------------------------------ outputs
+    def summary(self) -> dict[str, dict[str, Any]]:
+        """Per stage so far: epochs, stop reason, best/last monitored values, history."""
+        return {name: {"epochs": len(values), "history": list(values), "last": values[-1] if values else None,
+                       "best": (self.best.get(name) or {}).get("value"), **self.ended.get(name, {})}
+                for name, values in self.history.items()}
+
+    def write_summary(self, pl_module: L.LightningModule | None = None) -> Path:
+        """Write ``<run>/curriculum.json`` atomically."""
+        point = getattr(pl_module, "operating_point", None) if self.finished else None
+        payload = {"run": self.protocol.names, "finished": self.finished,
+                   "stages": self.summary(), "monitor": {s.name: s.monitor for s in self.stages},
+                   "final_ckpt": str(self.run_dir / "checkpoints" / "final.ckpt") if self.finished else None,
+                   "operating_point": None if point is None else point.to_state()}
+        path = self.run_dir / "curriculum.json"
+        atomic_write(path, (json.dumps(payload, indent=2) + "\n").encode())
+        return path
+
+    # ------------------------------------------------------------------ state
+    def state_dict(self) -> dict[str, Any]:
+        return {"run": self.protocol.names, "seed": self.seed, "position": self.position,
+                "stage_start_epoch": self.stage_start_epoch, "pending": self.pending, "finished": self.finished,
+                "history": {k: list(v) for k, v in self.history.items()},
+                "best": {k: dict(v) for k, v in self.best.items()}, "ended": {k: dict(v) for k, v in self.ended.items()}}
+
+    def load_state_dict(self, state_dict: dict[str, Any]) -> None:
+        check_resumable(state_dict, self.protocol.names)
+        self.seed = int(state_dict["seed"])
+        self.position, self.stage_start_epoch = int(state_dict["position"]), int(state_dict["stage_start_epoch"])
+        self.pending, self.finished = bool(state_dict["pending"]), bool(state_dict["finished"])
+        self.history = {str(k): [float(x) for x in v] for k, v in state_dict["history"].items()}
+        self.best = {str(k): dict(v) for k, v in state_dict["best"].items()}
+        self.ended = {str(k): dict(v) for k, v in state_dict["ended"].items()}
 
 
-def stage_callbacks(cfg: Any, spec: StageSpec, stage_dir: Path, with_logger: bool) -> list:
-    """Lightning callbacks of one stage from ``cfg.callbacks`` (checkpointing, lr, stop rule)."""
-    from hydra.utils import instantiate
-
-    callbacks_cfg = cfg.get("callbacks") or {}
-    monitor = str(cfg.stage.get("monitor", "val/acc"))
-    callbacks = []
-    if "model_checkpoint" in callbacks_cfg:
-        callbacks.append(instantiate(callbacks_cfg.model_checkpoint, dirpath=str(stage_dir), monitor=monitor))
-    if with_logger and "lr_monitor" in callbacks_cfg:
-        callbacks.append(instantiate(callbacks_cfg.lr_monitor))
-    if spec.stop == "early_stopping":
-        callbacks.append(instantiate(callbacks_cfg.early_stopping, monitor=monitor, patience=spec.patience))
-    elif spec.stop == "sustained":
-        callbacks.append(instantiate(callbacks_cfg.sustained, monitor=monitor, threshold=spec.threshold,
-                                     patience=spec.patience))
-    return callbacks
-
-
-def _atomic_copy(src: Path, dst: Path) -> None:
-    tmp = dst.with_name(dst.name + ".tmp")
-    shutil.copyfile(src, tmp)
-    os.replace(tmp, dst)
-
-
-def _atomic_json(obj: Any, dst: Path) -> None:
-    tmp = dst.with_name(dst.name + ".tmp")
-    tmp.write_text(json.dumps(obj, indent=2))
-    os.replace(tmp, dst)
-
-
-@dataclass
-class CurriculumResult:
-    """What a run produced."""
-
-    run_dir: Path
-    final_ckpt: Path
-    stage_ckpts: dict[str, Path]
-    summary: dict[str, dict]
-    metric: float
-
-
-def run_curriculum(cfg: Any, run_dir: str | os.PathLike | None = None,
-                   extra_callbacks: Sequence[Any] = ()) -> CurriculumResult:
-    """Train the stages of ``cfg.stage.run`` (validated first by :func:`plan_run`)."""
-    import lightning as L
-    from hydra.utils import instantiate
-
-    from axionml.training.callbacks import CurriculumState
-
-    seed = int(cfg.get("seed", 0))
-    L.seed_everything(seed, workers=True, verbose=False)  # the network's initial weights come from here
-    plan = plan_run(cfg, run_dir)
-    module, run_dir = plan.module, plan.run_dir
-    ckpt_root = run_dir / "checkpoints"
-    ckpt_root.mkdir(parents=True, exist_ok=True)
-    state = CurriculumState(monitor=str(cfg.stage.get("monitor", "val/acc")))
-    if plan.state is not None:
-        state.load_state_dict(plan.state)
-    stage_ckpts: dict[str, Path] = {}
-    is_global_zero = True
-    for position in range(plan.start, len(plan.specs)):
-        spec = plan.specs[position]
-        resume = plan.resume_ckpt if position == plan.start else None
-        L.seed_everything(seed + spec.index, workers=True, verbose=False)
-        module.set_stage(**spec.module_settings())
-        if resume is None:
-            state.begin(spec.name, spec.index)
-        stage_dir = ckpt_root / spec.folder
-        logger = False
-        if cfg.get("logger"):
-            logger = instantiate(cfg.logger, save_dir=str(run_dir), version=spec.folder)
-        callbacks = [*stage_callbacks(cfg, spec, stage_dir, logger is not False), state, *extra_callbacks]
-        trainer = instantiate(cfg.trainer, max_epochs=spec.max_epochs, logger=logger, callbacks=callbacks,
-                              default_root_dir=str(run_dir))
-        log.info("stage %s (%s, %s lr=%g, up to %d epochs) on %s", spec.name, spec.mode, spec.optimizer,
-                 spec.lr, spec.max_epochs, plan.datamodules[spec.name].path)
-        trainer.fit(module, datamodule=plan.datamodules[spec.name], ckpt_path=resume)
-        if trainer.interrupted:
-            raise KeyboardInterrupt(f"training interrupted in stage {spec.name}; resume with "
-                                    f"ckpt_path={stage_dir / 'last.ckpt'}")
-        state.finish()
-        stage_end = stage_dir / "stage_end.ckpt"
-        trainer.save_checkpoint(stage_end, weights_only=False)  # full state: resumable
-        stage_ckpts[spec.name] = stage_end
-        is_global_zero = trainer.is_global_zero
-    final = ckpt_root / "final.ckpt"
-    last_spec = plan.specs[-1]
-    summary = state.summary()
-    if is_global_zero:
-        _atomic_copy(ckpt_root / last_spec.folder / "stage_end.ckpt", final)
-        _atomic_json({"stages": summary, "final_ckpt": str(final), "run": [s.name for s in plan.specs]},
-                     run_dir / "curriculum.json")
-    metric = summary.get(last_spec.name, {}).get("last")
-    return CurriculumResult(run_dir=run_dir, final_ckpt=final, stage_ckpts=stage_ckpts, summary=summary,
-                            metric=float("nan") if metric is None else float(metric))
+def check_resumable(state: Any, names: list[str], field: str = "ckpt_path") -> None:
+    """Raise unless ``state`` is a :class:`Curriculum` state of a run of the stages ``names``."""
+    keys = {"run", "seed", "position", "stage_start_epoch", "pending", "finished", "history", "best", "ended"}
+    if not isinstance(state, dict) or not keys <= set(state):
+        raise DataFileError(field, "the checkpoint carries no curriculum state",
+                            "a last.ckpt or stage_end.ckpt written by train.py")
+    if list(state["run"]) != list(names):
+        raise ConfigError(field, f"checkpoint of a run of stages {list(state['run'])}, this run trains {names}",
+                          f"the same stage= / stage.run as the run being resumed ({list(state['run'])})")
+    position = state["position"]
+    if isinstance(position, bool) or not isinstance(position, int) or not 0 <= position < len(names):
+        raise DataFileError(field, f"curriculum position {position!r}", f"0 .. {len(names) - 1}")

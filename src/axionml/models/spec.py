@@ -1,0 +1,122 @@
+"""The network's shape settings as a validated, allow-listed description (``conf/model/*.yaml``).
+
+:class:`NetworkSpec` holds only ints, floats, bools and a list of ints; it is what ``conf/model``
+instantiates (``_target_: axionml.models.spec.NetworkSpec``), what a checkpoint stores
+(``hyper_parameters["model"]``, a plain dict without ``_target_``) and the only thing a network is
+rebuilt from.  :meth:`NetworkSpec.from_mapping` reads a stored description field by field: an
+unknown key (a ``_target_`` among them) or a value of the wrong type is refused, so a crafted
+checkpoint can never name a callable to run (issue 11, DESIGN §9 "Safety").
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+from axionml.exceptions import ConfigError
+
+
+def _int(field: str, value: Any, minimum: int = 1) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise ConfigError(field, f"got {value!r}", f"an integer >= {minimum}")
+    return int(value)
+
+
+def _bool(field: str, value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise ConfigError(field, f"got {value!r}", "true or false")
+    return value
+
+
+def _kernel_sizes(field: str, value: Any) -> list[int]:
+    """Three odd kernel sizes >= 1, or one integer ``k`` (tsai's ``[k, k//2, k//4]``, each made odd)."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        _int(field, value)
+        value = [k - 1 if k % 2 == 0 else k for k in (value // (2**i) for i in range(3))]
+    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) or len(value) != 3 \
+            or any(isinstance(k, bool) or not isinstance(k, int) or k < 1 or k % 2 == 0 for k in value):
+        raise ConfigError(field, f"got {value!r}", "three odd integers >= 1 (or one integer)")
+    return [int(k) for k in value]
+
+
+@dataclass(frozen=True)
+class NetworkSpec:
+    """Shape and regularisation settings of :class:`~axionml.models.network.AttentionInceptionNet`.
+
+    Parameters
+    ----------
+    n_filters, depth, kernel_sizes, bottleneck, residual
+        Inception backbone (tsai ``InceptionBlockPlus``): filters per branch (features ``F = 4·n_filters``),
+        modules, three odd kernel sizes, 1×1 bottleneck convolution, residual shortcuts.
+    lstm_hidden
+        Hidden size per direction of the attention BLSTM.
+    dropout
+        Dropout before the classifier's linear layer, in ``[0, 1)`` (paper: 0.5).
+    latent_dim
+        Size of the autoencoder's latent vector (the bottleneck; keep it well below ``n_chan``).
+    latent_pool
+        Bins the feature maps are average-pooled into before the latent projection (coarse position).
+    decoder_hidden
+        Hidden width of the decoder that rebuilds the curve from the latent vector alone.
+    n_classes, in_channels
+        2 logits; 1 input curve per sample.
+    """
+
+    n_filters: int = 32
+    depth: int = 6
+    kernel_sizes: tuple[int, int, int] = (39, 19, 9)
+    bottleneck: bool = True
+    residual: bool = True
+    lstm_hidden: int = 64
+    dropout: float = 0.5
+    latent_dim: int = 16
+    latent_pool: int = 8
+    decoder_hidden: int = 128
+    n_classes: int = 2
+    in_channels: int = 1
+
+    def __post_init__(self) -> None:
+        for name in ("n_filters", "depth", "lstm_hidden", "latent_dim", "latent_pool", "decoder_hidden",
+                     "in_channels"):
+            _int(f"model.{name}", getattr(self, name))
+        _int("model.n_classes", self.n_classes, 2)
+        for name in ("bottleneck", "residual"):
+            _bool(f"model.{name}", getattr(self, name))
+        object.__setattr__(self, "kernel_sizes", tuple(_kernel_sizes("model.kernel_sizes", self.kernel_sizes)))
+        dropout = self.dropout
+        if isinstance(dropout, bool) or not isinstance(dropout, (int, float)) or not math.isfinite(dropout) \
+                or not 0.0 <= dropout < 1.0:
+            raise ConfigError("model.dropout", f"got {dropout!r}", "a number in [0, 1)")
+        object.__setattr__(self, "dropout", float(dropout))
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values (``kernel_sizes`` as a list): what a checkpoint stores."""
+        out = asdict(self)
+        out["kernel_sizes"] = list(self.kernel_sizes)
+        return out
+
+    @classmethod
+    def from_mapping(cls, values: Any, field: str = "model") -> NetworkSpec:
+        """Validate a stored description: only the known keys, only plain values.
+
+        Raises :class:`ConfigError` naming ``field`` for a non-mapping, an unknown key (e.g.
+        ``_target_``) or a bad value; nothing in ``values`` is ever imported or called.
+        """
+        if isinstance(values, NetworkSpec):
+            return values
+        if not isinstance(values, Mapping):
+            raise ConfigError(field, f"got {type(values).__name__}", "a mapping of the model's shape settings")
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(str(k) for k in values if k not in known)
+        if unknown:
+            raise ConfigError(field, f"unknown keys {unknown}", ", ".join(sorted(known)))
+        plain = {}
+        for key, value in values.items():
+            if isinstance(value, (list, tuple)):
+                value = list(value)
+            elif not isinstance(value, (bool, int, float)):
+                raise ConfigError(f"{field}.{key}", f"got a {type(value).__name__}", "a number, bool or list")
+            plain[str(key)] = value
+        return cls(**plain)
