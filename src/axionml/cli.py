@@ -9,7 +9,7 @@ Usage::
     axionml predict ckpt=... input=curves.h5 output=scores.csv
 
 Every command composes ``conf/config.yaml`` with the Hydra overrides given after it.  A command
-is a function ``run(cfg) -> str | Path | list | None`` in the module named in :data:`COMMANDS`;
+is a function ``f(cfg) -> str | Path | list | None`` in :mod:`axionml.commands`, named in :data:`COMMANDS`;
 what it returns (usually the paths it wrote) is printed, one per line.  Bad input is reported on
 one line and the exit status is 2.
 """
@@ -25,14 +25,14 @@ from pathlib import Path
 #: ``command`` or ``(command, subcommand)`` -> ``"module:function"``, imported on use so that the
 #: start-up stays cheap (torch and tsai only load for the commands that need them).
 COMMANDS: dict[str | tuple[str, str], str] = {
-    ("figure", "peak"): "axionml.figures.peak:run",
-    ("figure", "sensitivity"): "axionml.figures.sensitivity:run",
-    ("figure", "waterfall"): "axionml.figures.waterfall:run",
-    ("figure", "snr"): "axionml.figures.snr:run",
-    "build-data": "axionml.data.build:run",
-    "evaluate": "axionml.evaluate.run:run",
-    "predict": "axionml.evaluate.predict:run",
-    "realdata": "axionml.evaluate.realdata:run",
+    ("figure", "peak"): "axionml.commands.figure:peak",
+    ("figure", "sensitivity"): "axionml.commands.figure:sensitivity",
+    ("figure", "waterfall"): "axionml.commands.figure:waterfall",
+    ("figure", "snr"): "axionml.commands.figure:snr",
+    "build-data": "axionml.commands.build_data:run",
+    "evaluate": "axionml.commands.evaluate:run",
+    "predict": "axionml.commands.predict:run",
+    "realdata": "axionml.commands.realdata:run",
 }
 
 

@@ -10,7 +10,7 @@ import pytest
 
 from axionml.cli import main
 from axionml.evaluate.predict import read_curves_for_scoring
-from axionml.evaluate.run import check_grid
+from axionml.evaluate.scoring import check_grid
 from axionml.exceptions import DataFileError
 
 N_CHAN = 100

@@ -10,7 +10,7 @@ import numpy as np
 
 from axionml.cli import main
 from axionml.config import compose_config
-from axionml.evaluate.run import run
+from axionml.commands.evaluate import run
 
 TINY = ["experiment=smoke", "data.n_test_per_tier=20", "data.n_workers=1",
         "evaluate.efficiency.n_signal_per_point=10", "evaluate.efficiency.n_null=50",
@@ -74,7 +74,7 @@ def test_evaluate_cli_grid_mismatch(tiny_ckpt, capsys):
 def test_default_run_name_from_checkpoint_layout():
     from pathlib import Path
 
-    from axionml.evaluate.run import default_run_name
+    from axionml.commands.evaluate import default_run_name
 
     assert default_run_name(Path("outputs/train/R1/checkpoints/final.ckpt")) == "R1-final"
     assert default_run_name(Path("outputs/train/R1/checkpoints/3_low/last.ckpt")) == "R1-3_low-last"

@@ -42,23 +42,22 @@ def test_bad_input_exits_2_with_one_line(physics_conf, tmp_path, capsys, overrid
 
 
 def test_save_figure_writes_atomically_with_provenance(tmp_path):
-    from omegaconf import OmegaConf
     from PIL import Image
 
     from axionml.exceptions import ConfigError
     from axionml.figures.style import new_figure, save_figure
 
-    cfg = OmegaConf.create({"paths": {"figures_dir": str(tmp_path / "new" / "dir")}})
+    folder = tmp_path / "new" / "dir"
     fig = new_figure(2, 2)
     fig.add_subplot().plot([0, 1], [1, 0])
-    path = save_figure(fig, cfg, "tiny.png", metadata={"Description": "paper convention"})
-    assert path == tmp_path / "new" / "dir" / "tiny.png"
+    path = save_figure(fig, folder, "tiny.png", metadata={"Description": "paper convention"})
+    assert path == folder / "tiny.png"
     assert Image.open(path).text["Description"] == "paper convention"
     assert [p.name for p in path.parent.iterdir()] == ["tiny.png"]
     with pytest.raises(ConfigError, match="figure name"):
-        save_figure(fig, cfg, "../escape")
+        save_figure(fig, folder, "../escape")
     with pytest.raises(ConfigError, match="paths.figures_dir"):
-        save_figure(fig, OmegaConf.create({"paths": {"figures_dir": None}}), "x")
+        save_figure(fig, None, "x", field="paths.figures_dir")
 
 
 @pytest.mark.parametrize("override, field", [

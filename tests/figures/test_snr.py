@@ -7,7 +7,8 @@ import numpy as np
 from axionml import cli
 from axionml.config import compose_config
 from axionml.data.build import build_context, relevant_config
-from axionml.figures.snr import PAPER_EXAMPLES, paper_convention_config, simulate_example
+from axionml.commands.figure import paper_convention_config
+from axionml.figures.snr import PAPER_EXAMPLES, simulate_example
 
 
 def test_examples_use_the_paper_convention_and_differ_only_by_the_signal():

@@ -5,7 +5,9 @@ import pytest
 
 from axionml.cli import main
 from axionml.config import compose_config
-from axionml.figures.waterfall import figure_settings, simulate_panels
+from axionml.commands.figure import waterfall_simulator
+from axionml.config import settings_from
+from axionml.figures.waterfall import WaterfallFigure, simulate_panels
 
 # two tiles instead of twenty keep the test fast; the code path is the same
 SMALL = ["observation.band_high_hz=1.1e9", "observation.epochs_per_block=8"]
@@ -22,7 +24,7 @@ def test_writes_png(tmp_path):
 
 def test_panels_share_noise_and_differ_by_the_red_noise_shift():
     cfg = compose_config(SMALL)
-    panels = simulate_panels(cfg, figure_settings(cfg))
+    panels = simulate_panels(waterfall_simulator(cfg), settings_from(cfg, "figure.waterfall", WaterfallFigure), seed=0)
     sim, base, red = panels["simulator"], panels["base"], panels["red"]
     assert panels["shift_s"] != 0.0
     delay_base, _ = sim.time_epoch(base)

@@ -40,7 +40,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from axionml.data.curves import SPLIT_TEST, SPLIT_TRAIN, SPLIT_VAL, CurveSet
 from axionml.data.injection import SignalModel
-from axionml.data.tiers import ALL, PRETRAIN, TEST, CurveSetSpec
+from axionml.data.tiers import PRETRAIN, TEST, CurveSetSpec
 from axionml.exceptions import ConfigError, DataFileError
 
 log = logging.getLogger(__name__)
@@ -376,11 +376,3 @@ def ensure_curve_set(cfg: DictConfig, which: str) -> Path:
     build_curve_set(cfg, which).save(path)
     log.info("wrote curve set %s", path)
     return path
-
-
-def run(cfg: DictConfig) -> Path | list[Path]:
-    """``axionml build-data``: build/reuse ``cfg.data.which`` (``all`` = pretrain, every tier, test)."""
-    spec = load_spec(cfg.data)
-    names = spec.set_names() if spec.which == ALL else (spec.which,)
-    paths = [ensure_curve_set(cfg, name) for name in names]
-    return paths if spec.which == ALL else paths[0]

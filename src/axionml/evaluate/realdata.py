@@ -26,7 +26,7 @@ Pipeline (:func:`build_real_curves`):
 
 The result is a :class:`~axionml.data.curves.CurveSet` (label 0, tier ``real_null``) that
 ``axionml predict`` scores with a model trained on the same grid (see ``observation_overrides``),
-and ``axionml realdata`` (:func:`run`) writes it together with a summary of its whiteness and of the
+and ``axionml realdata`` (:mod:`axionml.commands.realdata`) writes it together with a summary of its whiteness and of the
 reference detectors' false-positive rates on it.
 """
 
@@ -226,34 +226,3 @@ def optimal_on_real(cfg: DictConfig, curves: CurveSet, n_white: int = 2000) -> d
     return {"prior": f"{definition} SNR uniform in [{low:g}, {high:g}], mass uniform in channel position",
             "threshold_log_lr_white_5pct": threshold, "fpr_real": float(np.mean(real > threshold)),
             "fpr_real_at_log_lr_0": float(np.mean(real > 0.0)), "n_white": n_white}
-
-
-def run(cfg: DictConfig) -> list[Path]:
-    """``axionml realdata [output=FILE.h5]``: build the real known-null set, write it and a summary."""
-    from axionml.evaluate import report
-    from axionml.evaluate.baselines import peak_statistic, peak_threshold_white
-
-    node = cfg.evaluate.get("realdata") or {}
-    spec = RealDataSpec(**{k: v for k, v in dict(node).items()})
-    curves = build_real_curves(spec, str(cfg.physics.get("convention", "physical")))
-    output = cfg.get("output")
-    target = Path(str(output)) if output else (Path(str(cfg.paths.data_dir)) / "real"
-                                               / f"{curves.attrs['simulator'].replace(':', '_')}.h5")
-    if target.suffix.lower() not in (".h5", ".hdf5"):
-        raise ConfigError("output", f"got {str(target)!r}", "a path ending in .h5")
-    path = curves.save(target)
-    peak = peak_statistic(curves.x)
-    optimal = optimal_on_real(cfg, curves)
-    summary = {"curve_set": str(path), "n_epochs": len(curves), "n_chan": curves.n_chan,
-               "grid_hz": [float(curves.freqs_hz[0]), float(curves.freqs_hz[-1]), spec.channel_width_hz],
-               "n_imputed_channels": curves.attrs["n_imputed"], "offline": curves.attrs["offline"],
-               "whiteness": whiteness(curves.x),
-               "peak_search_fpr_at_white_5pct": float(np.mean(peak > peak_threshold_white(curves.n_chan, 0.05))),
-               "optimal_detector": optimal,
-               "train_a_model_on_this_grid": "python train.py experiment=smoke " + " ".join(spec.observation_overrides()),
-               "score_it": f"axionml predict ckpt=<that model> input={path} output=<scores.csv>"}
-    summary_path = report.write_json_atomic(path.with_suffix(".summary.json"), summary)
-    log.info("real known-null set: %d epochs x %d channels, whiteness %s", len(curves), curves.n_chan,
-             summary["whiteness"])
-    return [path, summary_path]
-

@@ -14,8 +14,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from axionml.data.curves import check_same_grid
 from axionml.evaluate.baselines import OptimalDetector, TemplateBank, likelihood_kind, unit_snr_shapes
-from axionml.exceptions import ConfigError
+from axionml.exceptions import ConfigError, DataFileError
 
 if TYPE_CHECKING:  # pragma: no cover
     from omegaconf import DictConfig
@@ -135,3 +136,18 @@ def network_scores(module, x: np.ndarray) -> np.ndarray:
         raise ConfigError("ckpt", f"model returned {scores.shape} scores (finite: {np.isfinite(scores).all()})",
                           f"({x.shape[0]},) finite probabilities")
     return scores
+
+
+def load_model(ckpt: str | None):
+    """Load the checkpoint ``ckpt`` with H5's ``load_for_inference`` (``ConfigError`` when unset)."""
+    from axionml.training.module import load_for_inference
+
+    if not ckpt:
+        raise ConfigError("ckpt", "not set", "ckpt=path/to/model.ckpt (an axionml checkpoint)")
+    return load_for_inference(str(ckpt))
+
+
+def check_grid(model_freqs_hz: np.ndarray, file_freqs_hz: np.ndarray, source: str) -> None:
+    """Raise ``DataFileError`` unless the file's channel grid equals the model's (both listed briefly)."""
+    check_same_grid(f"{source}: freqs_hz", file_freqs_hz, model_freqs_hz, error=DataFileError,
+                    allowed="curves on the channel grid the model was trained on")

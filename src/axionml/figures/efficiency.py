@@ -1,27 +1,23 @@
 """Detection efficiency: true-positive rate at fixed false-positive rates against SNR.
 
 One panel per SNR definition (``peak``, ``matched``, DESIGN §4); one line per detector and FPR.
-Written by ``axionml evaluate`` from :func:`axionml.evaluate.run.efficiency_table` rows.
+Written by ``axionml evaluate`` from the rows of :func:`axionml.commands.evaluate.efficiency_table`.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from axionml.figures.roc import DETECTOR_STYLES
 from axionml.figures.style import new_figure, save_figure
 
-if TYPE_CHECKING:  # pragma: no cover
-    from omegaconf import DictConfig
-
 _FPR_MARKERS = {0.05: "o", 0.01: "s"}
 
 
-def plot_efficiency(rows: Sequence[Mapping[str, object]], cfg: DictConfig, name: str = "efficiency",
+def plot_efficiency(rows: Sequence[Mapping[str, object]], folder: Path, name: str = "efficiency",
                     title: str | None = None) -> Path:
     """Plot rows with keys ``definition, snr, detector, fpr, tpr`` and save ``<name>.png``.
 
@@ -29,8 +25,8 @@ def plot_efficiency(rows: Sequence[Mapping[str, object]], cfg: DictConfig, name:
     ----------
     rows
         One row per (SNR definition, SNR value, detector, target FPR) with the measured TPR.
-    cfg
-        Config whose ``paths.figures_dir`` receives the PNG.
+    folder
+        Folder that receives the PNG.
     name
         File stem.
     title
@@ -60,4 +56,4 @@ def plot_efficiency(rows: Sequence[Mapping[str, object]], cfg: DictConfig, name:
         ax.legend(fontsize=7, loc="upper left")
     if title:
         fig.suptitle(title, fontsize=9)
-    return save_figure(fig, cfg, name)
+    return save_figure(fig, folder, name)

@@ -8,7 +8,8 @@ resonance hν = m′_a/2 lies at ν = 3 GHz/(4π) = 1.5/(2π) GHz ≈ 0.239 GHz.
 paper's "3 GHz" is the angular frequency m′_a/ħ.)  So the default ν2 axis starts at 0.1 GHz.  With
 ``physics.convention=paper`` the same mass resonates at 1.5 GHz.
 
-Settings (defaults in :class:`PeakFigure`) can be overridden with ``+figure.peak.<field>=value``.
+Settings (defaults in :class:`PeakFigure`) can be overridden with ``+figure.peak.<field>=value``
+(``axionml figure peak``, :mod:`axionml.commands.figure`).
 """
 
 from __future__ import annotations
@@ -18,10 +19,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from omegaconf import DictConfig, OmegaConf
 
 from axionml.exceptions import ConfigError, require_choice
-from axionml.figures.style import instantiate_config, new_figure, save_figure
+from axionml.figures.style import new_figure, save_figure
 from axionml.physics import CONVENTIONS, PhysicsSettings, hz_to_ev, plasma_delay
 from axionml.physics.sensitivity import ChannelGrid, peak_contrast
 from axionml.physics.units import require_positive_finite
@@ -58,22 +58,18 @@ class PeakFigure:
         return ChannelGrid(self.nu2_min_hz, self.nu2_max_hz, self.resolution_hz)
 
 
-def peak_settings(cfg: DictConfig) -> PeakFigure:
-    """:class:`PeakFigure` from ``cfg.figure.peak`` (optional; unknown keys are an error)."""
-    from axionml.config import settings_from
+def plot_peak(physics: PhysicsSettings, settings: PeakFigure, folder: str | Path) -> Path:
+    """Draw the peak figure into ``<folder>/peak.png`` and return its path.
 
-    return settings_from(cfg, "figure.peak", PeakFigure)
-
-
-def physics_settings(cfg: DictConfig) -> PhysicsSettings:
-    """Instantiate ``cfg.physics`` (a :class:`PhysicsSettings`)."""
-    return instantiate_config(OmegaConf.select(cfg, "physics"), "physics", PhysicsSettings)
-
-
-def run(cfg: DictConfig) -> Path:
-    """Draw the peak figure into ``<paths.figures_dir>/peak.png`` and return its path."""
-    physics = physics_settings(cfg)
-    settings = peak_settings(cfg)
+    Parameters
+    ----------
+    physics
+        Delay conventions (the convention, shape and channel response of the axion curve).
+    settings
+        The example mass and the ν2 grid.
+    folder
+        Output folder (created if missing).
+    """
     freqs = settings.grid().centres_hz()
     m_a = settings.m_a_ev
     width = settings.resolution_hz if physics.channel_response == "average" else None
@@ -103,4 +99,4 @@ def run(cfg: DictConfig) -> Path:
         ax.axvline(physics.ref_freq_hz / 1e9, color="black", ls=":", lw=0.6)
         ax.grid(True, which="major", alpha=0.3)
     fig.suptitle(f"Delay relative to $\\nu_1$ = {physics.ref_freq_hz / 1e9:g} GHz — {physics.describe()}", fontsize=10)
-    return save_figure(fig, cfg, "peak", metadata={"Description": physics.describe()})
+    return save_figure(fig, folder, "peak", metadata={"Description": physics.describe()})

@@ -1,6 +1,6 @@
 """ROC curves of the network and the two reference detectors, one panel per SNR tier.
 
-Written by ``axionml evaluate`` (:mod:`axionml.evaluate.run`); the curves come from
+Written by ``axionml evaluate`` (:mod:`axionml.commands.evaluate`); the curves come from
 :func:`axionml.evaluate.metrics.roc_points` on the test set.
 """
 
@@ -8,14 +8,10 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from axionml.figures.style import new_figure, save_figure
-
-if TYPE_CHECKING:  # pragma: no cover
-    from omegaconf import DictConfig
 
 #: Line style per detector name.
 DETECTOR_STYLES = {
@@ -25,7 +21,7 @@ DETECTOR_STYLES = {
 }
 
 
-def plot_roc(curves: Mapping[str, Mapping[str, tuple[np.ndarray, np.ndarray, float]]], cfg: DictConfig,
+def plot_roc(curves: Mapping[str, Mapping[str, tuple[np.ndarray, np.ndarray, float]]], folder: Path,
              name: str = "roc", title: str | None = None) -> Path:
     """Draw ``curves[tier][detector] = (fpr, tpr, auc)`` as one panel per tier and save ``<name>.png``.
 
@@ -33,8 +29,8 @@ def plot_roc(curves: Mapping[str, Mapping[str, tuple[np.ndarray, np.ndarray, flo
     ----------
     curves
         Tier label -> detector name -> (FPR array, TPR array, AUC).
-    cfg
-        Config whose ``paths.figures_dir`` receives the PNG.
+    folder
+        Folder that receives the PNG.
     name
         File stem.
     title
@@ -56,4 +52,4 @@ def plot_roc(curves: Mapping[str, Mapping[str, tuple[np.ndarray, np.ndarray, flo
         ax.set_visible(False)
     if title:
         fig.suptitle(title, fontsize=9)
-    return save_figure(fig, cfg, name)
+    return save_figure(fig, folder, name)

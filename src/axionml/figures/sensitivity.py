@@ -1,23 +1,23 @@
 """Figure "sensitivity" (paper Fig. "1e-8"): probeable (m_a, 1/f_a) regions and published bounds.
 
-For each scenario of ``cfg.sensitivity`` (a :class:`~axionml.physics.SensitivityStudy`) the region
-above 1/f_a,min(m_a) = sqrt(Δt_min / T(m_a, 1)) is shaded (pink: 10⁻⁸ s over 1–2 GHz; red: 10⁻¹⁹ s
-over 115 GHz), with the AxionLimits bounds of ``cfg.sensitivity.overlays`` read from
-``cfg.paths.limits_dir`` on top (a missing folder warns and draws none).  The physics convention is
-in the title; ``physics.convention=paper`` redraws it in the paper's mapping.
+For each scenario of a :class:`~axionml.physics.SensitivityStudy` (config group ``sensitivity``) the
+region above 1/f_a,min(m_a) = sqrt(Δt_min / T(m_a, 1)) is shaded (pink: 10⁻⁸ s over 1–2 GHz; red:
+10⁻¹⁹ s over 115 GHz), with the study's AxionLimits bounds (:func:`axionml.physics.load_limits`) on
+top.  The physics convention is in the title; ``physics.convention=paper`` redraws it in the paper's
+mapping.
 """
 
 from __future__ import annotations
 
 import logging
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
-from omegaconf import DictConfig, OmegaConf
 
-from axionml.figures.peak import physics_settings
-from axionml.figures.style import instantiate_config, new_figure, save_figure
-from axionml.physics import SensitivityStudy, load_limits
+from axionml.exceptions import ConfigError
+from axionml.figures.style import new_figure, save_figure
+from axionml.physics import LimitCurve, PhysicsSettings, SensitivityStudy
 
 log = logging.getLogger(__name__)
 
@@ -25,16 +25,9 @@ log = logging.getLogger(__name__)
 _FILL_TOP_GEV = 1e6
 
 
-def sensitivity_study(cfg: DictConfig) -> SensitivityStudy:
-    """Instantiate ``cfg.sensitivity`` (a :class:`SensitivityStudy`)."""
-    return instantiate_config(OmegaConf.select(cfg, "sensitivity"), "sensitivity", SensitivityStudy)
-
-
-def _check_colours(study: SensitivityStudy) -> None:
+def check_colours(study: SensitivityStudy) -> None:
     """Refuse colours matplotlib cannot draw, naming the config field (before any computing)."""
     from matplotlib.colors import is_color_like
-
-    from axionml.exceptions import ConfigError
 
     fields = [(f"scenario {s.name}.color", s.color) for s in study.scenarios]
     fields += [(f"overlay {o.file}.{name}", getattr(o, name)) for o in study.overlays for name in ("facecolor", "edgecolor")]
@@ -43,20 +36,38 @@ def _check_colours(study: SensitivityStudy) -> None:
             raise ConfigError(field, f"got {value!r}", "a matplotlib colour, e.g. 'pink', '#ff0000' or 'none'")
 
 
-def run(cfg: DictConfig) -> Path:
-    """Draw the sensitivity figure into ``<paths.figures_dir>/sensitivity.png`` and return its path."""
-    physics = physics_settings(cfg)
-    study = sensitivity_study(cfg)
-    _check_colours(study)
+def plot_sensitivity(physics: PhysicsSettings, study: SensitivityStudy, curves: Mapping[str, LimitCurve],
+                     folder: str | Path) -> Path:
+    """Draw the sensitivity figure into ``<folder>/sensitivity.png`` and return its path.
+
+    Parameters
+    ----------
+    physics
+        Delay conventions.
+    study
+        The scenarios (Δt_min, band, resolution) and the overlays to draw.
+    curves
+        Published bounds by file name (:func:`axionml.physics.load_limits`); an overlay whose file is
+        missing here is left out.
+    folder
+        Output folder (created if missing).
+
+    Returns
+    -------
+    pathlib.Path
+        The PNG; its ``Bounds`` text chunk lists the bound files drawn (comma-separated).
+    """
+    check_colours(study)
     results = study.run(physics)
-    curves = load_limits(OmegaConf.select(cfg, "paths.limits_dir", default=None), [o.file for o in study.overlays])
 
     fig = new_figure(7.0, 5.8)
     ax = fig.add_subplot()
+    drawn = []
     for overlay in study.overlays:
         curve = curves.get(overlay.file)
         if curve is None:
             continue
+        drawn.append(overlay.file)
         x, y = curve.m_a_ev, curve.inv_fa_gev
         if overlay.fill == "above":
             x = np.concatenate([x, [x[-1], x[0]]])
@@ -91,4 +102,5 @@ def run(cfg: DictConfig) -> Path:
                  fontsize=9)
     ax.legend(loc="lower right", fontsize=7, framealpha=0.9)
     ax.grid(True, which="major", alpha=0.25)
-    return save_figure(fig, cfg, "sensitivity", metadata={"Description": physics.describe()})
+    return save_figure(fig, folder, "sensitivity", metadata={"Description": physics.describe(),
+                                                              "Bounds": ",".join(drawn)})

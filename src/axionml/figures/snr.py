@@ -7,8 +7,8 @@ figure shows epoch 0 of ``y1 − y`` ("1") and ``y0 − y`` ("0") in µs against
 noise-free injected delay on a second axis, and both SNRs (DESIGN §4) of that delay.
 
 The examples only make sense in the paper's ħν mapping (their resonances, 0.988 GHz and 1.291 GHz,
-are near or inside 1–2 GHz only there), so the figure forces ``physics.convention=paper`` and says
-so on the plot.  At 1/f_a = 1e-10 GeV⁻¹ the injected delay is of order 1e-26 s, about twenty orders
+are near or inside 1–2 GHz only there), so ``axionml figure snr`` forces ``physics.convention=paper`` and
+the plot says so.  At 1/f_a = 1e-10 GeV⁻¹ the injected delay is of order 1e-26 s, about twenty orders
 of magnitude below the radiometer σ of a GBT epoch (µs) and below the float64 resolution (~1e-17 s) of
 the ~50 ms dispersion delay it rides on, so the "1" and "0" curves coincide: the figure shows what
 the paper's parameters give with this noise model, and the text box gives the SNRs.
@@ -19,19 +19,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from omegaconf import DictConfig, OmegaConf
+
+from axionml.exceptions import ConfigError
+from axionml.figures.style import new_figure, save_figure
 
 #: The paper's examples, (1/f_a in GeV⁻¹, m_a in eV), left and right panel.
 PAPER_EXAMPLES: tuple[tuple[float, float], ...] = ((1e-10, 1.3e-6), (1e-10, 1.7e-6))
 #: Seed offset of the figure's noise realisation (added to ``cfg.seed``).
 FIGURE_SEED_KEY = 20_250
-
-
-def paper_convention_config(cfg: DictConfig) -> DictConfig:
-    """A copy of ``cfg`` with ``physics.convention = paper``."""
-    forced = OmegaConf.create(OmegaConf.to_container(cfg, resolve=False))
-    forced.physics.convention = "paper"
-    return forced
 
 
 def simulate_example(ctx, inv_fa_gev: float, m_a_ev: float, seed: int) -> dict[str, np.ndarray]:
@@ -50,18 +45,24 @@ def simulate_example(ctx, inv_fa_gev: float, m_a_ev: float, seed: int) -> dict[s
             "resonance_hz": float(ctx.signal.physics.resonance_frequency_hz(m_a_ev))}
 
 
-def make_figure(cfg: DictConfig):
-    """The two-panel figure (matplotlib Figure) in the paper convention."""
-    from axionml.data.build import build_context, relevant_config
-    from axionml.figures.style import new_figure
+def make_figure(ctx, seed: int):
+    """The two-panel figure (matplotlib Figure).
 
-    forced = paper_convention_config(cfg)
-    ctx = build_context(relevant_config(forced))
+    Parameters
+    ----------
+    ctx
+        The simulation context of :func:`axionml.data.build.build_context` (simulator, denoiser,
+        pulsar, signal model), built in the paper convention.
+    seed
+        Seed of the noise realisation.
+    """
+    if ctx.signal.convention != "paper":
+        raise ConfigError("physics.convention", f"got {ctx.signal.convention!r}", "'paper' (the snr figure's examples)")
     fig = new_figure(12.0, 4.6)
     axes = fig.subplots(1, len(PAPER_EXAMPLES), sharey=True)
     sigma_med_us = float(np.median(ctx.signal.sigma_s)) * 1e6
     for ax, (inv_fa, m_a) in zip(np.atleast_1d(axes), PAPER_EXAMPLES):
-        ex = simulate_example(ctx, inv_fa, m_a, int(forced.get("seed", 0)))
+        ex = simulate_example(ctx, inv_fa, m_a, seed)
         f_ghz = ex["freqs_hz"] / 1e9
         ax.plot(f_ghz, ex["y1_minus_y_s"] * 1e6, ".", ms=2.5, color="tab:red", label="1: $y_1 - y$")
         ax.plot(f_ghz, ex["y0_minus_y_s"] * 1e6, ".", ms=2.5, color="tab:blue", alpha=0.6, label="0: $y_0 - y$")
@@ -94,8 +95,6 @@ def _sci(value: float) -> str:
     return f"${power}$" if mantissa == "1.0" else f"${mantissa}\\times{power}$"
 
 
-def run(cfg: DictConfig) -> Path:
-    """``axionml figure snr``: write ``<paths.figures_dir>/snr.png`` and return its path."""
-    from axionml.figures.style import save_figure
-
-    return save_figure(make_figure(cfg), cfg, "snr")
+def plot_snr(ctx, seed: int, folder: str | Path) -> Path:
+    """Write ``<folder>/snr.png`` (:func:`make_figure`) and return its path."""
+    return save_figure(make_figure(ctx, seed), folder, "snr")

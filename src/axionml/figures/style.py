@@ -1,7 +1,7 @@
 """Shared figure helpers: non-interactive backend and atomic PNG writing.
 
 Every figure module builds a :class:`matplotlib.figure.Figure` and hands it to
-:func:`save_figure`, which writes ``<cfg.paths.figures_dir>/<name>.png`` atomically
+:func:`save_figure`, which writes ``<folder>/<name>.png`` atomically
 (``<name>.png.tmp`` first, then :func:`os.replace`), so an interrupted or failed run never
 leaves a half-written image.
 """
@@ -16,9 +16,10 @@ import matplotlib
 
 matplotlib.use("Agg")  # figures are written to files; never open a window
 
+from axionml.exceptions import ConfigError
+
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
-    from omegaconf import DictConfig
 
 #: Resolution of written PNGs (dots per inch).
 DEFAULT_DPI = 150
@@ -31,69 +32,67 @@ def new_figure(width_in: float = 6.4, height_in: float = 4.8) -> Figure:
     return Figure(figsize=(width_in, height_in), layout="constrained")
 
 
-def figures_dir(cfg: DictConfig) -> Path:
-    """``cfg.paths.figures_dir`` as a :class:`~pathlib.Path` (created if missing)."""
-    from axionml.exceptions import ConfigError
+def prepare_folder(folder: str | Path | None, field: str = "figures folder") -> Path:
+    """``folder`` as a :class:`~pathlib.Path`, created if missing.
 
-    try:
-        folder = cfg.paths.figures_dir
-    except Exception as err:  # omegaconf raises several error types for missing keys
-        raise ConfigError("paths.figures_dir", "missing from the config", "a folder path") from err
-    if not folder:
-        raise ConfigError("paths.figures_dir", f"got {folder!r}", "a folder path")
+    Parameters
+    ----------
+    folder
+        Where PNGs go.
+    field
+        Name of the setting that gave ``folder`` (e.g. ``"paths.figures_dir"``), for error messages.
+
+    Raises
+    ------
+    ConfigError
+        ``folder`` is empty or cannot be created.
+    """
+    if folder is None or str(folder) == "":
+        raise ConfigError(field, f"got {folder!r}", "a folder path")
     path = Path(str(folder))
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as err:
-        raise ConfigError("paths.figures_dir", f"cannot create {path}: {err.strerror or err}",
+        raise ConfigError(field, f"cannot create {path}: {err.strerror or err}",
                           "a folder that exists or can be created") from err
     return path
 
 
-def save_figure(fig: Figure, cfg: DictConfig, name: str, dpi: int = DEFAULT_DPI,
-                metadata: dict[str, str] | None = None) -> Path:
-    """Write ``fig`` as ``<cfg.paths.figures_dir>/<name>.png`` atomically and return the path.
+def save_figure(fig: Figure, folder: str | Path, name: str, dpi: int = DEFAULT_DPI,
+                metadata: dict[str, str] | None = None, field: str = "figures folder") -> Path:
+    """Write ``fig`` as ``<folder>/<name>.png`` atomically and return the path.
 
     Parameters
     ----------
     fig
         The figure to write.
-    cfg
-        Composed config; only ``cfg.paths.figures_dir`` is read.
+    folder
+        Output folder (created if missing).
     name
         File stem, e.g. ``"peak"`` (a trailing ``.png`` is accepted and not doubled).
     dpi
         Resolution in dots per inch.
     metadata
         Extra PNG text chunks, e.g. ``{"Description": "physical convention"}`` (provenance).
+    field
+        Name of the setting that gave ``folder``, for error messages.
 
     Returns
     -------
     pathlib.Path
         The written PNG.
     """
-    from axionml.exceptions import ConfigError
-
     stem = name[:-4] if name.endswith(".png") else name
     if not stem or "/" in stem or os.sep in stem:
         raise ConfigError("figure name", f"got {name!r}", "a plain file stem such as 'peak'")
-    target = figures_dir(cfg) / f"{stem}.png"
+    target = prepare_folder(folder, field) / f"{stem}.png"
     tmp = target.with_name(target.name + ".tmp")
     try:
         fig.savefig(tmp, format="png", dpi=dpi, metadata={"Software": "axionml", **(metadata or {})})
         os.replace(tmp, target)
     except OSError as err:
-        raise ConfigError("paths.figures_dir", f"cannot write {target}: {err.strerror or err}",
-                          "a writable folder") from err
+        raise ConfigError(field, f"cannot write {target}: {err.strerror or err}", "a writable folder") from err
     finally:
         if tmp.exists():
             tmp.unlink()
     return target
-
-
-def instantiate_config(node, field: str, expected: type):
-    """``hydra.utils.instantiate(node)``, checked to build an ``expected`` instance (see
-    :func:`axionml.config.instantiate_checked`)."""
-    from axionml.config import instantiate_checked
-
-    return instantiate_checked(node, field, expected)

@@ -2,26 +2,27 @@
 
 One folded epoch of PSR J1933−6211 over 1–2 GHz (20 PsrSigSim tiles of 50 MHz × 32 channels,
 f_s = 1 MHz), simulated with :class:`~axionml.simulate.waterfall.WaterfallSimulator` from
-``cfg.observation``, ``cfg.pulsar`` and ``cfg.noise``.  Top: radiometer noise only.  Bottom: the
+the ``observation``, ``pulsar`` and ``noise`` config groups.  Top: radiometer noise only.  Bottom: the
 same radiometer-noise realisation with the epoch's intrinsic achromatic red-noise shift added (a
 draw of the configured power-law process over one block of epochs; the epoch with the largest
 |shift| unless ``figure.waterfall.red_noise_epoch`` says otherwise).  Both panels share one colour
 scale.  The shift is of order a microsecond, below one 1 µs phase bin, so the panels look alike:
-the title states the shift applied.  Settings: ``figure.waterfall.*`` (:class:`WaterfallFigure`).
+the title states the shift applied.  Settings: ``figure.waterfall.*`` (:class:`WaterfallFigure`),
+``axionml figure waterfall`` (:mod:`axionml.commands.figure`).
 """
 
 from __future__ import annotations
 
 import logging
-import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from omegaconf import DictConfig, OmegaConf
 
 from axionml.exceptions import ConfigError
+from axionml.figures.style import new_figure, save_figure
 from axionml.physics.units import require_positive_finite
+from axionml.simulate.waterfall import WaterfallSimulator
 
 log = logging.getLogger(__name__)
 
@@ -66,6 +67,7 @@ class WaterfallFigure:
         if not (0 <= lo < hi <= 100):
             raise ConfigError("figure.waterfall.colour_percentiles", f"got {self.colour_percentiles!r}",
                               "[low, high] with 0 <= low < high <= 100")
+        object.__setattr__(self, "colour_percentiles", (lo, hi))
         for name in ("freq_min_hz", "freq_max_hz"):
             value = getattr(self, name)
             if value is not None and np.ndim(value) != 0:
@@ -82,32 +84,18 @@ class WaterfallFigure:
                               "null or an integer >= 0")
 
 
-def figure_settings(cfg: DictConfig) -> WaterfallFigure:
-    """:class:`WaterfallFigure` from ``cfg.figure.waterfall`` (optional; unknown keys are an error)."""
-    from axionml.config import settings_from
+def simulate_panels(sim: WaterfallSimulator, settings: WaterfallFigure, seed: int) -> dict:
+    """The two epochs (radiometer only; plus red noise) and what the figure reports about them.
 
-    settings = settings_from(cfg, "figure.waterfall", WaterfallFigure)
-    return dataclasses.replace(settings, colour_percentiles=tuple(settings.colour_percentiles))
-
-
-def build_simulator(cfg: DictConfig):
-    """The waterfall simulator from ``cfg.observation``, ``cfg.pulsar`` and ``cfg.noise``."""
-    from axionml.figures.style import instantiate_config
-    from axionml.simulate.observation import Observation
-    from axionml.simulate.pulsar import Pulsar
-    from axionml.simulate.rednoise import NoiseModel
-    from axionml.simulate.waterfall import WaterfallSimulator
-
-    observation = instantiate_config(OmegaConf.select(cfg, "observation"), "observation", Observation)
-    pulsar = instantiate_config(OmegaConf.select(cfg, "pulsar"), "pulsar", Pulsar)
-    noise = instantiate_config(OmegaConf.select(cfg, "noise"), "noise", NoiseModel)
-    return WaterfallSimulator(observation, pulsar, noise)
-
-
-def simulate_panels(cfg: DictConfig, settings: WaterfallFigure) -> dict:
-    """The two epochs (radiometer only; plus red noise) and what the figure reports about them."""
-    sim = build_simulator(cfg)
-    seed = int(OmegaConf.select(cfg, "seed", default=0))
+    Parameters
+    ----------
+    sim
+        The waterfall simulator (observation, pulsar, noise).
+    settings
+        Figure settings (which epoch's red-noise shift to show).
+    seed
+        Seed of the figure's random streams (separated from data sets by :data:`FIGURE_SEED_KEY`).
+    """
     red_rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(FIGURE_SEED_KEY, 0)))
     epochs = sim.epochs_mjd(max(2, sim.observation.epochs_per_block))
     red = sim.noise.red_noise_process().sample(epochs, red_rng)
@@ -146,13 +134,17 @@ def _display(data: np.ndarray, freqs_hz: np.ndarray, settings: WaterfallFigure, 
     return image, freqs_hz[rows]
 
 
-def run(cfg: DictConfig) -> Path:
-    """Draw the waterfall figure into ``<paths.figures_dir>/waterfall.png`` and return its path."""
-    from axionml.figures.style import new_figure, save_figure
+def plot_waterfall(sim: WaterfallSimulator, settings: WaterfallFigure, seed: int, folder: str | Path) -> Path:
+    """Draw the waterfall figure into ``<folder>/waterfall.png`` and return its path.
 
-    settings = figure_settings(cfg)
-    panels = simulate_panels(cfg, settings)
-    sim = panels["simulator"]
+    Parameters
+    ----------
+    sim, settings, seed
+        As for :func:`simulate_panels`.
+    folder
+        Output folder (created if missing).
+    """
+    panels = simulate_panels(sim, settings, seed)
     top, freqs = _display(panels["base"].data_mjy, sim.freqs_hz, settings, sim)
     bottom, _ = _display(panels["red"].data_mjy, sim.freqs_hz, settings, sim)
     vmin, vmax = np.percentile(top, settings.colour_percentiles)
@@ -177,4 +169,4 @@ def run(cfg: DictConfig) -> Path:
                  f"$t_{{obs}}$ = {obs.t_obs_s:g} s, {obs.telescope}", fontsize=10)
     log.info("waterfall: red-noise shift %.3g s at epoch %d, colour scale [%.3g, %.3g] mJy",
              panels["shift_s"], panels["epoch"], vmin, vmax)
-    return save_figure(fig, cfg, "waterfall")
+    return save_figure(fig, folder, "waterfall")

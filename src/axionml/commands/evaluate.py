@@ -33,20 +33,28 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from axionml.config import instantiate_checked
+from axionml.data.build import ensure_curve_set
+from axionml.data.curves import CurveSet
 from axionml.evaluate import report
 from axionml.evaluate.baselines import peak_statistic, peak_threshold_white
 from axionml.evaluate.controls import NegativeControlRule, control_curves, negative_control
 from axionml.evaluate.ensemble import EnsembleRule
 from axionml.evaluate.metrics import detection_metrics, roc_points, tpr_at_fpr
 from axionml.evaluate.scoring import (
+    check_grid,
     draw_white_curves,
     fitting_factor,
+    load_model,
     network_scores,
     null_whiteness,
     optimal_detector,
     signal_model_for,
 )
 from axionml.exceptions import ConfigError
+from axionml.figures.efficiency import plot_efficiency
+from axionml.figures.negative_control import plot_negative_control
+from axionml.figures.roc import plot_roc
 
 if TYPE_CHECKING:  # pragma: no cover
     from omegaconf import DictConfig
@@ -54,25 +62,6 @@ if TYPE_CHECKING:  # pragma: no cover
 log = logging.getLogger(__name__)
 
 DETECTORS = ("network", "optimal", "peak search")
-
-
-def load_model(cfg: DictConfig):
-    """Load ``cfg.ckpt`` with H5's ``load_for_inference`` (``ConfigError`` when unset)."""
-    from axionml.training.module import load_for_inference
-
-    ckpt = cfg.get("ckpt")
-    if not ckpt:
-        raise ConfigError("ckpt", "not set", "ckpt=path/to/model.ckpt (an axionml checkpoint)")
-    return load_for_inference(str(ckpt))
-
-
-def check_grid(model_freqs_hz: np.ndarray, file_freqs_hz: np.ndarray, source: str) -> None:
-    """Raise ``DataFileError`` unless the file's channel grid equals the model's (both listed briefly)."""
-    from axionml.data.curves import check_same_grid
-    from axionml.exceptions import DataFileError
-
-    check_same_grid(f"{source}: freqs_hz", file_freqs_hz, model_freqs_hz, error=DataFileError,
-                    allowed="curves on the channel grid the model was trained on")
 
 
 def default_run_name(ckpt: Path) -> str:
@@ -89,12 +78,6 @@ def _output_dir(cfg: DictConfig) -> Path:
     """``<paths.output_dir>/evaluate/<evaluate.output_subdir or default_run_name(ckpt)>`` (``bound`` without one)."""
     name = cfg.evaluate.get("output_subdir") or (default_run_name(Path(str(cfg.ckpt))) if cfg.get("ckpt") else "bound")
     return Path(str(cfg.paths.output_dir)) / "evaluate" / str(name)
-
-
-def _figure_cfg(cfg: DictConfig, folder: Path):
-    from omegaconf import OmegaConf
-
-    return OmegaConf.create({"paths": {"figures_dir": str(folder)}})
 
 
 def tier_table(curves, net: np.ndarray | None, detector, definition: str, tiers: dict, cfg: DictConfig):
@@ -209,11 +192,9 @@ def ensemble_summary(cfg: DictConfig, model, module, definition: str, tiers: dic
     }
 
 
-def negative_control_summary(cfg: DictConfig, module, detector, tiers: dict, curves, net: np.ndarray, fig_cfg,
+def negative_control_summary(cfg: DictConfig, module, detector, tiers: dict, curves, net: np.ndarray, folder: Path,
                              rng: np.random.Generator) -> tuple[dict, list[Path]]:
     """The §5.2 negative control, as injected and re-whitened (same noise), with both baselines' FPRs."""
-    from axionml.figures.negative_control import plot_negative_control
-
     ev = cfg.evaluate
     nc = ev.negative_control
     rule = _negative_control_rule(ev)
@@ -234,8 +215,8 @@ def negative_control_summary(cfg: DictConfig, module, detector, tiers: dict, cur
                     "peak_search_fpr": float(np.mean(peak_statistic(noisy) > peak_thr)),
                     "optimal_fpr": float(np.mean(detector.score(noisy, low, high) > float(ev.optimal.threshold)))}
         name = "negative_control_rewhitened" if rewhiten else "negative_control"
-        paths.append(plot_negative_control(scores, result, fig_cfg, net[null_mask][: int(nc.n_curves)], name=name,
-                                           variant="re-whitened" if rewhiten else "as injected"))
+        paths.append(plot_negative_control(scores, result.as_dict(), folder, net[null_mask][: int(nc.n_curves)],
+                                           name=name, variant="re-whitened" if rewhiten else "as injected"))
     return out, paths
 
 
@@ -246,18 +227,11 @@ def run(cfg: DictConfig) -> list[Path]:
     hold only the optimal detector and the peak search (the bound for this data config), and the
     network-specific controls (negative control, ensemble) are skipped.
     """
-    from axionml.data.build import ensure_curve_set
-    from axionml.data.curves import CurveSet
-    from axionml.figures.efficiency import plot_efficiency
-    from axionml.figures.roc import plot_roc
-
     ev = cfg.evaluate
     bound_only = bool(ev.get("bound_only", False))
     _check_enabled_settings(cfg, with_network=not bound_only)
-    module = None if bound_only else load_model(cfg)
+    module = None if bound_only else load_model(cfg.get("ckpt"))
     if module is not None:  # refuse a mismatched observation before building a test set for it
-        from axionml.config import instantiate_checked
-
         check_grid(module.freqs_hz, instantiate_checked(cfg.observation, "observation").freqs_hz, "observation")
     test_path = ensure_curve_set(cfg, "test")
     curves = CurveSet.load(test_path)
@@ -269,7 +243,6 @@ def run(cfg: DictConfig) -> list[Path]:
         raise ConfigError("data.tiers", f"{list(tiers)} but the test set has {curves.tier_names}",
                           "the tier set the test set was built with")
     out = _output_dir(cfg)
-    fig_cfg = _figure_cfg(cfg, out)
     rng = np.random.default_rng(int(ev.seed))
     model = signal_model_for(cfg, curves)
     detector = optimal_detector(cfg, model, definition, curves)
@@ -289,7 +262,7 @@ def run(cfg: DictConfig) -> list[Path]:
                 + ("" if module is None else "\nThreshold-free comparison with the bound (ΔAUC = network − optimal):"
                    "\n\n" + report.markdown_bound_table(rows, labels)))
     paths = [report.write_text_atomic(out / "table1.md", table_md), report.write_csv_atomic(out / "table1.csv", rows),
-             plot_roc(rocs, fig_cfg, "roc", title)]
+             plot_roc(rocs, out, "roc", title)]
 
     null_mask = curves.label == 0
     per_epoch_fpr = (float(np.mean(net[null_mask] > float(ev.threshold))) if null_mask.any() and net is not None
@@ -305,10 +278,10 @@ def run(cfg: DictConfig) -> list[Path]:
         log.info("efficiency curve (fresh analytic-level draws)")
         eff_rows = efficiency_table(cfg, model, module, rng)
         paths += [report.write_csv_atomic(out / "efficiency.csv", eff_rows),
-                  plot_efficiency(eff_rows, fig_cfg, "efficiency", title + " · fresh analytic draws")]
+                  plot_efficiency(eff_rows, out, "efficiency", title + " · fresh analytic draws")]
     if ev.negative_control.enabled and null_mask.any() and module is not None:
         summary["negative_control"], nc_paths = negative_control_summary(cfg, module, detector, tiers, curves, net,
-                                                                         fig_cfg, rng)
+                                                                         out, rng)
         paths += nc_paths
     if ev.ensemble.enabled and module is not None:
         summary["ensemble"] = ensemble_summary(cfg, model, module, definition, tiers, per_epoch_fpr, rng)
