@@ -33,7 +33,7 @@ scenarios:
     resolution_hz: 1.0e+5
     color: red
     label: "$\\Delta t_{\\min}=10^{-19}$ s, 1–116 GHz"
-# AxionLimits files (read from paths.limits_dir); fill 'above' the curve or a closed 'polygon'.
+# AxionLimits files (shipped with axionml, or read from paths.limits_dir); fill 'above' the curve or a closed 'polygon'.
 # Drawn in this order (white dwarfs first: their white fill would hide the solar core).
 overlays:
   - {file: WhiteDwarfs.txt, label: White dwarfs, facecolor: white, edgecolor: black, fill: above}

@@ -7,8 +7,11 @@ Usage::
     axionml build-data data=matched simulator=analytic
     axionml evaluate ckpt=path/to/model.ckpt
     axionml predict ckpt=... input=curves.h5 output=scores.csv
+    axionml --config-dir ~/my_conf evaluate experiment=mine ckpt=...
 
-Every command composes ``conf/config.yaml`` with the Hydra overrides given after it.  A command
+Every command composes ``conf/config.yaml`` (the tree shipped in the package, see
+:func:`axionml.config.conf_dir`) with the Hydra overrides given after it; ``--config-dir DIR``
+(repeatable, before the command) puts a folder of one's own config files in front of it.  A command
 is a function ``f(cfg) -> str | Path | list | None`` in :mod:`axionml.commands`, named in :data:`COMMANDS`;
 what it returns (usually the paths it wrote) is printed, one per line.  Bad input is reported on
 one line and the exit status is 2.
@@ -22,8 +25,13 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from hydra.errors import InstantiationException
+
+from axionml.config import compose_config, config_error_from
+from axionml.exceptions import AxionMLError, ConfigError
+
 #: ``command`` or ``(command, subcommand)`` -> ``"module:function"``, imported on use so that the
-#: start-up stays cheap (torch and tsai only load for the commands that need them).
+#: start-up stays cheap (each command module imports only what it needs).
 COMMANDS: dict[str | tuple[str, str], str] = {
     ("figure", "peak"): "axionml.commands.figure:peak",
     ("figure", "sensitivity"): "axionml.commands.figure:sensitivity",
@@ -36,21 +44,39 @@ COMMANDS: dict[str | tuple[str, str], str] = {
 }
 
 
+#: Option that adds a config folder in front of the packaged tree (as ``python train.py --config-dir``).
+CONFIG_DIR_OPTION = "--config-dir"
+
+
 def _usage() -> str:
-    lines = ["usage: axionml <command> [overrides...]", "", "commands:"]
+    lines = [f"usage: axionml [{CONFIG_DIR_OPTION} DIR] <command> [overrides...]", "", "commands:"]
     for key in COMMANDS:
         lines.append("  " + (" ".join(key) if isinstance(key, tuple) else key))
     lines.append("")
     lines.append("Overrides are Hydra's: key=value, group=option, +new.key=value (see conf/).")
+    lines.append(f"{CONFIG_DIR_OPTION} DIR: also search DIR (first) for config groups, e.g. DIR/experiment/mine.yaml;")
+    lines.append("AXIONML_CONF_DIR=DIR replaces the whole config tree.")
     return "\n".join(lines)
+
+
+def _split_options(argv: Sequence[str]) -> tuple[list[str], list[str]]:
+    """``(config dirs, rest)``: the leading ``--config-dir DIR`` / ``--config-dir=DIR`` options and the rest."""
+    dirs, rest = [], list(argv)
+    while rest and rest[0].startswith(CONFIG_DIR_OPTION):
+        option = rest.pop(0)
+        if option.startswith(CONFIG_DIR_OPTION + "="):
+            dirs.append(option.split("=", 1)[1])
+        elif option == CONFIG_DIR_OPTION and rest:
+            dirs.append(rest.pop(0))
+        else:
+            raise ConfigError(CONFIG_DIR_OPTION, f"got {option!r} without a folder", f"{CONFIG_DIR_OPTION} DIR")
+    return dirs, rest
 
 
 def _resolve(argv: Sequence[str]) -> tuple[str, list[str]]:
     """Split ``argv`` into the target ``module:function`` and the Hydra overrides."""
-    from axionml.exceptions import ConfigError
-
-    if not argv or argv[0] in {"-h", "--help", "help"}:
-        raise SystemExit(_usage())
+    if not argv:
+        raise ConfigError("axionml", "no command given", ", ".join(_command_names()))
     head = argv[0]
     if head in COMMANDS:
         return COMMANDS[head], list(argv[1:])
@@ -60,23 +86,25 @@ def _resolve(argv: Sequence[str]) -> tuple[str, list[str]]:
         if (head, sub) in COMMANDS:
             return COMMANDS[(head, sub)], list(argv[2:])
         raise ConfigError(f"axionml {head}", f"unknown or missing subcommand {sub!r}", ", ".join(subcommands))
-    names = sorted({k[0] if isinstance(k, tuple) else k for k in COMMANDS})
-    raise ConfigError("axionml", f"unknown command {head!r}", ", ".join(names))
+    raise ConfigError("axionml", f"unknown command {head!r}", ", ".join(_command_names()))
+
+
+def _command_names() -> list[str]:
+    return sorted({k[0] if isinstance(k, tuple) else k for k in COMMANDS})
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``axionml`` console script; returns the exit status."""
-    from hydra.errors import InstantiationException
-
-    from axionml.config import compose_config, config_error_from
-    from axionml.exceptions import AxionMLError
-
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] in (["-h"], ["--help"], ["help"]):
+        print(_usage())
+        return 0
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     try:
+        config_dirs, argv = _split_options(argv)
         target, overrides = _resolve(argv)
         module_name, func_name = target.split(":")
-        cfg = compose_config(overrides)
+        cfg = compose_config(overrides, config_dirs=config_dirs)
         result = getattr(importlib.import_module(module_name), func_name)(cfg)
     except InstantiationException as err:  # a _target_ refused its config: report our error, if it is one
         print(f"axionml: error: {config_error_from(err, 'config', 'see conf/')}", file=sys.stderr)

@@ -1,13 +1,20 @@
 """Compose the project's Hydra configuration (``conf/``) outside of ``@hydra.main``.
 
 The ``axionml`` command line and the tests use :func:`compose_config`; ``train.py`` uses
-``@hydra.main`` on the same ``conf/`` folder, so every command sees the same config tree.
+``@hydra.main`` on the checkout's ``conf/`` folder, so every command sees the same config tree.
+
+Where the tree is found (:func:`conf_dir`): ``$AXIONML_CONF_DIR`` when set (a whole tree of one's
+own); else the copy shipped inside the package (``axionml/conf``, what a wheel installs); else the
+source checkout's top-level ``conf/`` (editable installs and ``PYTHONPATH=src`` runs).  A user's own
+folder can also be put *in front of* that tree (``axionml --config-dir DIR ...``, Hydra's
+``hydra.searchpath``), to add options such as ``experiment/mine.yaml``.
 """
 
 from __future__ import annotations
 
 import os
 from collections.abc import Sequence
+from importlib import resources
 from pathlib import Path
 
 from omegaconf import DictConfig
@@ -19,20 +26,60 @@ CONF_DIR_ENV = "AXIONML_CONF_DIR"
 
 
 def repo_root() -> Path:
-    """Root of the source checkout (the folder holding ``conf/`` and ``pyproject.toml``)."""
+    """Root of the source checkout this module would sit in (``src/axionml/config.py`` → two up)."""
     return Path(__file__).resolve().parents[2]
 
 
+def packaged_conf_dir() -> Path | None:
+    """The ``conf/`` tree installed inside the package (``axionml/conf``), or ``None`` outside a wheel."""
+    folder = resources.files("axionml").joinpath("conf")
+    if folder.is_dir() and folder.joinpath("config.yaml").is_file():
+        return Path(str(folder))
+    return None
+
+
 def conf_dir() -> Path:
-    """The ``conf/`` folder: ``$AXIONML_CONF_DIR`` if set, else the checkout's ``conf/``."""
-    path = Path(os.environ.get(CONF_DIR_ENV, repo_root() / "conf")).resolve()
+    """The ``conf/`` folder: ``$AXIONML_CONF_DIR``, else the packaged tree, else the checkout's ``conf/``."""
+    configured = os.environ.get(CONF_DIR_ENV)
+    path = Path(configured).expanduser() if configured else packaged_conf_dir() or repo_root() / "conf"
+    path = path.resolve()
     if not (path / "config.yaml").is_file():
-        raise ConfigError(CONF_DIR_ENV, f"no config.yaml in {path}", "a folder holding axionml's conf/ tree")
+        field = CONF_DIR_ENV if configured else "conf"
+        raise ConfigError(field, f"no config.yaml in {path}", "a folder holding axionml's conf/ tree")
     return path
 
 
-def compose_config(overrides: Sequence[str] = (), config_name: str = "config") -> DictConfig:
+def search_path_override(folders: Sequence[str | Path]) -> list[str]:
+    """The Hydra override that puts ``folders`` in front of :func:`conf_dir` (``[]`` for none).
+
+    Raises
+    ------
+    ConfigError
+        A folder does not exist.
+    """
+    if not folders:
+        return []
+    entries = []
+    for folder in folders:
+        path = Path(folder).expanduser().resolve()
+        if not path.is_dir():
+            raise ConfigError("--config-dir", f"no such folder {path}", "a folder of config groups, e.g. experiment/")
+        entries.append(f"file://{path}")
+    return [f"hydra.searchpath=[{','.join(entries)}]"]
+
+
+def compose_config(overrides: Sequence[str] = (), config_name: str = "config",
+                   config_dirs: Sequence[str | Path] = ()) -> DictConfig:
     """Compose ``conf/<config_name>.yaml`` with Hydra command-line style ``overrides``.
+
+    Parameters
+    ----------
+    overrides
+        ``key=value``, ``group=option``, ``+new.key=value``.
+    config_name
+        Root config file (without ``.yaml``).
+    config_dirs
+        Extra config folders searched before :func:`conf_dir` (``--config-dir``).
 
     Unknown groups, options or keys raise :class:`ConfigError` with Hydra's explanation.
     """
@@ -44,7 +91,7 @@ def compose_config(overrides: Sequence[str] = (), config_name: str = "config") -
     GlobalHydra.instance().clear()
     try:
         with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-            return compose(config_name=config_name, overrides=list(overrides))
+            return compose(config_name=config_name, overrides=search_path_override(config_dirs) + list(overrides))
     except (HydraException, OmegaConfBaseException) as err:
         first_line = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
         raise ConfigError("overrides", first_line, "keys and options that exist under conf/") from err

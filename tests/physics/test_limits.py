@@ -7,7 +7,7 @@ import pytest
 
 from axionml.exceptions import DataFileError
 from axionml.physics import load_limits, read_limit_file, resolve_limits_dir
-from axionml.physics.limits import default_limits_dir
+from axionml.physics.limits import LICENCE_FILE, packaged_limits_dir
 
 
 def test_parses_columns_comments_and_blank_lines(tmp_path):
@@ -49,16 +49,27 @@ def test_missing_file_in_existing_folder_warns_and_keeps_the_rest(tmp_path):
     assert list(curves) == ["A.txt"]
 
 
-def test_default_folder_is_next_to_the_checkout():
-    assert default_limits_dir().parts[-3:] == ("shared", "axionlimits", "fa")
-    assert resolve_limits_dir(None) == default_limits_dir()
+def test_default_folder_is_the_packaged_copy():
+    assert resolve_limits_dir(None) == packaged_limits_dir()
     assert resolve_limits_dir("/x/y") == Path("/x/y")
+    assert "shared" not in str(packaged_limits_dir())
 
 
-@pytest.mark.skipif(not default_limits_dir().is_dir(), reason="AxionLimits data not next to this checkout")
-def test_shipped_axionlimits_files_parse():
-    names = ["SolarCore.txt", "WhiteDwarfs.txt", "NeutronStarCooling.txt", "NeutronStarCooling_Kumamoto.txt",
-             "SN1987A.txt", "PlanckBAO.txt"]
-    curves = load_limits(None, names)
-    assert list(curves) == names
+PAPER_BOUNDS = ["SolarCore.txt", "WhiteDwarfs.txt", "NeutronStarCooling.txt", "NeutronStarCooling_Kumamoto.txt",
+                "SN1987A.txt", "PlanckBAO.txt"]
+
+
+def test_packaged_axionlimits_files_parse_and_carry_their_licence():
+    curves = load_limits(None, PAPER_BOUNDS)
+    assert list(curves) == PAPER_BOUNDS
     assert curves["SN1987A.txt"].inv_fa_gev[0] == pytest.approx(2.5e-9)
+    licence = packaged_limits_dir().parent.joinpath(LICENCE_FILE).read_text(encoding="utf-8")
+    assert "MIT License" in licence and "cajohare" in licence
+
+
+def test_the_paper_config_overlays_exactly_the_packaged_bounds():
+    from axionml.config import compose_config
+
+    cfg = compose_config([])
+    assert cfg.paths.limits_dir is None
+    assert sorted(o.file for o in cfg.sensitivity.overlays) == sorted(PAPER_BOUNDS)

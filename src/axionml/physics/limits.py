@@ -2,9 +2,11 @@
 
 The files of the AxionLimits project (C. A. J. O'Hare, ``limit_data/fa/``) hold two
 whitespace-separated columns, the axion mass in eV and 1/f_a in GeV⁻¹, with ``#`` comment lines;
-the region above each curve is excluded.  The folder is configurable (``cfg.paths.limits_dir``);
-its default is ``<repo_root>/../shared/axionlimits/fa`` when that exists.  A missing folder or
-file is not an error for a figure: :func:`load_limits` warns and returns what it could read.
+the region above each curve is excluded.  The six files the paper's figure overlays ship with the
+package (:data:`PACKAGED_LIMITS`, ``axionml/physics/axionlimits/fa``, MIT licence, read with
+:mod:`importlib.resources`); a folder of one's own (``paths.limits_dir``) replaces them.  A
+missing folder or file is not an error for a figure: :func:`load_limits` warns and returns what it
+could read.
 """
 
 from __future__ import annotations
@@ -12,11 +14,21 @@ from __future__ import annotations
 import warnings
 from collections.abc import Iterable
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from axionml.exceptions import DataFileError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from importlib.resources.abc import Traversable
+
+#: Package resource folder holding the vendored AxionLimits ``limit_data/fa`` files.
+PACKAGED_LIMITS = ("axionml.physics", "axionlimits/fa")
+#: The AxionLimits licence, beside the ``fa`` folder.
+LICENCE_FILE = "LICENSE-AxionLimits"
 
 
 @dataclass(frozen=True)
@@ -30,8 +42,8 @@ class LimitCurve:
     path: Path | None = None
 
 
-def read_limit_file(path: str | Path) -> LimitCurve:
-    """Parse one AxionLimits-format file.
+def read_limit_file(path: str | Path | Traversable) -> LimitCurve:
+    """Parse one AxionLimits-format file (a path, or a package resource).
 
     Raises
     ------
@@ -39,7 +51,8 @@ def read_limit_file(path: str | Path) -> LimitCurve:
         If the file cannot be read, a data line does not hold exactly two positive finite numbers
         (the message names the file and the line number), or there are fewer than two points.
     """
-    path = Path(path)
+    if isinstance(path, str):
+        path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as err:
@@ -64,23 +77,24 @@ def read_limit_file(path: str | Path) -> LimitCurve:
         couplings.append(values[1])
     if len(masses) < 2:
         raise DataFileError(str(path), f"holds {len(masses)} data points", "at least two (m_a, 1/f_a) points")
-    return LimitCurve(path.stem, np.array(masses), np.array(couplings), tuple(comments), path)
+    stem = path.stem if isinstance(path, Path) else path.name.rsplit(".", 1)[0]
+    return LimitCurve(stem, np.array(masses), np.array(couplings), tuple(comments),
+                      path if isinstance(path, Path) else Path(str(path)))
 
 
-def default_limits_dir() -> Path:
-    """``<repo_root>/../shared/axionlimits/fa`` (whether or not it exists)."""
-    from axionml.config import repo_root
+def packaged_limits_dir() -> Traversable:
+    """The vendored AxionLimits ``fa`` folder inside the package (a resource; a real folder when installed)."""
+    package, folder = PACKAGED_LIMITS
+    return resources.files(package).joinpath(folder)
 
-    return repo_root().parent / "shared" / "axionlimits" / "fa"
 
-
-def resolve_limits_dir(configured: str | Path | None) -> Path:
-    """The folder to read bounds from: ``configured`` if set, else :func:`default_limits_dir`."""
-    return Path(configured).expanduser() if configured not in (None, "") else default_limits_dir()
+def resolve_limits_dir(configured: str | Path | None) -> Path | Traversable:
+    """The folder to read bounds from: ``configured`` if set, else :func:`packaged_limits_dir`."""
+    return Path(configured).expanduser() if configured not in (None, "") else packaged_limits_dir()
 
 
 def load_limits(folder: str | Path | None, names: Iterable[str]) -> dict[str, LimitCurve]:
-    """Read the files ``names`` (e.g. ``"SolarCore.txt"``) from ``folder`` (None = the default).
+    """Read the files ``names`` (e.g. ``"SolarCore.txt"``) from ``folder`` (None = the packaged bounds).
 
     A missing folder or a missing file gives a :func:`warnings.warn` and is left out; a malformed
     file raises :class:`DataFileError`.
@@ -96,11 +110,12 @@ def load_limits(folder: str | Path | None, names: Iterable[str]) -> dict[str, Li
         return {}
     if not directory.is_dir():
         warnings.warn(f"limits folder {directory} not found: drawing no published bounds "
-                      "(set paths.limits_dir to an AxionLimits limit_data/fa checkout)", stacklevel=2)
+                      "(set paths.limits_dir to an AxionLimits limit_data/fa checkout, or null for the "
+                      "bounds shipped with axionml)", stacklevel=2)
         return {}
     curves = {}
     for name in names:
-        path = directory / name
+        path = directory.joinpath(name)
         if not path.is_file():
             warnings.warn(f"limit file {path} not found: left out of the figure", stacklevel=2)
             continue
