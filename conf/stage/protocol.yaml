@@ -44,6 +44,7 @@ stage:
       lr_end: 3.0e-4
       weight_decay: 1.0e-4
       max_epochs: 50
+      stop: none
     low:
       data: low
       mode: supervised
@@ -51,6 +52,7 @@ stage:
       lr: 1.0e-4
       weight_decay: 1.0e-4
       max_epochs: 50
+      stop: none
     extremely_low:
       data: extremely_low
       mode: supervised
@@ -58,6 +60,7 @@ stage:
       lr: 1.0e-4
       weight_decay: 1.0e-4
       max_epochs: 50
+      stop: none
     mixed:           # not in the paper: supervised on every tier at once (the no-curriculum ablation)
       data: [high, medium, low, extremely_low]
       mode: supervised
@@ -66,3 +69,4 @@ stage:
       lr_end: 1.0e-4
       weight_decay: 1.0e-4
       max_epochs: 50
+      stop: none

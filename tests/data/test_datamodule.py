@@ -1,4 +1,4 @@
-"""CurveDataModule: loading, train/validation split, grid check, and the real builder."""
+"""CurveDataModule: loading, splits, the active set(s), epoch-keyed data order, label subsets, the real builder."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import torch
 
 from axionml.config import compose_config
 from axionml.data.curves import CurveSet
-from axionml.data.datamodule import CurveDataModule, split_indices
+from axionml.data.datamodule import CurveDataModule, EpochShuffleSampler, split_indices, stratified_subset
 from axionml.exceptions import ConfigError
 
 N_CHAN = 40
@@ -33,64 +33,110 @@ def _synthetic_set(path, n=100, with_split=True, seed=0):
     return curves.save(path), curves
 
 
-def test_uses_the_sets_split_and_yields_curve_batches(tmp_path):
-    path, curves = _synthetic_set(tmp_path / "set.h5")
-    dm = CurveDataModule(path=path, batch_size=16, expected_freqs_hz=curves.freqs_hz)
+def _module(tmp_path, names=("high",), **kwargs):
+    paths = {name: _synthetic_set(tmp_path / f"{name}.h5", seed=i, **kwargs.pop(f"{name}_set", {}))[0]
+             for i, name in enumerate(names)}
+    dm = CurveDataModule(sets=names, paths=paths, **kwargs)
     dm.prepare_data()
     dm.setup("fit")
-    assert len(dm.train_set) == 80 and len(dm.val_set) == 20
-    np.testing.assert_array_equal(dm.val_set.tensors[1].numpy(), curves.label[curves.split == 1])
+    return dm
+
+
+def test_uses_the_sets_split_and_yields_curve_batches(tmp_path):
+    path, curves = _synthetic_set(tmp_path / "set.h5")
+    dm = CurveDataModule(sets=["high"], paths={"high": path}, batch_size=16, expected_freqs_hz=curves.freqs_hz)
+    dm.prepare_data()
+    dm.setup("fit")
+    assert dm.n_train == 80
+    val_y = torch.cat([b[1] for b in dm.val_dataloader()]).numpy()
+    np.testing.assert_array_equal(val_y, curves.label[curves.split == 1])
     x, y = next(iter(dm.train_dataloader()))
     assert x.shape == (16, 1, N_CHAN) and x.dtype == torch.float32
     assert y.dtype == torch.int64 and set(y.tolist()) <= {0, 1}
-    n_train_batches = len(dm.train_dataloader())
-    assert n_train_batches == 5  # 80 curves, drop_last
-    assert sum(len(b[1]) for b in dm.val_dataloader()) == 20
+    assert len(dm.train_dataloader()) == 5  # 80 curves, drop_last
+    np.testing.assert_array_equal(dm.null_curves(), curves.x[(curves.split == 1) & (curves.label == 0)])
 
 
 def test_falls_back_to_a_stratified_seeded_split(tmp_path):
     path, curves = _synthetic_set(tmp_path / "nosplit.h5", with_split=False)
-    dm = CurveDataModule(path=path, batch_size=8, val_fraction=0.2, seed=3)
+    dm = CurveDataModule(sets=["high"], paths={"high": path}, batch_size=8, val_fraction=0.2, seed=3)
     dm.setup()
-    val_labels = dm.val_set.tensors[1].numpy()
-    assert len(dm.val_set) == 20 and (val_labels == 1).sum() == 10
+    val_labels = torch.cat([b[1] for b in dm.val_dataloader()]).numpy()
+    assert val_labels.size == 20 and (val_labels == 1).sum() == 10
     train_idx, val_idx = split_indices(curves.label, 0.2, seed=3)
     assert not set(train_idx) & set(val_idx) and len(train_idx) + len(val_idx) == 100
     np.testing.assert_array_equal(split_indices(curves.label, 0.2, seed=3)[1], val_idx)
 
 
+def test_activate_switches_and_mixes_the_sets(tmp_path):
+    dm = _module(tmp_path, ("high", "low"), batch_size=8)
+    assert dm.active == ("high",)
+    first = torch.cat([b[0] for b in dm.val_dataloader()])
+    dm.activate("low")
+    second = torch.cat([b[0] for b in dm.val_dataloader()])
+    assert first.shape == second.shape and not torch.equal(first, second)
+    dm.activate(["high", "low"])
+    assert dm.n_train == 160 and torch.equal(torch.cat([b[0] for b in dm.val_dataloader()]), torch.cat([first, second]))
+    with pytest.raises(ConfigError, match="not loaded"):
+        dm.activate("medium")
+
+
+def test_data_order_depends_only_on_seed_and_epoch():
+    a, b = EpochShuffleSampler(50, seed=1, epoch=3), EpochShuffleSampler(50, seed=1, epoch=3)
+    assert list(a) == list(a) == list(b) and sorted(a) == list(range(50))  # re-iterating repeats the order
+    b.set_epoch(4)
+    assert list(b) != list(a)
+    assert list(EpochShuffleSampler(50, seed=2, epoch=3)) != list(a)
+
+
+def test_label_fraction_keeps_a_seeded_stratified_subset(tmp_path):
+    dm = _module(tmp_path, ("high",), batch_size=4)
+    dm.activate("high", label_fraction=0.1)
+    y = torch.cat([b[1] for b in dm.train_dataloader()] + [torch.zeros(0, dtype=torch.int64)])
+    assert dm.n_train == 8 and y.sum() >= 1  # 10% of 40 per label
+    keep = stratified_subset(np.repeat([0, 1], 50), 0.02, seed=0)
+    assert keep.size == 2 and set(np.repeat([0, 1], 50)[keep]) == {0, 1}
+    np.testing.assert_array_equal(keep, stratified_subset(np.repeat([0, 1], 50), 0.02, seed=0))
+
+
+def test_readout_loader_is_a_fixed_capped_subset_of_the_training_split(tmp_path):
+    dm = _module(tmp_path, ("high",), batch_size=8, readout_max_curves=30)
+    xs = [torch.cat([b[0] for b in dm.readout_dataloader()]) for _ in range(2)]
+    assert xs[0].shape == (30, 1, N_CHAN) and torch.equal(xs[0], xs[1])
+
+
 def test_refuses_a_grid_that_does_not_match_the_model(tmp_path):
     path, curves = _synthetic_set(tmp_path / "set.h5")
-    dm = CurveDataModule(path=path, expected_freqs_hz=curves.freqs_hz[:-1])
+    dm = CurveDataModule(sets=["high"], paths={"high": path}, expected_freqs_hz=curves.freqs_hz[:-1])
     with pytest.raises(ConfigError, match="grid of 40 channels .* differs from the model's 39 channels"):
         dm.setup()
-    dm = CurveDataModule(path=path, expected_freqs_hz=curves.freqs_hz * 1.001)
+    dm = CurveDataModule(sets=["high"], paths={"high": path}, expected_freqs_hz=curves.freqs_hz * 1.001)
     with pytest.raises(ConfigError, match="differs"):
         dm.setup()
 
 
 @pytest.mark.parametrize("kwargs,field", [({"batch_size": 0}, "batch_size"), ({"num_workers": -1}, "num_workers"),
-                                         ({"val_fraction": 1.0}, "val_fraction")])
+                                         ({"val_fraction": 1.0}, "val_fraction"), ({"sets": []}, "sets")])
 def test_bad_loader_settings_name_the_field(tmp_path, kwargs, field):
-    with pytest.raises(ConfigError, match=field):
-        CurveDataModule(path=tmp_path / "x.h5", **kwargs)
+    with pytest.raises(ConfigError, match=f"datamodule.{field}"):
+        CurveDataModule(**{"sets": ["high"], "paths": {"high": tmp_path / "x.h5"}, **kwargs})
 
 
-def test_builds_and_reuses_the_real_curve_set(tmp_path):
+def test_builds_and_reuses_the_real_curve_sets(tmp_path):
     cfg = compose_config(["experiment=smoke", "observation.channels_per_tile=2", "data.n_per_tier=40",
                           "data.n_pretrain_pairs=20", "data.n_workers=1"])
-    from axionml.training.curriculum import model_grid_hz
+    from axionml.training.run import model_grid_hz
 
     grid = model_grid_hz(cfg)
-    dm = CurveDataModule(cfg, which="medium", batch_size=8, expected_freqs_hz=grid)
+    dm = CurveDataModule(cfg, sets=["medium", "pretrain"], batch_size=8, expected_freqs_hz=grid)
     dm.prepare_data()
-    first = dm.path
+    first = dm.paths["medium"]
     assert first.is_file() and "medium" in first.name
     dm.setup()
-    assert len(dm.train_set) + len(dm.val_set) == 40 and len(dm.val_set) == 8
-    again = CurveDataModule(cfg, which="medium", expected_freqs_hz=grid)
+    dm.activate("medium")
+    assert dm.n_train == 32 and sum(len(b[1]) for b in dm.val_dataloader()) == 8
+    again = CurveDataModule(cfg, sets=["medium"], expected_freqs_hz=grid)
     again.prepare_data()
-    assert again.path == first and again.path.stat().st_mtime_ns == first.stat().st_mtime_ns
-    pre = CurveDataModule(cfg, which="pretrain", expected_freqs_hz=grid)
-    pre.setup()
-    assert len(pre.train_set) + len(pre.val_set) == 40  # 20 pairs
+    assert again.paths["medium"] == first and again.paths["medium"].stat().st_mtime_ns == first.stat().st_mtime_ns
+    dm.activate("pretrain")
+    assert dm.n_train + sum(len(b[1]) for b in dm.val_dataloader()) == 40  # 20 pairs

@@ -8,7 +8,10 @@ from hydra.utils import instantiate
 from lightning.pytorch import Trainer
 
 from axionml.config import compose_config, conf_dir
-from axionml.training.curriculum import STAGES, model_grid_hz, parse_protocol
+from axionml.models.network import AttentionInceptionNet
+from axionml.models.spec import NetworkSpec
+from axionml.training.protocol import PAPER_STAGES
+from axionml.training.run import load_protocol, model_grid_hz
 
 
 def _options(group: str) -> list[str]:
@@ -17,40 +20,24 @@ def _options(group: str) -> list[str]:
 
 def test_groups_have_the_documented_options():
     assert {"attention_inception", "tiny"} <= set(_options("model"))
-    assert set(_options("stage")) == {"protocol", "curriculum", *STAGES}
+    assert set(_options("stage")) == {"protocol", "curriculum", "mixed", *PAPER_STAGES}
+    assert _options("datamodule") == ["default"]
     assert set(_options("trainer")) == {"cpu", "gpu", "ddp"}
     assert {"smoke", "paper"} <= set(_options("experiment"))
 
 
 @pytest.mark.parametrize("option", _options("model"))
 def test_model_options_instantiate(option):
-    net = instantiate(compose_config([f"model={option}"]).model)
-    assert net(torch.randn(2, 1, 64)).shape == (2, 2)
+    spec = instantiate(compose_config([f"model={option}"]).model, _convert_="all")
+    assert isinstance(spec, NetworkSpec) and spec.latent_dim < 64
+    net = AttentionInceptionNet(spec, 64)
+    assert net(torch.randn(2, 1, 64)).shape == (2, 2) and net.reconstruct(torch.randn(2, 64)).shape == (2, 1, 64)
 
 
-@pytest.mark.parametrize("option", _options("stage"))
-def test_stage_options_parse(option):
-    overrides = [f"stage={option}"]
-    if option not in ("curriculum", "protocol", "pretrain"):
-        overrides.append("init_ckpt=some.ckpt")
-    cfg = compose_config(overrides)
-    specs = parse_protocol(cfg.stage)
-    names = [s.name for s in specs]
-    assert names == (list(STAGES) if option in ("curriculum", "protocol") else [option])
-    assert cfg.stage.datamodule._target_ == "axionml.data.datamodule.CurveDataModule"
-
-
-def test_protocol_matches_the_paper():
-    specs = {s.name: s for s in parse_protocol(compose_config([]).stage)}
-    assert specs["pretrain"].mode == "autoencoder" and specs["pretrain"].stop == "sustained"
-    assert specs["pretrain"].threshold == 1.0 and specs["pretrain"].patience == 5
-    assert specs["high"].mode == "autoencoder" and specs["high"].optimizer == "adam" and specs["high"].lr == 1e-3
-    assert specs["high"].stop == "early_stopping" and specs["high"].patience == 5
-    assert (specs["medium"].mode, specs["medium"].optimizer, specs["medium"].weight_decay) == \
-        ("supervised", "adamw", 1e-4)
-    assert (specs["medium"].lr, specs["medium"].lr_end, specs["medium"].max_epochs) == (1e-3, 3e-4, 50)
-    for name in ("low", "extremely_low"):
-        assert (specs[name].lr, specs[name].lr_end, specs[name].max_epochs) == (1e-4, None, 50)
+def test_datamodule_group_builds_the_curve_data_module():
+    cfg = compose_config([])
+    assert cfg.datamodule._target_ == "axionml.data.datamodule.CurveDataModule"
+    assert cfg.trainer.deterministic is True  # the CPU trainer resumes bit for bit
 
 
 @pytest.mark.parametrize("option", ["cpu", "gpu", "ddp"])
@@ -68,21 +55,20 @@ def test_trainer_options_instantiate(option, tmp_path):
 
 def test_logger_and_callbacks_instantiate(tmp_path):
     cfg = compose_config([])
-    logger = instantiate(cfg.logger, save_dir=str(tmp_path), version="0_pretrain")
-    assert logger.log_dir.endswith("tensorboard/0_pretrain")
+    logger = instantiate(cfg.logger, save_dir=str(tmp_path))
+    assert logger.log_dir.rstrip("/").endswith("tensorboard")  # one TensorBoard run for the whole curriculum
     built = {name: instantiate(node, **({"dirpath": str(tmp_path)} if name == "model_checkpoint" else {}))
              for name, node in cfg.callbacks.items()}
-    assert set(built) == {"model_checkpoint", "lr_monitor", "early_stopping", "sustained"}
-    assert built["model_checkpoint"].monitor == "val/acc"
+    assert set(built) == {"model_checkpoint", "lr_monitor"}
+    assert built["model_checkpoint"].monitor is None and built["model_checkpoint"].filename == "last"
 
 
 @pytest.mark.parametrize("experiment,n_chan", [("smoke", 100), ("paper", 640)])
 def test_experiments_compose(experiment, n_chan):
     cfg = compose_config([f"experiment={experiment}"])
     assert model_grid_hz(cfg).shape == (n_chan,)
-    specs = parse_protocol(cfg.stage)
-    assert [s.name for s in specs] == list(STAGES)
-    net = instantiate(cfg.model).eval()
+    assert load_protocol(cfg).names == list(PAPER_STAGES)
+    net = AttentionInceptionNet(instantiate(cfg.model, _convert_="all"), n_chan).eval()
     assert net(torch.randn(1, 1, n_chan)).shape == (1, 2)
     if experiment == "smoke":
         assert cfg.data.snr_definition == "matched" and cfg.simulator._target_.endswith("AnalyticSimulator")

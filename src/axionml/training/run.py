@@ -47,11 +47,11 @@ def load_protocol(cfg: Any):
 def _optional_path(cfg: Any, key: str) -> str | None:
     from omegaconf import OmegaConf
 
-    if key not in cfg:
-        return None
-    if OmegaConf.is_missing(cfg, key):
+    if OmegaConf.is_missing(cfg, key):  # (a `???` key is not `in` the config)
         raise ConfigError(key, f"required by stage={cfg.stage.get('name')}",
                           f"a checkpoint written by train.py, e.g. {key}=outputs/<run>/checkpoints/final.ckpt")
+    if key not in cfg:
+        return None
     value = cfg[key]
     return None if value in (None, "") else str(value)
 
