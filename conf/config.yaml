@@ -18,7 +18,8 @@ defaults:
   - logger: tensorboard
   - callbacks: default
   - evaluate: default
-  - experiment: null          # smoke | paper | ...
+  - experiment: null          # smoke | paper | smoke_ablation | ...
+  - ablation: null            # an ablation variant (conf/ablation/), e.g. ablation=no_pretrain
   - _self_
 
 seed: 0

@@ -4,10 +4,13 @@
 # overrides on the command line; everything else lives under `evaluate.`.
 ckpt: null            # path to an axionml Lightning checkpoint (required by evaluate and predict)
 input: null           # predict: curve-set HDF5 to score (DESIGN §3)
-output: null          # predict: CSV to write (index, score, decision)
+output: null          # predict: CSV to write (index, score, decision, threshold)
+sweep_dir: null       # ablation: the folder of a `train.py -m experiment=smoke_ablation` sweep (one run per subfolder)
 
 evaluate:
-  threshold: 0.5              # operating threshold on the network's P(signal)
+  threshold: null             # network decision threshold on P(signal); null = the checkpoint's operating
+                              # point (calibrated on validation noise for stage.target_fpr); Table 1 also
+                              # reports the fixed 0.5 (labelled `network @ 0.5`)
   bound_only: false           # true: no ckpt; only the optimal detector and the peak search (the bound)
   output_subdir: null         # evaluate writes into ${paths.output_dir}/evaluate/<this>; null = <run>-<stage>-<ckpt stem>
   seed: ${seed}               # random stream of the fresh draws (efficiency, controls, ensembles)

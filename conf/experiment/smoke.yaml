@@ -37,7 +37,7 @@ stage:
     extremely_low:
       max_epochs: 4           # paper: 50
     mixed:
-      max_epochs: 12          # the no-curriculum ablation: as many epochs as medium + low + extremely_low
+      max_epochs: 4           # the no-curriculum ablation: 400 steps on 6,400 curves, as medium + low + extremely_low
 
 trainer:
   log_every_n_steps: 5

@@ -7,6 +7,7 @@ Usage::
     axionml build-data data=matched simulator=analytic
     axionml evaluate ckpt=path/to/model.ckpt
     axionml predict ckpt=... input=curves.h5 output=scores.csv
+    axionml ablation experiment=smoke sweep_dir=outputs/ablation/smoke
     axionml --config-dir ~/my_conf evaluate experiment=mine ckpt=...
 
 Every command composes ``conf/config.yaml`` (the tree shipped in the package, see
@@ -41,6 +42,7 @@ COMMANDS: dict[str | tuple[str, str], str] = {
     "evaluate": "axionml.commands.evaluate:run",
     "predict": "axionml.commands.predict:run",
     "realdata": "axionml.commands.realdata:run",
+    "ablation": "axionml.commands.ablation:run",
 }
 
 

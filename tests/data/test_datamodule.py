@@ -84,6 +84,8 @@ def test_activate_switches_and_mixes_the_sets(tmp_path):
 def test_data_order_depends_only_on_seed_and_epoch():
     a, b = EpochShuffleSampler(50, seed=1, epoch=3), EpochShuffleSampler(50, seed=1, epoch=3)
     assert list(a) == list(a) == list(b) and sorted(a) == list(range(50))  # re-iterating repeats the order
+    chained = list(EpochShuffleSampler(5, seed=1, num_samples=12))  # permutations chained to 12 indices
+    assert len(chained) == 12 and sorted(chained[:5]) == sorted(chained[5:10]) == list(range(5))
     b.set_epoch(4)
     assert list(b) != list(a)
     assert list(EpochShuffleSampler(50, seed=2, epoch=3)) != list(a)
@@ -92,8 +94,9 @@ def test_data_order_depends_only_on_seed_and_epoch():
 def test_label_fraction_keeps_a_seeded_stratified_subset(tmp_path):
     dm = _module(tmp_path, ("high",), batch_size=4)
     dm.activate("high", label_fraction=0.1)
-    y = torch.cat([b[1] for b in dm.train_dataloader()] + [torch.zeros(0, dtype=torch.int64)])
-    assert dm.n_train == 8 and y.sum() >= 1  # 10% of 40 per label
+    x = torch.cat([b[0] for b in dm.train_dataloader()])
+    assert dm.n_train == 8  # 10% of 40 per label
+    assert x.shape[0] == 80 and torch.unique(x, dim=0).shape[0] == 8  # a full epoch of steps from 8 curves
     keep = stratified_subset(np.repeat([0, 1], 50), 0.02, seed=0)
     assert keep.size == 2 and set(np.repeat([0, 1], 50)[keep]) == {0, 1}
     np.testing.assert_array_equal(keep, stratified_subset(np.repeat([0, 1], 50), 0.02, seed=0))

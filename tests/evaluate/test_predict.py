@@ -83,6 +83,28 @@ def test_predict_cli_scores_every_curve(tmp_path, tiny_ckpt, tiny_freqs_hz):
     assert all(int(r["decision"]) == 1 for r in csv.DictReader(out2.open()))
 
 
+def test_predict_uses_the_checkpoints_calibrated_operating_point(tmp_path, tiny_ckpt):
+    import torch
+
+    checkpoint = torch.load(tiny_ckpt, weights_only=True)
+    rng = np.random.default_rng(2)
+    x = rng.normal(size=(50, N_CHAN)).astype(np.float32)
+    src = write_h5(tmp_path / "curves.h5", freqs_hz=FREQS_HZ, x=x)
+    out = tmp_path / "scores.csv"
+    assert main(["predict", f"ckpt={tiny_ckpt}", f"input={src}", f"output={out}"]) == 0
+    median = float(np.median([float(r["score"]) for r in csv.DictReader(out.open())]))
+    checkpoint["axionml"]["operating_point"] = {"threshold": median, "target_fpr": 0.5, "n_null": 50,
+                                                "calibration_fpr": 0.5}
+    calibrated = tmp_path / "calibrated.ckpt"
+    torch.save(checkpoint, calibrated)
+    assert main(["predict", f"ckpt={calibrated}", f"input={src}", f"output={out}"]) == 0
+    rows = list(csv.DictReader(out.open()))
+    thresholds = {float(r["threshold"]) for r in rows}
+    assert len(thresholds) == 1 and thresholds.pop() == pytest.approx(median)
+    assert [int(r["decision"]) for r in rows] == [int(float(r["score"]) > median) for r in rows]
+    assert sum(int(r["decision"]) for r in rows) == 25  # half the scores lie above their median
+
+
 @pytest.mark.parametrize("case", ["grid", "nan", "missing_input", "foreign_ckpt", "missing_ckpt", "corrupt_ckpt"])
 def test_predict_cli_bad_input_exits_nonzero_without_output(tmp_path, tiny_ckpt, case, capsys):
     import torch

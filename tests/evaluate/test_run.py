@@ -30,7 +30,8 @@ def test_evaluate_writes_table_figures_and_summary(tiny_ckpt, tmp_path):
     rows = list(csv.DictReader((paths[0].parent / "table1.csv").open()))
     tiers = list(cfg.data.tiers)
     assert {(r["tier"], r["detector"]) for r in rows} == {(t, d) for t in tiers
-                                                         for d in ("network", "optimal", "peak search")}
+                                                         for d in ("network", "network @ 0.5", "optimal",
+                                                                   "peak search")}
     for r in rows:
         assert int(r["n"]) == 20 and int(r["n_signal"]) == 10
         assert 0.0 <= float(r["accuracy"]) <= 1.0 and 0.0 <= float(r["auc"]) <= 1.0

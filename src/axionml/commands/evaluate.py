@@ -8,7 +8,8 @@ negative control and the ensemble rule.  Everything goes into
 
 ``table1.md``, ``table1.csv``
     Accuracy, F1, recall, FPR (paper Table 1), ROC AUC, TPR at 5% FPR; one row per tier × detector;
-    thresholds: network ``evaluate.threshold``, optimal ``log Λ > evaluate.optimal.threshold`` (0 = the
+    thresholds: network at ``evaluate.threshold`` (null: the operating point calibrated at the end of
+    training and stored in the checkpoint) and, labelled ``network @ 0.5``, at 0.5; optimal ``log Λ > evaluate.optimal.threshold`` (0 = the
     minimum-error rule for equal priors), peak search at ``evaluate.peak_search.target_fpr`` on white noise.
 ``roc.png``
     ROC curves per tier.
@@ -42,12 +43,15 @@ from axionml.evaluate.controls import NegativeControlRule, control_curves, negat
 from axionml.evaluate.ensemble import EnsembleRule
 from axionml.evaluate.metrics import detection_metrics, roc_points, tpr_at_fpr
 from axionml.evaluate.scoring import (
+    FIXED_THRESHOLD,
     check_grid,
+    check_threshold,
     draw_white_curves,
     fitting_factor,
     load_model,
     network_scores,
     null_whiteness,
+    operating_threshold,
     optimal_detector,
     signal_model_for,
 )
@@ -62,6 +66,8 @@ if TYPE_CHECKING:  # pragma: no cover
 log = logging.getLogger(__name__)
 
 DETECTORS = ("network", "optimal", "peak search")
+#: Table-1 label of the network at the fixed threshold 0.5 (reported beside its operating point).
+NETWORK_FIXED = f"network @ {FIXED_THRESHOLD:g}"
 
 
 def default_run_name(ckpt: Path) -> str:
@@ -80,8 +86,13 @@ def _output_dir(cfg: DictConfig) -> Path:
     return Path(str(cfg.paths.output_dir)) / "evaluate" / str(name)
 
 
-def tier_table(curves, net: np.ndarray | None, detector, definition: str, tiers: dict, cfg: DictConfig):
-    """Metrics rows and ROC curves per tier for the three detectors on the same curves."""
+def tier_table(curves, net: np.ndarray | None, detector, definition: str, tiers: dict, cfg: DictConfig,
+               net_threshold: float = FIXED_THRESHOLD):
+    """Metrics rows and ROC curves per tier for the three detectors on the same curves.
+
+    The network is scored at its operating threshold (``network``) and, labelled, at the fixed 0.5
+    (``network @ 0.5``; same scores, so no ROC of its own).
+    """
     ev = cfg.evaluate
     peak = peak_statistic(curves.x)
     peak_thr = peak_threshold_white(curves.n_chan, float(ev.peak_search.target_fpr))
@@ -95,7 +106,8 @@ def tier_table(curves, net: np.ndarray | None, detector, definition: str, tiers:
         labels = curves.label[mask]
         opt = detector.score(None, float(low), float(high), corr=corr[mask])
         optimal_all[mask] = opt
-        scored = {"network": (net[mask], float(ev.threshold))} if net is not None else {}
+        scored = {"network": (net[mask], net_threshold), NETWORK_FIXED: (net[mask], FIXED_THRESHOLD)} \
+            if net is not None else {}
         scored.update({"optimal": (opt, float(ev.optimal.threshold)), "peak search": (peak[mask], peak_thr)})
         label = f"{tier} ({low:g}–{high:g})"
         rocs[label] = {}
@@ -103,8 +115,9 @@ def tier_table(curves, net: np.ndarray | None, detector, definition: str, tiers:
             m = detection_metrics(labels, scores, thr)
             rows.append({"tier": tier, "snr_low": float(low), "snr_high": float(high), "detector": name,
                          **m.as_dict()})
-            fpr, tpr = roc_points(labels, scores)
-            rocs[label][name] = (fpr, tpr, m.auc)
+            if name != NETWORK_FIXED:
+                fpr, tpr = roc_points(labels, scores)
+                rocs[label][name] = (fpr, tpr, m.auc)
     return rows, rocs, optimal_all
 
 
@@ -125,6 +138,7 @@ def _negative_control_rule(ev) -> NegativeControlRule:
 def _check_enabled_settings(cfg: DictConfig, with_network: bool) -> None:
     """Refuse bad efficiency / negative-control / ensemble settings before any output is written."""
     ev = cfg.evaluate
+    check_threshold(ev.get("threshold"), "evaluate.threshold")
     if ev.efficiency.enabled:
         _efficiency_counts(ev.efficiency)
     if with_network and ev.negative_control.enabled:
@@ -171,7 +185,7 @@ def ensemble_summary(cfg: DictConfig, model, module, definition: str, tiers: dic
     rule = EnsembleRule(float(ens.min_positive_fraction), int(ens.min_epochs))
     k = int(ens.n_epochs)
     snr = float(ens.signal_snr) if ens.get("signal_snr") is not None else max(float(h) for _, h in tiers.values())
-    threshold = float(cfg.evaluate.threshold)
+    threshold = operating_threshold(cfg.evaluate.threshold, module)[0]
     null_dec = network_scores(module, draw_white_curves(model, k, 0.0, definition, rng)) > threshold
     mass = float(model.sample_mass_ev(1, rng)[0])
     sig_dec = network_scores(module, draw_white_curves(model, k, snr, definition, rng, m_a_ev=mass)) > threshold
@@ -209,7 +223,8 @@ def negative_control_summary(cfg: DictConfig, module, detector, tiers: dict, cur
     for rewhiten in (False, True):
         key = "rewhitened" if rewhiten else "as_injected"
         noisy = control_curves(x_null, rule, np.random.default_rng(noise_seed), rewhiten)
-        result, scores = negative_control(x_null, lambda x: network_scores(module, x), float(ev.threshold), rule,
+        result, scores = negative_control(x_null, lambda x: network_scores(module, x),
+                                          operating_threshold(ev.threshold, module)[0], rule,
                                           np.random.default_rng(noise_seed), rewhiten)
         out[key] = {**result.as_dict(),
                     "peak_search_fpr": float(np.mean(peak_statistic(noisy) > peak_thr)),
@@ -251,13 +266,18 @@ def run(cfg: DictConfig) -> list[Path]:
 
     log.info("scoring %d test curves", len(curves))
     net = network_scores(module, curves.x) if module is not None else None
-    detectors = DETECTORS if module is not None else DETECTORS[1:]
-    rows, rocs, _ = tier_table(curves, net, detector, definition, tiers, cfg)
+    detectors = (DETECTORS[0], NETWORK_FIXED, *DETECTORS[1:]) if module is not None else DETECTORS[1:]
+    net_threshold, threshold_source = operating_threshold(ev.threshold, module) if module is not None \
+        else (float("nan"), "")
+    rows, rocs, _ = tier_table(curves, net, detector, definition, tiers, cfg, net_threshold)
     for row in rows:
         row["likelihood"] = detector.kind if row["detector"] == "optimal" else ""
     labels = {t: f"{t} ({lo:g}–{hi:g})" for t, (lo, hi) in tiers.items()}
     table_md = (f"Test set {test_path.name} ({len(curves)} curves, {definition} SNR, simulator "
-                f"{curves.attrs.get('simulator')}); optimal detector: {detector.kind}.\n\n"
+                f"{curves.attrs.get('simulator')}); optimal detector: {detector.kind}."
+                + ("" if module is None else f" Network threshold {net_threshold:.4g}: {threshold_source}; "
+                   f"`{NETWORK_FIXED}` is the same network at the fixed threshold {FIXED_THRESHOLD:g}.")
+                + "\n\n"
                 + report.markdown_table1(rows, detectors, labels)
                 + ("" if module is None else "\nThreshold-free comparison with the bound (ΔAUC = network − optimal):"
                    "\n\n" + report.markdown_bound_table(rows, labels)))
@@ -265,13 +285,14 @@ def run(cfg: DictConfig) -> list[Path]:
              plot_roc(rocs, out, "roc", title)]
 
     null_mask = curves.label == 0
-    per_epoch_fpr = (float(np.mean(net[null_mask] > float(ev.threshold))) if null_mask.any() and net is not None
+    per_epoch_fpr = (float(np.mean(net[null_mask] > net_threshold)) if null_mask.any() and net is not None
                      else float("nan"))
     summary: dict = {"ckpt": str(cfg.ckpt), "test_set": str(test_path), "n_test": len(curves),
                      "snr_definition": definition, "simulator": curves.attrs.get("simulator"),
                      "optimal_likelihood": detector.kind, "bank_templates": detector.bank.n_templates,
                      **fitting_factor(detector.bank, model, int(ev.optimal.fitting_factor_draws), rng),
-                     **null_whiteness(curves.x[null_mask]), "network_threshold": float(ev.threshold),
+                     **null_whiteness(curves.x[null_mask]), "network_threshold": net_threshold,
+                     "network_threshold_source": threshold_source,
                      "network_fpr_all_tiers": per_epoch_fpr, "table1": rows}
 
     if ev.efficiency.enabled:

@@ -6,7 +6,8 @@ or the name of one of this config's sets (``input=test`` builds/reuses the test 
 model's channel grid (else a one-line error listing both).
 
 The output CSV has one row per curve: ``index, score`` (the network's probability of a signal)
-``, decision`` (``score > evaluate.predict.threshold``).  It is written atomically; any bad input
+``, decision`` (``score > threshold``)``, threshold``: ``evaluate.predict.threshold``, or when that is
+null (the default) the operating point calibrated at the end of training and stored in the checkpoint.  It is written atomically; any bad input
 (missing/corrupt file, NaN/inf, wrong shapes, grid mismatch, a checkpoint that is not axionml's)
 raises :class:`~axionml.exceptions.DataFileError` / :class:`~axionml.exceptions.ConfigError` before
 anything is written.
@@ -14,17 +15,20 @@ anything is written.
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from axionml.data.build import ensure_curve_set, load_spec
 from axionml.evaluate import report
 from axionml.evaluate.predict import read_curves_for_scoring
-from axionml.evaluate.scoring import check_grid, load_model, network_scores
+from axionml.evaluate.scoring import check_grid, check_threshold, load_model, network_scores, operating_threshold
 from axionml.exceptions import AxionMLError, ConfigError, DataFileError
 
 if TYPE_CHECKING:  # pragma: no cover
     from omegaconf import DictConfig
+
+log = logging.getLogger(__name__)
 
 
 def resolve_input(cfg: DictConfig, name: str) -> Path:
@@ -61,16 +65,14 @@ def run(cfg: DictConfig) -> Path:
     target = Path(str(output)) if output else Path(str(cfg.paths.output_dir)) / "predict" / f"{source.stem}.csv"
     if target.suffix.lower() != ".csv":
         raise ConfigError("output", f"got {str(target)!r}", "a path ending in .csv")
-    raw = cfg.evaluate.predict.threshold
-    try:
-        threshold = float(raw)
-    except (TypeError, ValueError):
-        threshold = float("nan")
-    if not 0.0 <= threshold <= 1.0:
-        raise ConfigError("evaluate.predict.threshold", f"got {raw!r}", "a probability in [0, 1]")
+    field = "evaluate.predict.threshold"
+    check_threshold(cfg.evaluate.predict.get("threshold"), field)  # before any work
     x, freqs = read_curves_for_scoring(source)  # cheap checks before the model loads
     module = _safe_load_model(cfg)
     check_grid(module.freqs_hz, freqs, str(source))
+    threshold, source_of = operating_threshold(cfg.evaluate.predict.get("threshold"), module, field)
+    log.info("decision threshold %.4g (%s)", threshold, source_of)
     scores = network_scores(module, x)
-    rows = [{"index": i, "score": float(s), "decision": int(s > threshold)} for i, s in enumerate(scores)]
+    rows = [{"index": i, "score": float(s), "decision": int(s > threshold), "threshold": threshold}
+            for i, s in enumerate(scores)]
     return report.write_csv_atomic(target, rows)

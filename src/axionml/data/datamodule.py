@@ -68,25 +68,30 @@ def stratified_subset(labels: np.ndarray, fraction: float, seed: int) -> np.ndar
 
 
 class EpochShuffleSampler(Sampler[int]):
-    """A random permutation of ``range(n)`` that depends only on ``(seed, epoch)``.
+    """Random permutations of ``range(n)`` that depend only on ``(seed, epoch)``.
 
     Every iteration of the same epoch yields the same order (however often a loader is re-iterated,
     e.g. on a resume); Lightning calls :meth:`set_epoch` before each epoch, as for
-    ``DistributedSampler``.
+    ``DistributedSampler``.  With ``num_samples > n`` the epoch chains fresh permutations until it
+    has ``num_samples`` indices (a small labelled subset gets as many steps per epoch as the full set).
     """
 
-    def __init__(self, n: int, seed: int, epoch: int = 0):
+    def __init__(self, n: int, seed: int, epoch: int = 0, num_samples: int | None = None):
         self.n, self.seed, self.epoch = int(n), int(seed), int(epoch)
+        self.num_samples = self.n if num_samples is None else int(num_samples)
 
     def set_epoch(self, epoch: int) -> None:
         self.epoch = int(epoch)
 
     def __iter__(self):
         generator = torch.Generator().manual_seed(epoch_seed(self.seed, self.epoch))
-        return iter(torch.randperm(self.n, generator=generator).tolist())
+        order: list[int] = []
+        while len(order) < self.num_samples:
+            order += torch.randperm(self.n, generator=generator).tolist()
+        return iter(order[: self.num_samples])
 
     def __len__(self) -> int:
-        return self.n
+        return self.num_samples
 
 
 class CurveDataModule(L.LightningDataModule):
@@ -184,12 +189,14 @@ class CurveDataModule(L.LightningDataModule):
             raise ConfigError("stage data", f"sets {unknown} are not loaded", ", ".join(self.sets))
         self.active, self.label_fraction = names, float(label_fraction)
 
-    def _train_tensors(self) -> tuple[torch.Tensor, torch.Tensor]:
+    def _train_tensors(self, fraction: float | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """Training curves of the active set(s); a seeded stratified ``fraction`` (default: the label fraction)."""
         self._require_setup()
+        fraction = self.label_fraction if fraction is None else fraction
         xs, ys = [], []
         for position, name in enumerate(self.active):
             x, y = self.parts[name]["x_train"], self.parts[name]["y_train"]
-            keep = torch.from_numpy(stratified_subset(y.numpy(), self.label_fraction, epoch_seed(self.seed, position, 1)))
+            keep = torch.from_numpy(stratified_subset(y.numpy(), fraction, epoch_seed(self.seed, position, 1)))
             xs.append(x[keep])
             ys.append(y[keep])
         return torch.cat(xs), torch.cat(ys)
@@ -205,7 +212,7 @@ class CurveDataModule(L.LightningDataModule):
 
     @property
     def n_train(self) -> int:
-        """Training curves the active loaders draw from."""
+        """Distinct (labelled) training curves the active loaders draw from."""
         return int(self._train_tensors()[1].numel())
 
     # ---------------------------------------------------------------- loaders
@@ -214,12 +221,17 @@ class CurveDataModule(L.LightningDataModule):
         return int(trainer.current_epoch) if trainer is not None else 0
 
     def train_dataloader(self) -> DataLoader:
-        """Shuffled training batches of the active set(s); the order depends only on (seed, epoch)."""
+        """Shuffled training batches of the active set(s); the order depends only on (seed, epoch).
+
+        With ``label_fraction < 1`` the epoch draws as many curves (repeating the labelled subset)
+        as the full training split holds, so every fraction gets the same steps per epoch.
+        """
         dataset = TensorDataset(*self._train_tensors())
-        sampler = EpochShuffleSampler(len(dataset), self.seed, self._epoch())
+        n_full = len(dataset) if self.label_fraction >= 1.0 else int(self._train_tensors(1.0)[1].numel())
+        sampler = EpochShuffleSampler(len(dataset), self.seed, self._epoch(), num_samples=n_full)
         # drop_last avoids a trailing size-1 batch, which BatchNorm cannot normalise in training mode
         return DataLoader(dataset, batch_size=self.batch_size, sampler=sampler, num_workers=self.num_workers,
-                          drop_last=len(dataset) > self.batch_size, generator=self._generator(self._epoch()))
+                          drop_last=n_full > self.batch_size, generator=self._generator(self._epoch()))
 
     def val_dataloader(self) -> DataLoader:
         return DataLoader(TensorDataset(*self._val_tensors()), batch_size=self.batch_size, shuffle=False,

@@ -151,3 +151,35 @@ def check_grid(model_freqs_hz: np.ndarray, file_freqs_hz: np.ndarray, source: st
     """Raise ``DataFileError`` unless the file's channel grid equals the model's (both listed briefly)."""
     check_same_grid(f"{source}: freqs_hz", file_freqs_hz, model_freqs_hz, error=DataFileError,
                     allowed="curves on the channel grid the model was trained on")
+
+
+#: The fixed threshold Table 1 also reports (the paper's argmax rule), labelled as such.
+FIXED_THRESHOLD = 0.5
+
+
+def check_threshold(value, field: str) -> float | None:
+    """``value`` as a probability in [0, 1], or ``None`` (use the checkpoint's calibrated threshold)."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= float(value) <= 1.0:
+        raise ConfigError(field, f"got {value!r}", "a probability in [0, 1], or null for the checkpoint's "
+                          "calibrated operating point")
+    return float(value)
+
+
+def operating_threshold(value, module, field: str = "evaluate.threshold") -> tuple[float, str]:
+    """The network's decision threshold and where it comes from.
+
+    ``value`` (validated by :func:`check_threshold`) when set; otherwise the operating point stored in
+    the checkpoint (calibrated on validation noise curves for a target FPR at the end of training);
+    a checkpoint without one (an intermediate stage) falls back to :data:`FIXED_THRESHOLD`, saying so.
+    """
+    chosen = check_threshold(value, field)
+    if chosen is not None:
+        return chosen, f"set by {field}"
+    point = getattr(module, "operating_point", None)
+    if point is None:
+        log.warning("the checkpoint carries no calibrated operating point; using %g", FIXED_THRESHOLD)
+        return FIXED_THRESHOLD, "fixed (the checkpoint carries no calibrated operating point)"
+    return point.threshold, (f"calibrated for FPR {point.target_fpr:g} on {point.n_null} validation noise curves "
+                             f"(binomial error {point.binomial_sigma():.2g})")

@@ -81,12 +81,14 @@ class Curriculum(Callback):
         The run folder (checkpoints, ``curriculum.json``).
     seed
         The run's seed (data order and dropout streams of every epoch derive from it).
+    init_ckpt
+        The checkpoint the run's weights started from, if any (recorded in ``curriculum.json``).
     """
 
-    def __init__(self, protocol: Protocol, run_dir: str | os.PathLike, seed: int = 0):
+    def __init__(self, protocol: Protocol, run_dir: str | os.PathLike, seed: int = 0, init_ckpt: str | None = None):
         super().__init__()
         self.protocol, self.stages = protocol, protocol.stages
-        self.run_dir, self.seed = Path(run_dir), int(seed)
+        self.run_dir, self.seed, self.init_ckpt = Path(run_dir), int(seed), init_ckpt
         self.position = 0            # index of the current stage in self.stages
         self.stage_start_epoch = 0   # global epoch at which it started
         self.pending = False         # the current stage ended; the next epoch starts the next one
@@ -209,8 +211,10 @@ class Curriculum(Callback):
     def write_summary(self, pl_module: L.LightningModule | None = None) -> Path:
         """Write ``<run>/curriculum.json`` atomically."""
         point = getattr(pl_module, "operating_point", None) if self.finished else None
-        payload = {"run": self.protocol.names, "finished": self.finished,
-                   "stages": self.summary(), "monitor": {s.name: s.monitor for s in self.stages},
+        payload = {"run": self.protocol.names, "init_ckpt": self.init_ckpt, "finished": self.finished,
+                   "stages": self.summary(),
+                   "settings": {s.name: {"data": list(s.data), "mode": s.mode, "label_fraction": s.label_fraction,
+                                         "monitor": s.monitor, "max_epochs": s.max_epochs} for s in self.stages},
                    "final_ckpt": str(self.run_dir / "checkpoints" / "final.ckpt") if self.finished else None,
                    "operating_point": None if point is None else point.to_state()}
         path = self.run_dir / "curriculum.json"

@@ -17,7 +17,7 @@ from __future__ import annotations
 import logging
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 from typing import Any
@@ -85,7 +85,7 @@ class RunPlan:
     run_dir: Path
     seed: int
     resume_ckpt: str | None = None
-    notes: dict[str, Any] = field(default_factory=dict)
+    init_ckpt: str | None = None
 
 
 def _check_stage_data(protocol, cfg: Any) -> list[str]:
@@ -148,7 +148,8 @@ def plan_run(cfg: Any, run_dir: str | os.PathLike | None = None) -> RunPlan:
     datamodule.prepare_data()
     datamodule.setup("fit")  # loads every set and checks its grid against the model's
     return RunPlan(protocol=protocol, module=module, datamodule=datamodule,
-                   run_dir=Path(run_dir or default_run_dir(cfg)), seed=seed, resume_ckpt=resume_ckpt)
+                   run_dir=Path(run_dir or default_run_dir(cfg)), seed=seed, resume_ckpt=resume_ckpt,
+                   init_ckpt=init_ckpt)
 
 
 @dataclass
@@ -184,7 +185,7 @@ def run_curriculum(cfg: Any, run_dir: str | os.PathLike | None = None,
     from axionml.training.curriculum import Curriculum
 
     plan = plan_run(cfg, run_dir)
-    curriculum = Curriculum(plan.protocol, plan.run_dir, plan.seed)
+    curriculum = Curriculum(plan.protocol, plan.run_dir, plan.seed, init_ckpt=plan.init_ckpt)
     logger = instantiate(cfg.logger, save_dir=str(plan.run_dir)) if cfg.get("logger") else False
     callbacks = [*build_callbacks(cfg, curriculum, plan.run_dir / "checkpoints", logger is not False),
                  *extra_callbacks]
