@@ -7,6 +7,7 @@ input: null           # predict: curve-set HDF5 to score (DESIGN §3)
 output: null          # predict: CSV to write (index, score, decision)
 
 evaluate:
+  _target_: axionml.evaluate.settings.EvaluateSettings   # validated once there; sections are its dataclasses
   threshold: 0.5              # operating threshold on the network's P(signal)
   bound_only: false           # true: no ckpt; only the optimal detector and the peak search (the bound)
   output_subdir: null         # evaluate writes into ${paths.output_dir}/evaluate/<this>; null = <run>-<stage>-<ckpt stem>

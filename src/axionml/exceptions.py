@@ -3,10 +3,15 @@
 Every error caused by bad input (a config value, a file, an array) is a :class:`ConfigError`
 (a ``ValueError``), whose message names the field and the values it accepts.  The command line
 prints that message on one line and exits with status 2.
+
+The scalar checks every settings class uses live here too: :func:`require_int`,
+:func:`require_number` and :func:`require_choice` (a ``bool`` is neither an integer nor a number).
 """
 
 from __future__ import annotations
 
+import math
+import numbers
 from collections.abc import Iterable
 
 
@@ -48,6 +53,57 @@ class DataFileError(ConfigError):
 def require_choice(field: str, value: object, choices: Iterable[str]) -> str:
     """Return ``value`` if it is one of ``choices``; raise :class:`ConfigError` otherwise."""
     options = tuple(choices)
-    if value not in options:
+    if isinstance(value, bool) or value not in options:
         raise ConfigError(field, f"got {value!r}", " | ".join(repr(c) for c in options))
     return value  # type: ignore[return-value]
+
+
+def _allowed(kind: str, ge, gt, le, lt, allow_none: bool, hint: str | None) -> str:
+    low = f"[{ge:g}" if ge is not None else f"({gt:g}" if gt is not None else None
+    high = f"{le:g}]" if le is not None else f"{lt:g})" if lt is not None else None
+    if low and high:
+        text = f"{kind} in {low}, {high}"
+    elif low:
+        text = f"{kind} {'>=' if ge is not None else '>'} {low[1:]}"
+    elif high:
+        text = f"{kind} {'<=' if le is not None else '<'} {high[:-1]}"
+    else:
+        text = kind
+    text = f"null or {text}" if allow_none else text
+    return f"{text} ({hint})" if hint else text
+
+
+def _in_range(value: float, ge, gt, le, lt) -> bool:
+    return ((ge is None or value >= ge) and (gt is None or value > gt)
+            and (le is None or value <= le) and (lt is None or value < lt))
+
+
+def require_int(field: str, value: object, *, ge: int | None = None, le: int | None = None,
+                allow_none: bool = False, hint: str | None = None) -> int | None:
+    """Return ``value`` as an ``int`` if it is an integer within ``[ge, le]``; raise :class:`ConfigError` otherwise.
+
+    Python and NumPy integers count; ``bool``, floats (even ``3.0``) and strings do not.
+    ``allow_none`` lets ``None`` through (returned as is).  ``hint`` is appended to the allowed values.
+    """
+    if value is None and allow_none:
+        return None
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or not _in_range(int(value), ge, None, le, None):
+        raise ConfigError(field, f"got {value!r}", _allowed("an integer", ge, None, le, None, allow_none, hint))
+    return int(value)
+
+
+def require_number(field: str, value: object, *, ge: float | None = None, gt: float | None = None,
+                   le: float | None = None, lt: float | None = None, allow_none: bool = False,
+                   hint: str | None = None) -> float | None:
+    """Return ``value`` as a ``float`` if it is a finite real number within the bounds; raise otherwise.
+
+    ``ge``/``gt`` and ``le``/``lt`` are inclusive/exclusive lower and upper bounds.  ``bool``,
+    strings, NaN and infinities are refused with a :class:`ConfigError` naming ``field``;
+    ``allow_none`` lets ``None`` through.  ``hint`` is appended to the allowed values.
+    """
+    if value is None and allow_none:
+        return None
+    ok = not isinstance(value, bool) and isinstance(value, numbers.Real) and math.isfinite(float(value))
+    if not ok or not _in_range(float(value), ge, gt, le, lt):
+        raise ConfigError(field, f"got {value!r}", _allowed("a finite number", ge, gt, le, lt, allow_none, hint))
+    return float(value)

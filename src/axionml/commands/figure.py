@@ -12,6 +12,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
+from axionml.commands.common import physics_settings
 from axionml.config import instantiate_checked, settings_from
 from axionml.data.build import build_context, relevant_config
 from axionml.figures.peak import PeakFigure, plot_peak
@@ -19,7 +20,7 @@ from axionml.figures.sensitivity import check_colours, plot_sensitivity
 from axionml.figures.snr import plot_snr
 from axionml.figures.style import prepare_folder
 from axionml.figures.waterfall import WaterfallFigure, plot_waterfall
-from axionml.physics import PhysicsSettings, SensitivityStudy, load_limits
+from axionml.physics import SensitivityStudy, load_limits
 from axionml.simulate.observation import Observation
 from axionml.simulate.pulsar import Pulsar
 from axionml.simulate.rednoise import NoiseModel
@@ -32,11 +33,6 @@ FIGURES_DIR = "paths.figures_dir"
 def figures_dir(cfg: DictConfig) -> Path:
     """``cfg.paths.figures_dir``, created if missing (``ConfigError`` naming the field otherwise)."""
     return prepare_folder(OmegaConf.select(cfg, FIGURES_DIR, default=None), FIGURES_DIR)
-
-
-def physics_settings(cfg: DictConfig) -> PhysicsSettings:
-    """Instantiate ``cfg.physics`` (a :class:`PhysicsSettings`)."""
-    return instantiate_checked(OmegaConf.select(cfg, "physics"), "physics", PhysicsSettings)
 
 
 def peak(cfg: DictConfig) -> Path:

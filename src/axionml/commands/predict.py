@@ -17,6 +17,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from axionml.commands.common import evaluate_settings
 from axionml.data.build import ensure_curve_set, load_spec
 from axionml.evaluate import report
 from axionml.evaluate.predict import read_curves_for_scoring
@@ -61,13 +62,7 @@ def run(cfg: DictConfig) -> Path:
     target = Path(str(output)) if output else Path(str(cfg.paths.output_dir)) / "predict" / f"{source.stem}.csv"
     if target.suffix.lower() != ".csv":
         raise ConfigError("output", f"got {str(target)!r}", "a path ending in .csv")
-    raw = cfg.evaluate.predict.threshold
-    try:
-        threshold = float(raw)
-    except (TypeError, ValueError):
-        threshold = float("nan")
-    if not 0.0 <= threshold <= 1.0:
-        raise ConfigError("evaluate.predict.threshold", f"got {raw!r}", "a probability in [0, 1]")
+    threshold = evaluate_settings(cfg).predict.threshold
     x, freqs = read_curves_for_scoring(source)  # cheap checks before the model loads
     module = _safe_load_model(cfg)
     check_grid(module.freqs_hz, freqs, str(source))

@@ -14,9 +14,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from axionml.commands.common import evaluate_settings, physics_settings
+from axionml.data.build import load_spec
 from axionml.evaluate import report
 from axionml.evaluate.baselines import peak_statistic, peak_threshold_white
-from axionml.evaluate.realdata import RealDataSpec, build_real_curves, optimal_on_real, whiteness
+from axionml.evaluate.realdata import build_real_curves, optimal_on_real, whiteness
 from axionml.exceptions import ConfigError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -27,9 +29,11 @@ log = logging.getLogger(__name__)
 
 def run(cfg: DictConfig) -> list[Path]:
     """``axionml realdata [output=FILE.h5]``: build the real known-null set, write it and a summary."""
-    node = cfg.evaluate.get("realdata") or {}
-    spec = RealDataSpec(**{k: v for k, v in dict(node).items()})
-    curves = build_real_curves(spec, str(cfg.physics.get("convention", "physical")))
+    settings = evaluate_settings(cfg)
+    spec = settings.realdata
+    physics = physics_settings(cfg)
+    data_spec = load_spec(cfg.data)
+    curves = build_real_curves(spec, physics.convention)
     output = cfg.get("output")
     target = Path(str(output)) if output else (Path(str(cfg.paths.data_dir)) / "real"
                                                / f"{curves.attrs['simulator'].replace(':', '_')}.h5")
@@ -37,7 +41,7 @@ def run(cfg: DictConfig) -> list[Path]:
         raise ConfigError("output", f"got {str(target)!r}", "a path ending in .h5")
     path = curves.save(target)
     peak = peak_statistic(curves.x)
-    optimal = optimal_on_real(cfg, curves)
+    optimal = optimal_on_real(curves, physics, data_spec, settings.optimal.offsets_per_channel, settings.seed)
     summary = {"curve_set": str(path), "n_epochs": len(curves), "n_chan": curves.n_chan,
                "grid_hz": [float(curves.freqs_hz[0]), float(curves.freqs_hz[-1]), spec.channel_width_hz],
                "n_imputed_channels": curves.attrs["n_imputed"], "offline": curves.attrs["offline"],

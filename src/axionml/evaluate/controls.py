@@ -29,7 +29,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from axionml.exceptions import ConfigError
+from axionml.exceptions import ConfigError, require_number
 
 VERDICTS = ("null", "inconclusive", "false detection")
 
@@ -45,17 +45,18 @@ class NegativeControlRule:
     detection_fraction: float = 0.95
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.extra_noise_sigma) and self.extra_noise_sigma >= 0):
-            raise ConfigError("evaluate.negative_control.extra_noise_sigma", f"got {self.extra_noise_sigma!r}",
-                              "a finite number >= 0 (units of the per-channel sigma)")
-        lo, hi = (float(v) for v in self.ambiguous_band)
-        if not 0.0 <= lo < hi <= 1.0:
-            raise ConfigError("evaluate.negative_control.ambiguous_band", f"got {list(self.ambiguous_band)!r}",
+        require_number("evaluate.negative_control.extra_noise_sigma", self.extra_noise_sigma, ge=0,
+                       hint="units of the per-channel sigma")
+        band = self.ambiguous_band
+        if isinstance(band, str) or np.ndim(band) != 1 or len(band) != 2:
+            raise ConfigError("evaluate.negative_control.ambiguous_band", f"got {band!r}",
                               "[low, high] with 0 <= low < high <= 1")
+        lo = require_number("evaluate.negative_control.ambiguous_band", band[0], ge=0, lt=1)
+        hi = require_number("evaluate.negative_control.ambiguous_band", band[1], gt=lo, le=1)
+        object.__setattr__(self, "ambiguous_band", (lo, hi))
         for name in ("ambiguous_min_fraction", "null_max_positive_fraction", "detection_fraction"):
-            value = float(getattr(self, name))
-            if not 0.0 <= value <= 1.0:
-                raise ConfigError(f"evaluate.negative_control.{name}", f"got {value!r}", "a number in [0, 1]")
+            object.__setattr__(self, name, require_number(f"evaluate.negative_control.{name}", getattr(self, name),
+                                                          ge=0, le=1))
 
 
 @dataclass(frozen=True)

@@ -22,13 +22,11 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from axionml.exceptions import ConfigError
+from axionml.exceptions import ConfigError, require_int, require_number
 
 
 def _check_fraction(value: float) -> float:
-    if not (isinstance(value, (int, float)) and 0.0 < float(value) < 1.0):
-        raise ConfigError("evaluate.ensemble.min_positive_fraction", f"got {value!r}", "a number in (0, 1)")
-    return float(value)
+    return require_number("evaluate.ensemble.min_positive_fraction", value, gt=0, lt=1)
 
 
 def critical_count(n_epochs: int, min_positive_fraction: float) -> int:
@@ -41,8 +39,7 @@ def false_alarm_probability(n_epochs: int, per_epoch_fpr: float, min_positive_fr
     """Binomial probability that a signal-free pulsar passes the rule: ``P(X >= k_crit)``, X ~ B(K, p0)."""
     from scipy.stats import binom
 
-    if not 0.0 <= float(per_epoch_fpr) <= 1.0:
-        raise ConfigError("per_epoch_fpr", f"got {per_epoch_fpr!r}", "a number in [0, 1]")
+    per_epoch_fpr = require_number("per_epoch_fpr", per_epoch_fpr, ge=0, le=1)
     k_crit = critical_count(n_epochs, min_positive_fraction)
     return float(binom.sf(k_crit - 1, n_epochs, per_epoch_fpr))
 
@@ -53,8 +50,7 @@ def log10_false_alarm_probability(n_epochs: int, per_epoch_fpr: float, min_posit
     from scipy.special import logsumexp
     from scipy.stats import binom
 
-    if not 0.0 <= float(per_epoch_fpr) <= 1.0:
-        raise ConfigError("per_epoch_fpr", f"got {per_epoch_fpr!r}", "a number in [0, 1]")
+    per_epoch_fpr = require_number("per_epoch_fpr", per_epoch_fpr, ge=0, le=1)
     k = np.arange(critical_count(n_epochs, min_positive_fraction), n_epochs + 1)
     if k.size == 0:
         return float("-inf")
@@ -100,8 +96,7 @@ class EnsembleRule:
 
     def __post_init__(self) -> None:
         _check_fraction(self.min_positive_fraction)
-        if not (isinstance(self.min_epochs, int) and self.min_epochs >= 1):
-            raise ConfigError("evaluate.ensemble.min_epochs", f"got {self.min_epochs!r}", "an integer >= 1")
+        require_int("evaluate.ensemble.min_epochs", self.min_epochs, ge=1)
 
     def apply(self, decisions: np.ndarray, per_epoch_fpr: float) -> EnsembleVerdict:
         """Apply the rule to one pulsar's per-epoch ``decisions`` (K booleans).

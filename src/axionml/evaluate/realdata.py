@@ -39,12 +39,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from axionml.exceptions import ConfigError, DataFileError
+from axionml.data.curves import SPLIT_TEST, CurveSet
+from axionml.evaluate.metrics import threshold_at_fpr
+from axionml.evaluate.scoring import draw_white_curves, optimal_detector, signal_model_for
+from axionml.exceptions import ConfigError, DataFileError, require_int, require_number
 
 if TYPE_CHECKING:  # pragma: no cover
-    from omegaconf import DictConfig
-
-    from axionml.data.curves import CurveSet
+    from axionml.data.tiers import CurveSetSpec
+    from axionml.physics import PhysicsSettings
 
 log = logging.getLogger(__name__)
 
@@ -55,7 +57,7 @@ DEFAULT_TIM = "B1855+09_NANOGrav_9yv1.tim"
 
 @dataclass(frozen=True)
 class RealDataSpec:
-    """Which TOAs and which channel grid (``cfg.evaluate.realdata``); ``None`` paths = PINT's example."""
+    """Which TOAs and which channel grid (``evaluate.realdata``); ``None`` paths = PINT's example."""
 
     par: str | None = None
     tim: str | None = None
@@ -69,13 +71,9 @@ class RealDataSpec:
 
     def __post_init__(self) -> None:
         for name in ("first_centre_hz", "channel_width_hz", "epoch_gap_days"):
-            value = float(getattr(self, name))
-            if not (np.isfinite(value) and value > 0):
-                raise ConfigError(f"evaluate.realdata.{name}", f"got {value!r}", "a finite number > 0")
-        if not (isinstance(self.n_chan, int) and self.n_chan >= 2):
-            raise ConfigError("evaluate.realdata.n_chan", f"got {self.n_chan!r}", "an integer >= 2")
-        if not 0.0 < float(self.min_coverage) <= 1.0:
-            raise ConfigError("evaluate.realdata.min_coverage", f"got {self.min_coverage!r}", "a fraction in (0, 1]")
+            object.__setattr__(self, name, require_number(f"evaluate.realdata.{name}", getattr(self, name), gt=0))
+        require_int("evaluate.realdata.n_chan", self.n_chan, ge=2)
+        require_number("evaluate.realdata.min_coverage", self.min_coverage, gt=0, le=1, hint="a fraction")
 
     @property
     def freqs_hz(self) -> np.ndarray:
@@ -169,8 +167,6 @@ def build_real_curves(spec: RealDataSpec, convention: str = "physical") -> Curve
     """The known-null real curve set described in the module docstring."""
     from omegaconf import OmegaConf
 
-    from axionml.data.curves import SPLIT_TEST, CurveSet
-
     par, tim = spec.paths()
     data = offline_residuals(par, tim)
     values = np.array([str(f.get(spec.flag, "")) for f in data["flags"]])
@@ -205,21 +201,20 @@ def whiteness(x: np.ndarray) -> dict[str, float]:
             "max_abs": float(np.max(np.abs(flat)))}
 
 
-def optimal_on_real(cfg: DictConfig, curves: CurveSet, n_white: int = 2000) -> dict[str, float | str]:
+def optimal_on_real(curves: CurveSet, physics: PhysicsSettings, spec: CurveSetSpec, offsets_per_channel: int,
+                    seed: int, n_white: int = 2000) -> dict[str, float | str]:
     """FPR of the optimal detector on the real curves at its 5%-FPR threshold set on white noise.
 
-    The prior is the highest tier of ``cfg.data`` on its SNR definition; the threshold is the 95%
-    quantile of ``log Λ`` over ``n_white`` unit white-noise curves on the same grid.  A real FPR far
-    above 5% means the white-noise approximation of the likelihood fails on these data.
+    The prior is the highest tier of ``spec`` (the ``data`` config) on its SNR definition; the
+    threshold is the 95% quantile of ``log Λ`` over ``n_white`` unit white-noise curves on the same
+    grid (random stream ``seed``).  A real FPR far above 5% means the white-noise approximation of the
+    likelihood fails on these data.
     """
-    from axionml.evaluate.metrics import threshold_at_fpr
-    from axionml.evaluate.scoring import draw_white_curves, optimal_detector, signal_model_for
-
-    definition = str(cfg.data.snr_definition)
-    low, high = max((tuple(float(v) for v in r) for r in cfg.data.tiers.values()), key=lambda r: r[1])
-    model = signal_model_for(cfg, curves)
-    detector = optimal_detector(cfg, model, definition)
-    rng = np.random.default_rng(int(cfg.evaluate.seed))
+    definition = spec.snr_definition
+    low, high = max((tuple(float(v) for v in r) for r in spec.tiers.values()), key=lambda r: r[1])
+    model = signal_model_for(physics, curves, spec.edge_margin_channels)
+    detector = optimal_detector(model, definition, offsets_per_channel)
+    rng = np.random.default_rng(seed)
     white = detector.score(draw_white_curves(model, n_white, 0.0, definition, rng), low, high)
     threshold = threshold_at_fpr(white, 0.05)
     real = detector.score(curves.x, low, high)

@@ -16,13 +16,12 @@ import numpy as np
 
 from axionml.data.curves import check_same_grid
 from axionml.evaluate.baselines import OptimalDetector, TemplateBank, likelihood_kind, unit_snr_shapes
-from axionml.exceptions import ConfigError, DataFileError
+from axionml.data.injection import SignalModel
+from axionml.exceptions import ConfigError, DataFileError, require_int
 
 if TYPE_CHECKING:  # pragma: no cover
-    from omegaconf import DictConfig
-
     from axionml.data.curves import CurveSet
-    from axionml.data.injection import SignalModel
+    from axionml.physics import PhysicsSettings
 
 log = logging.getLogger(__name__)
 
@@ -42,26 +41,30 @@ def shared_sigma_s(curves: CurveSet) -> tuple[np.ndarray, bool]:
     return sigma, True
 
 
-def signal_model_for(cfg: DictConfig, curves: CurveSet) -> SignalModel:
-    """The :class:`SignalModel` on ``curves``' grid and σ, with ``cfg.physics`` and ``cfg.data.edge_margin_channels``."""
-    from hydra.utils import instantiate
+def signal_model_for(physics: PhysicsSettings, curves: CurveSet, edge_margin_channels: float) -> SignalModel:
+    """The :class:`SignalModel` on ``curves``' grid and σ.
 
-    from axionml.data.injection import SignalModel
-
-    physics = instantiate(cfg.physics)
+    Parameters
+    ----------
+    physics
+        Delay conventions; must be the convention the set was built in (``ConfigError`` otherwise).
+    curves
+        The curve set (its ``freqs_hz``, ``sigma_s`` and ``convention`` attribute are used).
+    edge_margin_channels
+        Resonances are kept this many channels inside the band edges (``data.edge_margin_channels``).
+    """
     set_convention = curves.attrs.get("convention")
     if set_convention is not None and str(set_convention) != str(physics.convention):
         raise ConfigError("physics.convention", f"{physics.convention!r} but the curve set used {set_convention!r}",
                           f"physics.convention={set_convention}")
-    margin = float(cfg.data.get("edge_margin_channels", 2.0))
     sigma, _ = shared_sigma_s(curves)
-    return SignalModel(physics=physics, freqs_hz=curves.freqs_hz, sigma_s=sigma, edge_margin_channels=margin)
+    return SignalModel(physics=physics, freqs_hz=curves.freqs_hz, sigma_s=sigma,
+                       edge_margin_channels=float(edge_margin_channels))
 
 
 def n_bank_positions(model: SignalModel, offsets_per_channel: int) -> int:
     """Number of bank masses: ``offsets_per_channel`` per channel over the allowed resonance range."""
-    if not (isinstance(offsets_per_channel, int) and offsets_per_channel >= 1):
-        raise ConfigError("evaluate.optimal.offsets_per_channel", f"got {offsets_per_channel!r}", "an integer >= 1")
+    require_int("evaluate.optimal.offsets_per_channel", offsets_per_channel, ge=1)
     lo, hi = model.resonance_range_hz()
     return max(1, int(round((hi - lo) / model.channel_width_hz * offsets_per_channel)))
 
@@ -102,11 +105,11 @@ def draw_white_curves(model: SignalModel, n: int, snr: float, snr_definition: st
     return noise.astype(np.float32)
 
 
-def optimal_detector(cfg: DictConfig, model: SignalModel, snr_definition: str,
+def optimal_detector(model: SignalModel, snr_definition: str, offsets_per_channel: int,
                      curves: CurveSet | None = None) -> OptimalDetector:
     """The Bayes-optimal detector on ``model``'s grid; its ``kind`` names the likelihood's exactness.
 
-    ``curves`` is the set it will score (its ``simulator``/``denoise`` attrs decide the kind); ``None``
+    ``offsets_per_channel`` bank masses per channel (:func:`build_bank`).  ``curves`` is the set it will score (its ``simulator``/``denoise`` attrs decide the kind); ``None``
     means fresh analytic-level draws (:func:`draw_white_curves`), for which it is exact.
     """
     kind = "exact"
@@ -114,8 +117,7 @@ def optimal_detector(cfg: DictConfig, model: SignalModel, snr_definition: str,
         kind = likelihood_kind(str(curves.attrs.get("simulator", "")), curves.attrs.get("denoise"))
         if not shared_sigma_s(curves)[1]:
             kind = "white-noise approximation"
-    offsets = int(cfg.evaluate.optimal.offsets_per_channel)
-    return OptimalDetector(build_bank(model, snr_definition, offsets), kind=kind)
+    return OptimalDetector(build_bank(model, snr_definition, offsets_per_channel), kind=kind)
 
 
 def null_whiteness(x_null: np.ndarray) -> dict[str, float]:
