@@ -48,5 +48,5 @@ def test_command_line_config_error_inside_hydra_instantiate_is_one_line_and_exit
                           env=env, cwd=tmp_path, timeout=300, check=False)
     assert proc.returncode == 2, proc.stderr[-2000:]
     errors = [line for line in proc.stderr.splitlines() if line.startswith("error:")]
-    assert errors == ["error: trainer.torch_threads: got 0 (allowed: an integer >= 1 or null)"]
+    assert errors == ["error: trainer.torch_threads: got 0 (allowed: null or an integer >= 1)"]
     assert "Traceback" not in proc.stderr

@@ -41,7 +41,7 @@ from omegaconf import DictConfig, OmegaConf
 from axionml.data.curves import SPLIT_TEST, SPLIT_TRAIN, SPLIT_VAL, CurveSet
 from axionml.data.injection import SignalModel
 from axionml.data.tiers import PRETRAIN, TEST, CurveSetSpec
-from axionml.exceptions import ConfigError, DataFileError
+from axionml.exceptions import ConfigError, DataFileError, require_int
 
 log = logging.getLogger(__name__)
 
@@ -68,10 +68,7 @@ def relevant_config(cfg: DictConfig) -> dict[str, Any]:
             out[group] = OmegaConf.to_container(cfg[group], resolve=True)
         except Exception as err:  # omegaconf raises several types for unresolvable interpolations
             raise ConfigError(group, f"cannot be resolved ({err})", "a complete config group") from err
-    seed = cfg.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ConfigError("seed", f"got {seed!r}", "an integer >= 0")
-    out["seed"] = seed
+    out["seed"] = require_int("seed", cfg.get("seed", 0), ge=0)
     return out
 
 

@@ -25,7 +25,7 @@ import torch
 from torch.utils.data import DataLoader, TensorDataset
 
 from axionml.data.curves import check_same_grid
-from axionml.exceptions import ConfigError
+from axionml.exceptions import ConfigError, require_int, require_number
 
 #: ``split`` values of a curve set (see :mod:`axionml.data.curves`).
 SPLIT_TRAIN, SPLIT_VAL = 0, 1
@@ -67,12 +67,9 @@ class CurveDataModule(L.LightningDataModule):
                  val_fraction: float = 0.2, seed: int = 0, expected_freqs_hz: np.ndarray | None = None,
                  path: str | os.PathLike | None = None):
         super().__init__()
-        if not isinstance(batch_size, int) or batch_size < 1:
-            raise ConfigError("stage.datamodule.batch_size", f"got {batch_size!r}", "an integer >= 1")
-        if not isinstance(num_workers, int) or num_workers < 0:
-            raise ConfigError("stage.datamodule.num_workers", f"got {num_workers!r}", "an integer >= 0")
-        if not (0.0 < val_fraction < 1.0):
-            raise ConfigError("stage.datamodule.val_fraction", f"got {val_fraction!r}", "a number in (0, 1)")
+        require_int("stage.datamodule.batch_size", batch_size, ge=1)
+        require_int("stage.datamodule.num_workers", num_workers, ge=0)
+        require_number("stage.datamodule.val_fraction", val_fraction, gt=0, lt=1)
         if cfg is None and path is None:
             raise ConfigError("cfg", "neither a config nor a curve-set path", "one of them")
         self.cfg = cfg

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from axionml.exceptions import ConfigError, require_choice
+from axionml.exceptions import ConfigError, require_choice, require_int
 
 #: Names of the SNR definitions.
 SNR_DEFINITIONS = ("peak", "matched")
@@ -152,8 +152,7 @@ class SignalModel:
         (a template bank; e.g. 8 positions per channel resolves the sub-channel offset)."""
         from axionml.physics.delay import mass_for_resonance_ev
 
-        if not (isinstance(n_positions, (int, np.integer)) and n_positions >= 1):
-            raise ConfigError("n_positions", f"got {n_positions!r}", "an integer >= 1")
+        require_int("n_positions", n_positions, ge=1)
         lo, hi = self.resonance_range_hz()
         nu = lo + (np.arange(n_positions) + 0.5) * (hi - lo) / n_positions
         return np.asarray(mass_for_resonance_ev(nu, self.convention), dtype=float)

@@ -19,21 +19,14 @@ random, is validation (1), the rest training (0); the test set is all test (2).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-from axionml.exceptions import ConfigError, require_choice
+from axionml.exceptions import ConfigError, require_choice, require_int, require_number
 from axionml.data.injection import SNR_DEFINITIONS
 
 #: Names of the sets that are not a tier.
 PRETRAIN, TEST, ALL = "pretrain", "test", "all"
-
-
-def _positive_int(name: str, value: object, minimum: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise ConfigError(f"data.{name}", f"got {value!r}", f"an integer >= {minimum}")
-    return value
 
 
 def _snr_range(name: str, value: object) -> tuple[float, float]:
@@ -41,8 +34,7 @@ def _snr_range(name: str, value: object) -> tuple[float, float]:
         raise ConfigError(name, f"got {value!r}", "[low, high] with 0 < low < high")
     low, high = value
     for v in (low, high):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise ConfigError(name, f"got {value!r}", "[low, high] of finite numbers with 0 < low < high")
+        require_number(name, v, hint="[low, high] with 0 < low < high")
     if not (0 < low < high):
         raise ConfigError(name, f"got [{low}, {high}] (low >= high or low <= 0)", "[low, high] with 0 < low < high")
     return float(low), float(high)
@@ -104,21 +96,16 @@ class CurveSetSpec:
             ranges[name] = _snr_range(f"data.tiers.{name}", list(rng) if not isinstance(rng, str) else rng)
         self.tiers = ranges
         for name in ("n_per_tier", "n_test_per_tier"):
-            value = _positive_int(name, getattr(self, name), 2)
+            value = require_int(f"data.{name}", getattr(self, name), ge=2)
             if value % 2:
                 raise ConfigError(f"data.{name}", f"got {value} (odd)", "an even integer >= 2 (half carry a signal)")
-        _positive_int("n_pretrain_pairs", self.n_pretrain_pairs)
-        _positive_int("epochs_per_block", self.epochs_per_block)
+        require_int("data.n_pretrain_pairs", self.n_pretrain_pairs, ge=1)
+        require_int("data.epochs_per_block", self.epochs_per_block, ge=1)
         if self.pretrain_snr is not None:
             self.pretrain_snr = list(_snr_range("data.pretrain_snr", list(self.pretrain_snr)))
-        if isinstance(self.val_fraction, bool) or not isinstance(self.val_fraction, (int, float)) \
-                or not (0 <= self.val_fraction < 1):
-            raise ConfigError("data.val_fraction", f"got {self.val_fraction!r}", "0 <= val_fraction < 1")
-        if isinstance(self.edge_margin_channels, bool) or not isinstance(self.edge_margin_channels, (int, float)) \
-                or not (math.isfinite(self.edge_margin_channels) and self.edge_margin_channels >= 0):
-            raise ConfigError("data.edge_margin_channels", f"got {self.edge_margin_channels!r}", "a number >= 0")
-        if self.n_workers is not None:
-            _positive_int("n_workers", self.n_workers)
+        require_number("data.val_fraction", self.val_fraction, ge=0, lt=1)
+        require_number("data.edge_margin_channels", self.edge_margin_channels, ge=0)
+        require_int("data.n_workers", self.n_workers, ge=1, allow_none=True)
         require_choice("data.which", self.which, self.set_names() + (ALL,))
 
     @property

@@ -30,7 +30,7 @@ import numpy as np
 from axionml.denoise.linear_gls import LinearGlsOperator
 from axionml.denoise.pint_setup import (PintSite, block_toas, check_block, load_model, par_text,
                                         pulse_anchor_shifts_s)
-from axionml.exceptions import ConfigError
+from axionml.exceptions import ConfigError, require_int, require_number
 from axionml.simulate.base import DenoisedBlock, TimingBlock
 
 logger = logging.getLogger(__name__)
@@ -94,12 +94,10 @@ class PintGlsDenoiser:
                 raise ConfigError("denoise.fit_params", f"got {p!r}", " | ".join(FITTABLE))
         for field, value, lo, hi in (("red_noise_log10_amplitude", red_noise_log10_amplitude, -20, -8),
                                      ("red_noise_spectral_index", red_noise_spectral_index, 0, 8)):
-            if not (isinstance(value, (int, float)) and lo <= value <= hi):
-                raise ConfigError(f"denoise.{field}", f"got {value!r}", f"a number in [{lo}, {hi}]")
+            require_number(f"denoise.{field}", value, ge=lo, le=hi)
         for field, value in (("red_noise_n_harmonics", red_noise_n_harmonics), ("max_iterations", max_iterations),
                              ("noise_fit_iterations", noise_fit_iterations)):
-            if not (isinstance(value, (int, np.integer)) and not isinstance(value, bool) and value >= 1):
-                raise ConfigError(f"denoise.{field}", f"got {value!r}", "an integer >= 1")
+            require_int(f"denoise.{field}", value, ge=1)
         self.fit_noise = bool(fit_noise)
         self.red_noise = (float(red_noise_log10_amplitude), float(red_noise_spectral_index),
                           int(red_noise_n_harmonics))

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from axionml.exceptions import ConfigError
+from axionml.exceptions import ConfigError, require_int
 from axionml.figures.style import new_figure, save_figure
 from axionml.physics.units import require_positive_finite
 from axionml.simulate.waterfall import WaterfallSimulator
@@ -57,9 +57,7 @@ class WaterfallFigure:
     cmap: str = "viridis"
 
     def __post_init__(self):
-        if not (isinstance(self.phase_bins_per_pixel, int) and self.phase_bins_per_pixel >= 1):
-            raise ConfigError("figure.waterfall.phase_bins_per_pixel", f"got {self.phase_bins_per_pixel!r}",
-                              "an integer >= 1")
+        require_int("figure.waterfall.phase_bins_per_pixel", self.phase_bins_per_pixel, ge=1)
         try:
             lo, hi = (float(v) for v in self.colour_percentiles)
         except (TypeError, ValueError):
@@ -78,10 +76,7 @@ class WaterfallFigure:
 
         if not isinstance(self.cmap, str) or self.cmap not in matplotlib.colormaps:
             raise ConfigError("figure.waterfall.cmap", f"got {self.cmap!r}", "a matplotlib colour map name, e.g. 'viridis'")
-        if self.red_noise_epoch is not None and not (isinstance(self.red_noise_epoch, int)
-                                                     and self.red_noise_epoch >= 0):
-            raise ConfigError("figure.waterfall.red_noise_epoch", f"got {self.red_noise_epoch!r}",
-                              "null or an integer >= 0")
+        require_int("figure.waterfall.red_noise_epoch", self.red_noise_epoch, ge=0, allow_none=True)
 
 
 def simulate_panels(sim: WaterfallSimulator, settings: WaterfallFigure, seed: int) -> dict:

@@ -14,7 +14,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from axionml.exceptions import ConfigError
+from axionml.exceptions import require_int
 
 
 class TemporalAttention(nn.Module):
@@ -30,8 +30,7 @@ class TemporalAttention(nn.Module):
 
     def __init__(self, in_features: int, lstm_hidden: int = 64):
         super().__init__()
-        if not isinstance(lstm_hidden, int) or lstm_hidden < 1:
-            raise ConfigError("model.lstm_hidden", f"got {lstm_hidden!r}", "an integer >= 1")
+        require_int("model.lstm_hidden", lstm_hidden, ge=1)
         self.lstm = nn.LSTM(in_features, lstm_hidden, batch_first=True, bidirectional=True)
         self.score = nn.Linear(2 * lstm_hidden, 1)
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from axionml.exceptions import ConfigError
+from axionml.exceptions import ConfigError, require_int
 
 
 class ReconstructionDecoder(nn.Module):
@@ -21,9 +21,8 @@ class ReconstructionDecoder(nn.Module):
 
     def __init__(self, in_features: int, hidden: int = 32, kernel_size: int = 9, out_channels: int = 1):
         super().__init__()
-        if not isinstance(hidden, int) or hidden < 1:
-            raise ConfigError("model.decoder_hidden", f"got {hidden!r}", "an integer >= 1")
-        if not isinstance(kernel_size, int) or kernel_size < 1 or kernel_size % 2 == 0:
+        require_int("model.decoder_hidden", hidden, ge=1)
+        if require_int("model.decoder_kernel_size", kernel_size, ge=1, hint="odd") % 2 == 0:
             raise ConfigError("model.decoder_kernel_size", f"got {kernel_size!r}", "an odd integer >= 1")
         self.layers = nn.Sequential(
             nn.Conv1d(in_features, hidden, kernel_size, padding=kernel_size // 2, bias=False),

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 import torch
 from torch import nn
 
-from axionml.exceptions import ConfigError
+from axionml.exceptions import ConfigError, require_int
 
 #: Number of parallel branches of one Inception module (three convolutions + max-pool branch).
 INCEPTION_BRANCHES = 4
@@ -62,8 +62,7 @@ class InceptionBackbone(nn.Module):
 
         for name, value in (("model.in_channels", in_channels), ("model.n_filters", n_filters),
                             ("model.depth", depth)):
-            if not isinstance(value, int) or value < 1:
-                raise ConfigError(name, f"got {value!r}", "an integer >= 1")
+            require_int(name, value, ge=1)
         self.kernel_sizes = _check_kernel_sizes(kernel_sizes)
         self.in_channels = in_channels
         self.out_channels = INCEPTION_BRANCHES * n_filters

@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from axionml.exceptions import ConfigError, require_choice
+from axionml.exceptions import ConfigError, require_choice, require_int
 from axionml.physics.delay import PhysicsSettings, delay_prefactor_s_ev2, delay_unit_coupling_s
 from axionml.physics.units import energy_per_hz_ev_s, require_positive_finite
 
@@ -118,8 +118,7 @@ def max_delay_over_band(m_a_ev, grid: ChannelGrid, physics: PhysicsSettings, *, 
     """
     m = require_positive_finite("m_a_ev", m_a_ev)
     inv_fa = float(require_positive_finite("inv_fa_gev", inv_fa_gev))
-    if int(chunk_channels) < 1:
-        raise ConfigError("sensitivity.chunk_channels", f"got {chunk_channels!r}", "an integer >= 1")
+    require_int("sensitivity.chunk_channels", chunk_channels, ge=1)
     require_choice("sensitivity.method", method, METHODS)
     flat = m.reshape(-1)
     shifts = grid_shifts_hz(grid, flat, physics, alignment)[:, None]
@@ -274,14 +273,7 @@ class SensitivityStudy:
             setattr(self, lo, a)
             setattr(self, hi, b)
         for name in ("n_masses", "n_inv_fa", "chunk_channels"):
-            value = getattr(self, name)
-            try:
-                bad = isinstance(value, bool) or not float(value).is_integer() or int(value) < 1
-            except (TypeError, ValueError, OverflowError):
-                bad = True
-            if bad:
-                raise ConfigError(f"sensitivity.{name}", f"got {value!r}", "an integer >= 1")
-            setattr(self, name, int(value))
+            setattr(self, name, require_int(f"sensitivity.{name}", getattr(self, name), ge=1))
 
     @property
     def m_a_grid_ev(self) -> np.ndarray:

@@ -8,12 +8,11 @@ channel *centres*, ascending (DESIGN §3).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from axionml.exceptions import ConfigError
+from axionml.exceptions import ConfigError, require_int, require_number
 
 
 @dataclass(frozen=True)
@@ -61,17 +60,12 @@ class Observation:
     def __post_init__(self) -> None:
         for name in ("band_low_hz", "band_high_hz", "tile_width_hz", "sample_rate_hz", "t_obs_s",
                      "aperture_m", "area_m2", "system_temp_k", "epoch_spacing_days"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value)
-                                               and value > 0):
-                raise ConfigError(f"observation.{name}", f"got {value!r}", "a finite number > 0")
+            require_number(f"observation.{name}", getattr(self, name), gt=0)
         if self.band_high_hz <= self.band_low_hz:
             raise ConfigError("observation.band_high_hz", f"got {self.band_high_hz!r} <= band_low_hz "
                               f"{self.band_low_hz!r}", "> observation.band_low_hz")
         for name in ("channels_per_tile", "n_pol", "epochs_per_block"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not (isinstance(value, int) and value >= 1):
-                raise ConfigError(f"observation.{name}", f"got {value!r}", "an integer >= 1")
+            require_int(f"observation.{name}", getattr(self, name), ge=1)
         n_tiles = (self.band_high_hz - self.band_low_hz) / self.tile_width_hz
         if abs(n_tiles - round(n_tiles)) > 1e-9 * max(1.0, n_tiles) or round(n_tiles) < 1:
             raise ConfigError("observation.tile_width_hz",

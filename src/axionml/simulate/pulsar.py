@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from axionml.exceptions import ConfigError, DataFileError
+from axionml.exceptions import ConfigError, DataFileError, require_int, require_number
 
 #: Profile name that resolves to the J1713+0747 profile shipped inside the psrsigsim package.
 PSRSIGSIM_J1713_PROFILE = "psrsigsim:J1713+0747"
@@ -82,22 +82,11 @@ class Pulsar:
 
     def __post_init__(self) -> None:
         for name in ("period_s", "flux_mjy", "ref_freq_hz"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ConfigError(f"pulsar.{name}", f"got {value!r}", "a finite number > 0")
-        if not (isinstance(self.dm_pc_cm3, (int, float)) and math.isfinite(self.dm_pc_cm3)
-                and self.dm_pc_cm3 >= 0):
-            raise ConfigError("pulsar.dm_pc_cm3", f"got {self.dm_pc_cm3!r}", "a finite number >= 0")
-        if not (isinstance(self.spectral_index, (int, float)) and math.isfinite(self.spectral_index)):
-            raise ConfigError("pulsar.spectral_index", f"got {self.spectral_index!r}", "a finite number")
-        for name in ("duty_cycle", "peak_phase"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ConfigError(f"pulsar.{name}", f"got {value!r}", "a number")
-        if not (0 < self.duty_cycle < 0.5):
-            raise ConfigError("pulsar.duty_cycle", f"got {self.duty_cycle!r}", "0 < duty_cycle < 0.5")
-        if not (0 <= self.peak_phase < 1):
-            raise ConfigError("pulsar.peak_phase", f"got {self.peak_phase!r}", "0 <= peak_phase < 1")
+            require_number(f"pulsar.{name}", getattr(self, name), gt=0)
+        require_number("pulsar.dm_pc_cm3", self.dm_pc_cm3, ge=0)
+        require_number("pulsar.spectral_index", self.spectral_index)
+        require_number("pulsar.duty_cycle", self.duty_cycle, gt=0, lt=0.5)
+        require_number("pulsar.peak_phase", self.peak_phase, ge=0, lt=1)
         if not isinstance(self.profile, str) or not self.profile:
             raise ConfigError("pulsar.profile", f"got {self.profile!r}",
                               f"'{_GAUSSIAN}', '{PSRSIGSIM_J1713_PROFILE}' or a path to a .npy file")
@@ -135,8 +124,7 @@ class Pulsar:
         (psrsigsim's convention).  A data profile is resampled by Fourier interpolation (exact
         for band-limited profiles), so any ``n_bins`` works.
         """
-        if not (isinstance(n_bins, (int, np.integer)) and n_bins >= 8):
-            raise ConfigError("n_bins", f"got {n_bins!r}", "an integer >= 8")
+        require_int("n_bins", n_bins, ge=8)
         phase = np.arange(n_bins) / n_bins
         if self.is_gaussian:
             sigma = self.duty_cycle / (2.0 * math.sqrt(2.0 * math.log(2.0)))

@@ -14,13 +14,12 @@ the delay at time ``t`` is ``δt(t) = Σ_i a_i sin(2π f_i t) + b_i cos(2π f_i 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 from astropy import units as u
 
-from axionml.exceptions import ConfigError
+from axionml.exceptions import ConfigError, require_int, require_number
 
 _SECONDS_PER_DAY = float((1 * u.day).to_value(u.s))
 #: 1/yr in Hz with astropy's (Julian) year, as PINT uses.
@@ -56,11 +55,8 @@ class PowerLawRedNoise:
 
     def __post_init__(self) -> None:
         for name in ("log10_amplitude", "spectral_index"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value)):
-                raise ConfigError(f"noise.{name}", f"got {value!r}", "a finite number")
-        if not (isinstance(self.n_harmonics, (int, np.integer)) and self.n_harmonics >= 1):
-            raise ConfigError("noise.n_harmonics", f"got {self.n_harmonics!r}", "an integer >= 1")
+            require_number(f"noise.{name}", getattr(self, name))
+        require_int("noise.n_harmonics", self.n_harmonics, ge=1)
 
     @property
     def amplitude(self) -> float:
@@ -136,10 +132,7 @@ class NoiseModel:
         for name in ("radiometer", "red_noise"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ConfigError(f"noise.{name}", f"got {getattr(self, name)!r}", "true | false")
-        if isinstance(self.radiometer_scale, bool) or not (isinstance(self.radiometer_scale, (int, float)) and math.isfinite(self.radiometer_scale)
-                and self.radiometer_scale >= 0):
-            raise ConfigError("noise.radiometer_scale", f"got {self.radiometer_scale!r}",
-                              "a finite number >= 0")
+        require_number("noise.radiometer_scale", self.radiometer_scale, ge=0)
         self.red_noise_process()  # validates the red-noise fields even when red noise is off
 
     def red_noise_process(self) -> PowerLawRedNoise:

@@ -27,7 +27,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from axionml.exceptions import ConfigError, DataFileError, require_choice
+from axionml.exceptions import ConfigError, DataFileError, require_choice, require_int, require_number
 from axionml.training.clustering import ClusterReadout, cluster_accuracy
 
 #: Marker of our checkpoints (``checkpoint["axionml"]["format"]``).
@@ -131,16 +131,10 @@ class AxionModule(L.LightningModule):
         hp = self.hparams
         require_choice("stage.mode", hp.mode, MODES)
         require_choice("stage.optimizer", hp.optimizer, OPTIMIZERS)
-        for name in ("lr", "lr_end"):
-            value = hp[name]
-            if value is None and name == "lr_end":
-                continue
-            if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
-                raise ConfigError(f"stage.{name}", f"got {value!r}", "a finite number > 0")
-        if not (isinstance(hp.weight_decay, (int, float)) and hp.weight_decay >= 0):
-            raise ConfigError("stage.weight_decay", f"got {hp.weight_decay!r}", "a number >= 0")
-        if not (isinstance(hp.max_epochs, int) and hp.max_epochs >= 1):
-            raise ConfigError("stage.max_epochs", f"got {hp.max_epochs!r}", "an integer >= 1")
+        require_number("stage.lr", hp.lr, gt=0)
+        require_number("stage.lr_end", hp.lr_end, gt=0, allow_none=True)
+        require_number("stage.weight_decay", hp.weight_decay, ge=0)
+        require_int("stage.max_epochs", hp.max_epochs, ge=1)
 
     def set_stage(self, *, stage: str, stage_index: int, mode: str, optimizer: str, lr: float,
                   lr_end: float | None, weight_decay: float, max_epochs: int) -> None:

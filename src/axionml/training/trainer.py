@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from axionml.exceptions import require_int
+
 
 def build_trainer(torch_threads: int | None = None, **trainer_kwargs: Any):
     """``lightning.pytorch.Trainer(**trainer_kwargs)`` after ``torch.set_num_threads(torch_threads)``.
@@ -19,10 +21,6 @@ def build_trainer(torch_threads: int | None = None, **trainer_kwargs: Any):
     import lightning as L
     import torch
 
-    from axionml.exceptions import ConfigError
-
     if torch_threads is not None:
-        if isinstance(torch_threads, bool) or not isinstance(torch_threads, int) or torch_threads < 1:
-            raise ConfigError("trainer.torch_threads", f"got {torch_threads!r}", "an integer >= 1 or null")
-        torch.set_num_threads(torch_threads)
+        torch.set_num_threads(require_int("trainer.torch_threads", torch_threads, ge=1, allow_none=True))
     return L.Trainer(**trainer_kwargs)
