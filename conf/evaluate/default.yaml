@@ -3,7 +3,7 @@
 # This file is placed at the config root so that `ckpt`, `input` and `output` are plain top-level
 # overrides on the command line; everything else lives under `evaluate.`.
 ckpt: null            # path to an axionml Lightning checkpoint (required by evaluate and predict)
-input: null           # predict: curve-set HDF5 to score (DESIGN §3)
+input: null           # predict: curve-set HDF5 to score (format: axionml.data.curves)
 output: null          # predict: CSV to write (index, score, decision)
 
 evaluate:

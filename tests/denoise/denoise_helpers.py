@@ -18,7 +18,7 @@ def make_block(n_epochs: int = 16, n_chan: int = 32, *, log10_amplitude: float =
     """A block: PINT-convention dispersion K·DM/ν² + power-law red noise + white noise (+ extra).
 
     Epochs every 14 days from the pulsar's PEPOCH, channels uniform over 1–2 GHz; the red noise is
-    H2's :class:`PowerLawRedNoise` (PINT's PLRedNoise convention), recorded in ``truth``.
+    :class:`PowerLawRedNoise` (PINT's PLRedNoise convention), recorded in ``truth``.
     """
     rng = np.random.default_rng(seed)
     freqs = np.linspace(1.0e9, 2.0e9, n_chan)

@@ -1,4 +1,4 @@
-"""The cheaper fidelity levels reproduce the waterfall level's residual statistics (DESIGN §5, issue 3.5).
+"""The cheaper fidelity levels reproduce the waterfall level's residual statistics (DESIGN §5).
 
 One block of epochs on the default 640-channel grid at each level, with the default noise (radiometer
 + red noise): ``waterfall`` (PsrSigSim + template timing) and ``toa`` both denoised by the PINT

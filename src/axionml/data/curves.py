@@ -262,7 +262,7 @@ class CurveSet:
                 required = ("freqs_hz", "sigma_s", *[k for k in PER_CURVE_DTYPES if k != "split"])
                 for name in required:
                     if name not in h5:
-                        raise DataFileError(name, f"missing from {source}", "a curve-set file (DESIGN §3)")
+                        raise DataFileError(name, f"missing from {source}", "a curve-set file (axionml.data.curves)")
                 arrays = {name: h5[name][()] for name in required}
                 arrays["split"] = h5["split"][()] if "split" in h5 else None
                 arrays["template"] = h5["template"][()] if "template" in h5 else None

@@ -120,7 +120,7 @@ class PintSite:
 
 def par_text(pulsar, *, dm_pc_cm3: float, tzr_mjd: float, site: PintSite, fit_params: tuple[str, ...],
              red_noise: tuple[float, float, int] | None) -> str:
-    """A tempo2-style par file for ``pulsar`` (H2's :class:`axionml.simulate.pulsar.Pulsar`).
+    """A tempo2-style par file for ``pulsar`` (a :class:`axionml.simulate.pulsar.Pulsar`).
 
     Parameters
     ----------

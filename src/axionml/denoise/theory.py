@@ -64,7 +64,7 @@ class TheorySubtraction:
         self.use_block_dm = bool(use_block_dm)
 
     def dispersion_delay_s(self, freqs_hz: np.ndarray, dm_pc_cm3: float, constant: str = "physical") -> np.ndarray:
-        """Absolute cold-plasma delay ``K·DM/ν²`` (s) from H1's :func:`~axionml.physics.plasma_delay`.
+        """Absolute cold-plasma delay ``K·DM/ν²`` (s) from :func:`~axionml.physics.plasma_delay`.
 
         ``constant`` is ``"physical"`` or ``"pint"`` (module docstring).
         """

@@ -41,7 +41,7 @@ def read_curves_for_scoring(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     try:
         with h5py.File(source, "r") as h5:
             if "freqs_hz" not in h5:
-                raise DataFileError(f"{source}: freqs_hz", "missing", "channel centres in Hz (DESIGN §3)")
+                raise DataFileError(f"{source}: freqs_hz", "missing", "channel centres in Hz (a curve-set file, axionml.data.curves)")
             freqs = np.asarray(h5["freqs_hz"][()], dtype=np.float64)
             if "x" in h5:
                 x = np.asarray(h5["x"][()])
@@ -57,7 +57,7 @@ def read_curves_for_scoring(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
         raise
     except (OSError, KeyError, ValueError, TypeError) as err:
         raise DataFileError("input", f"{source} is not a readable HDF5 file ({type(err).__name__})",
-                            "a curve-set HDF5 file (DESIGN §3)") from err
+                            "a curve-set HDF5 file (axionml.data.curves)") from err
     if freqs.ndim != 1 or freqs.size < 2:
         raise DataFileError(f"{source}: freqs_hz", f"shape {freqs.shape}", "(n_chan,) with n_chan >= 2")
     _finite("freqs_hz", freqs, source)

@@ -141,7 +141,7 @@ def network_scores(module, x: np.ndarray) -> np.ndarray:
 
 
 def load_model(ckpt: str | None):
-    """Load the checkpoint ``ckpt`` with H5's ``load_for_inference`` (``ConfigError`` when unset)."""
+    """Load the checkpoint ``ckpt`` with :func:`axionml.training.module.load_for_inference` (``ConfigError`` when unset)."""
     from axionml.training.module import load_for_inference
 
     if not ckpt:

@@ -1,7 +1,7 @@
 """Compatibility layer for PsrSigSim 1.0.1 on numpy 2.4, and our channel conventions.
 
 Nothing inside site-packages is edited and no PsrSigSim attribute is patched.  Each trap has one
-fix here (measured on this project's machines, issue "simulation chain", *Known traps*):
+fix here (each measured on this project's machines):
 
 * ``psrsigsim.utils.shift_t`` calls ``irfft`` without ``n=``, so an odd-length fold row (3,543 bins
   for J1933−6211 at 1 MHz) comes back one sample short and ``ISM.disperse`` fails.
