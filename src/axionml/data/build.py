@@ -38,10 +38,12 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from axionml.config import instantiate_checked
 from axionml.data.curves import SPLIT_TEST, SPLIT_TRAIN, SPLIT_VAL, CurveSet
 from axionml.data.injection import SignalModel
 from axionml.data.tiers import PRETRAIN, TEST, CurveSetSpec
 from axionml.exceptions import ConfigError, DataFileError, require_int
+from axionml.simulate.radiometer import toa_sigma_s
 
 log = logging.getLogger(__name__)
 
@@ -74,8 +76,6 @@ def relevant_config(cfg: DictConfig) -> dict[str, Any]:
 
 def load_spec(data_cfg: Any) -> CurveSetSpec:
     """Instantiate ``cfg.data`` as a validated :class:`CurveSetSpec` (ConfigError on a bad key/value)."""
-    from axionml.config import instantiate_checked
-
     node = data_cfg if isinstance(data_cfg, DictConfig) else OmegaConf.create(data_cfg)
     if node.get("_target_") is None:
         node = OmegaConf.merge({"_target_": "axionml.data.tiers.CurveSetSpec"}, node)
@@ -121,15 +121,11 @@ class _Context:
 
 
 def _instantiate(group: str, node: Any) -> Any:
-    from axionml.config import instantiate_checked
-
     return instantiate_checked(node, group)
 
 
 def build_context(relevant: dict[str, Any]) -> _Context:
     """Instantiate physics, pulsar, observation, simulator, denoiser and the signal model."""
-    from axionml.simulate.radiometer import toa_sigma_s
-
     spec = load_spec(relevant["data"])
     physics = _instantiate("physics", OmegaConf.create(relevant["physics"]))
     pulsar = _instantiate("pulsar", OmegaConf.create(relevant["pulsar"]))

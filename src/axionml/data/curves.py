@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from axionml import __version__
 from axionml.exceptions import ConfigError, DataFileError
 
 #: Values of the ``split`` field.
@@ -61,8 +62,6 @@ REQUIRED_ATTRS = ("config_yaml", "seed", "version", "simulator", "convention", "
 
 
 def _package_version() -> str:
-    from axionml import __version__
-
     return str(__version__)
 
 

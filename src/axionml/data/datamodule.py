@@ -24,7 +24,8 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader, TensorDataset
 
-from axionml.data.curves import check_same_grid
+from axionml.data.build import ensure_curve_set
+from axionml.data.curves import CurveSet, check_same_grid
 from axionml.exceptions import ConfigError, require_int, require_number
 
 #: ``split`` values of a curve set (see :mod:`axionml.data.curves`).
@@ -87,8 +88,6 @@ class CurveDataModule(L.LightningDataModule):
     def prepare_data(self) -> None:
         """Build the curve set (or reuse the cached one) — runs on one process only."""
         if self.path is None:
-            from axionml.data.build import ensure_curve_set
-
             self.path = Path(ensure_curve_set(self.cfg, self.which))
 
     def setup(self, stage: str | None = None) -> None:
@@ -97,8 +96,6 @@ class CurveDataModule(L.LightningDataModule):
             return
         if self.path is None:  # another process ran prepare_data; the builder returns the cached path
             self.prepare_data()
-        from axionml.data.curves import CurveSet
-
         curves = CurveSet.load(self.path)
         self.freqs_hz = curves.freqs_hz
         if self.expected_freqs_hz is not None:

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from axionml.exceptions import ConfigError, require_choice, require_int
+from axionml.physics.delay import mass_for_resonance_ev, resonance_frequency_hz
 
 #: Names of the SNR definitions.
 SNR_DEFINITIONS = ("peak", "matched")
@@ -122,16 +123,12 @@ class SignalModel:
 
     def mass_range_ev(self) -> tuple[float, float]:
         """Masses (eV) whose resonance lies inside :meth:`resonance_range_hz`, in this convention."""
-        from axionml.physics.delay import mass_for_resonance_ev
-
         lo, hi = self.resonance_range_hz()
         m = np.asarray(mass_for_resonance_ev(np.array([lo, hi]), self.convention), dtype=float)
         return float(m.min()), float(m.max())
 
     def resonance_channel(self, m_a_ev: np.ndarray) -> np.ndarray:
         """Fractional channel position of the resonance (0 = centre of the first channel)."""
-        from axionml.physics.delay import resonance_frequency_hz
-
         nu = np.asarray(resonance_frequency_hz(np.asarray(m_a_ev, dtype=float), self.convention), dtype=float)
         return (nu - self.freqs_hz[0]) / self.channel_width_hz
 
@@ -141,8 +138,6 @@ class SignalModel:
         Uniform in frequency on an evenly spaced grid is uniform in channel position including the
         sub-channel offset (DESIGN §4).
         """
-        from axionml.physics.delay import mass_for_resonance_ev
-
         lo, hi = self.resonance_range_hz()
         nu = rng.uniform(lo, hi, size=int(n))
         return np.asarray(mass_for_resonance_ev(nu, self.convention), dtype=float)
@@ -150,8 +145,6 @@ class SignalModel:
     def mass_grid_ev(self, n_positions: int) -> np.ndarray:
         """``n_positions`` masses (eV) whose resonances are evenly spaced over :meth:`resonance_range_hz`
         (a template bank; e.g. 8 positions per channel resolves the sub-channel offset)."""
-        from axionml.physics.delay import mass_for_resonance_ev
-
         require_int("n_positions", n_positions, ge=1)
         lo, hi = self.resonance_range_hz()
         nu = lo + (np.arange(n_positions) + 0.5) * (hi - lo) / n_positions

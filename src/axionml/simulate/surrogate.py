@@ -31,6 +31,7 @@ from axionml.exceptions import ConfigError
 from axionml.simulate.base import TimingBlock
 from axionml.simulate.observation import Observation
 from axionml.simulate.pulsar import Pulsar
+from axionml.simulate.radiometer import toa_sigma_s
 from axionml.simulate.rednoise import NoiseModel
 
 
@@ -78,8 +79,6 @@ class AnalyticSimulator:
     needs_denoise = False
 
     def __post_init__(self) -> None:
-        from axionml.simulate.radiometer import toa_sigma_s
-
         self.freqs_hz = np.asarray(self.observation.freqs_hz, dtype=float)
         nominal = np.asarray(toa_sigma_s(self.observation, self.pulsar), dtype=float)
         if nominal.shape != self.freqs_hz.shape or not np.all(np.isfinite(nominal)) or np.any(nominal <= 0):

@@ -27,6 +27,8 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from axionml import __version__
+from axionml.config import config_error_from
 from axionml.exceptions import ConfigError, DataFileError, require_choice, require_int, require_number
 from axionml.training.clustering import ClusterReadout, cluster_accuracy
 
@@ -55,8 +57,6 @@ def build_network(model_cfg: dict) -> torch.nn.Module:
         raise ConfigError("model._target_", "missing", "a network class, e.g. "
                           "axionml.models.network.AttentionInceptionNet")
     from hydra.errors import InstantiationException
-
-    from axionml.config import config_error_from
 
     try:
         return instantiate(model_cfg, _convert_="all")
@@ -228,8 +228,6 @@ class AxionModule(L.LightningModule):
 
     # ------------------------------------------------------------------ checkpoint extras
     def on_save_checkpoint(self, checkpoint: dict) -> None:
-        from axionml import __version__
-
         checkpoint["axionml"] = {"format": CHECKPOINT_FORMAT, "version": str(__version__),
                                  "readout": None if self.readout is None else self.readout.to_state()}
 
