@@ -38,7 +38,9 @@ def main(cfg: DictConfig) -> float:
 
     from axionml.config import config_error_from
     from axionml.exceptions import ConfigError
+    from axionml.logs import print_each_line_once
 
+    print_each_line_once()  # Lightning prints its own lines; Hydra's train.log still gets every line
     try:
         return train(cfg)
     except ConfigError as err:  # bad input: one line, exit status 2 (as the axionml CLI)

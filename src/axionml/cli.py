@@ -29,6 +29,7 @@ from hydra.errors import InstantiationException
 
 from axionml.config import compose_config, config_error_from
 from axionml.exceptions import AxionMLError, ConfigError
+from axionml.logs import print_each_line_once
 
 #: ``command`` or ``(command, subcommand)`` -> ``"module:function"``, imported on use so that the
 #: start-up stays cheap (each command module imports only what it needs).
@@ -100,6 +101,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(_usage())
         return 0
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    print_each_line_once()
     try:
         config_dirs, argv = _split_options(argv)
         target, overrides = _resolve(argv)
