@@ -15,6 +15,8 @@ from __future__ import annotations
 import hydra
 from omegaconf import DictConfig
 
+from axionml.config import conf_dir  # the same tree as the axionml command line ($AXIONML_CONF_DIR too)
+
 
 def train(cfg: DictConfig) -> float:
     """Run ``cfg.stage`` and return the optimised metric: the last stage's final ``val/acc``."""
@@ -30,7 +32,7 @@ def train(cfg: DictConfig) -> float:
     return result.metric
 
 
-@hydra.main(config_path="conf", config_name="config", version_base="1.3")
+@hydra.main(config_path=str(conf_dir()), config_name="config", version_base="1.3")
 def main(cfg: DictConfig) -> float:
     import sys
 

@@ -80,6 +80,11 @@ def test_conf_is_the_packaged_tree_else_the_checkout_and_the_env_variable_replac
     (own / "config.yaml").write_text("seed: 7\n")
     monkeypatch.setenv(CONF_DIR_ENV, str(own))
     assert conf_dir() == own.resolve() and compose_config([]).seed == 7
+    (own / "config.yaml").write_text("seed: 8\n")  # same size, maybe the same mtime: still recomposed
+    cfg = compose_config([])
+    assert cfg.seed == 8
+    cfg.seed = 9  # every call returns its own copy
+    assert compose_config([]).seed == 8
     monkeypatch.setenv(CONF_DIR_ENV, str(tmp_path / "nowhere"))
     with pytest.raises(ConfigError, match=CONF_DIR_ENV):
         conf_dir()

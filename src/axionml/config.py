@@ -12,8 +12,11 @@ folder can also be put *in front of* that tree (``axionml --config-dir DIR ...``
 
 from __future__ import annotations
 
+import copy
+import hashlib
 import os
 from collections.abc import Sequence
+from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
@@ -68,6 +71,34 @@ def search_path_override(folders: Sequence[str | Path]) -> list[str]:
     return [f"hydra.searchpath=[{','.join(entries)}]"]
 
 
+def _tree_stamp(folders: Sequence[Path]) -> str:
+    """SHA-256 of every config file's path and content under ``folders`` (what a cached
+    composition depends on besides the arguments); reading the ~40 small files takes ~1 ms."""
+    digest = hashlib.sha256()
+    for folder in folders:
+        for path in sorted(folder.rglob("*.yaml")):
+            digest.update(str(path).encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+@lru_cache(maxsize=64)
+def _compose_cached(primary: str, config_name: str, overrides: tuple[str, ...], stamp: str) -> DictConfig:
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_dir(config_dir=primary, version_base="1.3"):
+            return compose(config_name=config_name, overrides=list(overrides))
+    except (HydraException, OmegaConfBaseException) as err:
+        first_line = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise ConfigError("overrides", first_line, "keys and options that exist under conf/") from err
+    finally:
+        GlobalHydra.instance().clear()
+
+
 def compose_config(overrides: Sequence[str] = (), config_name: str = "config",
                    config_dirs: Sequence[str | Path] = ()) -> DictConfig:
     """Compose ``conf/<config_name>.yaml`` with Hydra command-line style ``overrides``.
@@ -81,22 +112,21 @@ def compose_config(overrides: Sequence[str] = (), config_name: str = "config",
     config_dirs
         Extra config folders searched before :func:`conf_dir` (``--config-dir``).
 
+    Returns
+    -------
+    DictConfig
+        A fresh copy, free to modify.  Compositions are memoised per process on the arguments and
+        on the content of every config file involved (a composition costs ~0.5 s of CPU;
+        interpolations such as ``${oc.env:...}`` stay unresolved, so the copy sees the environment
+        of the moment it is read).
+
     Unknown groups, options or keys raise :class:`ConfigError` with Hydra's explanation.
     """
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-    from hydra.errors import HydraException
-    from omegaconf.errors import OmegaConfBaseException
-
-    GlobalHydra.instance().clear()
-    try:
-        with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-            return compose(config_name=config_name, overrides=search_path_override(config_dirs) + list(overrides))
-    except (HydraException, OmegaConfBaseException) as err:
-        first_line = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise ConfigError("overrides", first_line, "keys and options that exist under conf/") from err
-    finally:
-        GlobalHydra.instance().clear()
+    primary = conf_dir()
+    search = search_path_override(config_dirs)
+    folders = [primary, *(Path(folder).expanduser().resolve() for folder in config_dirs)]
+    cfg = _compose_cached(str(primary), config_name, tuple(search + list(overrides)), _tree_stamp(folders))
+    return copy.deepcopy(cfg)
 
 
 def config_error_from(err: BaseException, field: str, allowed: str) -> ConfigError:

@@ -185,6 +185,7 @@ def test_one_epoch_block_at_a_red_noise_level_names_epochs_per_block(tmp_path, b
         ensure_curve_set(cfg, "high")
 
 
+@pytest.mark.slow  # starts two worker processes that import PINT
 def test_config_error_in_a_worker_process_names_the_field(tmp_path):
     """A ConfigError raised inside a joblib worker reaches the caller as itself, not BrokenProcessPool."""
     cfg = small_cfg(f"paths.data_dir={tmp_path}", "simulator=toa", "denoise.fast_path=true",
