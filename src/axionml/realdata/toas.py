@@ -1,0 +1,234 @@
+"""Read one par/tim pair with PINT, offline, and refuse every kind of bad input with one clear error.
+
+Checks, in order, each a :class:`~axionml.exceptions.DataFileError` naming the file and what to do:
+
+1. both files exist, are readable UTF-8/ASCII text and are not empty;
+2. the tim file's TOA lines (Tempo2 ``FORMAT 1``) have at least 5 fields, and their frequency and
+   uncertainty are finite numbers > 0 — checked on the text, because PINT silently *drops* TOAs with a
+   negative uncertainty or frequency and reads a frequency of 0 as an infinite-frequency TOA;
+3. PINT builds a timing model from the par (unknown binary models, missing parameters and unparsable
+   values are refused by PINT itself); the model names its pulsar (``PSR``/``PSRJ``) and has a finite
+   ``F0 > 0`` (PINT builds a model with ``F0 = 0`` when the line is missing);
+4. PINT reads the tim file; every TOA it returns has a finite uncertainty > 0 and a finite frequency > 0.
+
+Residuals are computed offline, as :mod:`axionml.denoise.pint_setup` explains: no observatory clock,
+GPS or BIPM corrections, the ``builtin`` (analytic ERFA) solar-system ephemeris, and the model's
+absolute-phase reference (TZR TOA) dropped.  Those errors are time dependent but *achromatic* — all
+TOAs of one epoch shift together — so the per-epoch offset that every epoch fit removes
+(:mod:`axionml.realdata.nuisance`) removes them too.
+
+The pulsar's distance for the axion delay (:func:`pulsar_distance_m`): ``1/PX`` when the par's parallax
+is measured at ≥ 3σ, else a DM-based estimate ``DM/⟨n_e⟩`` with a mean Galactic electron density
+``⟨n_e⟩ = 0.03 cm⁻³`` (a rough, documented stand-in for NE2001/YMW16: good to a factor ~2).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from axionml.exceptions import DataFileError
+
+#: The PINT example data set used by default.
+DEFAULT_PAR = "B1855+09_NANOGrav_9yv1.gls.par"
+DEFAULT_TIM = "B1855+09_NANOGrav_9yv1.tim"
+#: Mean Galactic electron density (cm⁻³) of the DM-based distance estimate.
+MEAN_NE_CM3 = 0.03
+#: Parallax significance (PX/σ_PX) above which 1/PX is used as the distance.
+PX_MIN_SIGNIFICANCE = 3.0
+#: Metres per parsec.
+PARSEC_M = 3.0856775814913673e16
+
+_TIM_COMMANDS = {"FORMAT", "MODE", "C", "INCLUDE", "JUMP", "TIME", "PHASE", "EFAC", "EQUAD", "SKIP", "NOSKIP",
+                 "END", "INFO", "TRACK", "EMIN", "EMAX", "FMIN", "FMAX", "SIGMA", "PHA1", "PHA2", "ZAWGT"}
+
+
+def example_paths() -> tuple[Path, Path]:
+    """PINT's bundled NANOGrav 9-year B1855+09 narrowband par and tim files."""
+    import pint.config
+
+    return Path(pint.config.examplefile(DEFAULT_PAR)), Path(pint.config.examplefile(DEFAULT_TIM))
+
+
+def read_text(path: Path, field: str) -> str:
+    """The file's text; DataFileError when missing, unreadable, binary or empty."""
+    path = Path(path)
+    if not path.is_file():
+        raise DataFileError(field, f"no such file {path}", "an existing par/tim file")
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except OSError as err:
+        raise DataFileError(field, f"cannot read {path} ({err.strerror})", "a readable file") from err
+    except UnicodeDecodeError as err:
+        raise DataFileError(field, f"{path.name} is not text (byte {err.start} is not UTF-8)",
+                            "a plain-text par/tim file") from err
+    if "\x00" in text:
+        raise DataFileError(field, f"{path.name} contains NUL bytes (binary or corrupt)", "a plain-text file")
+    if not text.strip():
+        raise DataFileError(field, f"{path.name} is empty", "a par/tim file with content")
+    return text
+
+
+def check_tim_text(text: str, name: str, field: str = "tim") -> int:
+    """Check the TOA lines of a Tempo2 (``FORMAT 1``) tim file; return how many there are (−1: other format).
+
+    Raises DataFileError for a line with fewer than 5 fields (a truncated file) or a frequency or
+    uncertainty that is not a finite number > 0.
+    """
+    lines = text.splitlines()
+    if not any(line.strip().upper().startswith("FORMAT 1") for line in lines):
+        return -1
+    n_toa = 0
+    for number, line in enumerate(lines, start=1):
+        stripped = line.strip()
+        if not stripped or stripped.startswith("#") or (stripped[0] == "C" and stripped[1:2] in ("", " ", "\t")):
+            continue
+        words = stripped.split()
+        if words[0].upper() in _TIM_COMMANDS:
+            continue
+        if len(words) < 5:
+            raise DataFileError(field, f"{name} line {number} has {len(words)} fields (truncated file?)",
+                                "Tempo2 TOA lines 'name freq_MHz mjd error_us site [flags]'")
+        for label, word in (("frequency", words[1]), ("uncertainty", words[3])):
+            try:
+                value = float(word)
+            except ValueError:
+                raise DataFileError(field, f"{name} line {number}: {label} {word!r} is not a number",
+                                    "a finite number > 0") from None
+            if not (math.isfinite(value) and value > 0):
+                raise DataFileError(field, f"{name} line {number}: {label} {word}",
+                                    f"a finite {label} > 0 (PINT would drop or misread this TOA)")
+        n_toa += 1
+    return n_toa
+
+
+@dataclass(frozen=True)
+class TimingData:
+    """The TOAs of one pulsar with their residuals against its published timing model.
+
+    ``resid_s``, ``sigma_s`` (EFAC/EQUAD-scaled TOA uncertainty), ``freq_hz``, ``mjd``: (n_toa,) arrays;
+    ``flags``: one dict of tim flags per TOA; ``psr``: the pulsar's name; ``px_mas``/``px_err_mas``:
+    parallax and its error (NaN when absent); ``dm_pc_cm3``: the model's DM.
+    """
+
+    resid_s: np.ndarray
+    sigma_s: np.ndarray
+    freq_hz: np.ndarray
+    mjd: np.ndarray
+    flags: list[dict[str, str]]
+    psr: str
+    px_mas: float
+    px_err_mas: float
+    dm_pc_cm3: float
+    par: str
+    tim: str
+
+    def flag_values(self, flag: str) -> np.ndarray:
+        """The value of tim flag ``-flag`` for every TOA ('' where absent)."""
+        return np.array([str(f.get(flag, "")) for f in self.flags])
+
+
+def safe_name(name: str, fallback: str = "pulsar") -> str:
+    """A file-name-safe version of ``name`` (pulsar names come from files): ``[A-Za-z0-9+._-]`` only,
+    no leading dots, at most 64 characters; ``fallback`` when nothing is left."""
+    cleaned = re.sub(r"[^A-Za-z0-9+._-]+", "_", str(name)).strip("._")[:64]
+    return cleaned or fallback
+
+
+def _param(model, name: str) -> tuple[float, float]:
+    par = getattr(model, name, None)
+    if par is None or par.value is None:
+        return float("nan"), float("nan")
+    value = float(par.value)
+    error = float(par.uncertainty_value) if getattr(par, "uncertainty_value", None) is not None else float("nan")
+    return value, error
+
+
+def load_model(par: Path):
+    """PINT timing model of ``par`` (offline), after the text checks; DataFileError on any failure."""
+    import pint.logging
+    from astropy.utils import iers
+
+    read_text(par, "par")
+    pint.logging.setup(level="ERROR")
+    from pint.models import get_model
+
+    try:
+        with iers.conf.set_temp("auto_download", False):
+            model = get_model(str(par))
+    except Exception as err:  # noqa: BLE001 - PINT raises a dozen types (TimingModelError, AssertionError, ...)
+        raise DataFileError("par", f"PINT cannot build a timing model from {par.name} "
+                            f"({type(err).__name__}: {str(err).splitlines()[0][:120] if str(err) else ''})",
+                            "a par file PINT reads (PSR, F0, known BINARY, complete parameters)") from err
+    psr = model.PSR.value if getattr(model, "PSR", None) is not None else None
+    if not psr or not str(psr).strip():
+        raise DataFileError("par", f"{par.name} names no pulsar", "a PSR (or PSRJ/PSRB) line")
+    f0 = _param(model, "F0")[0]
+    if not (math.isfinite(f0) and f0 > 0):
+        raise DataFileError("par", f"{par.name}: F0 = {f0!r} (missing spin frequency?)", "an F0 line with F0 > 0 Hz")
+    return model
+
+
+def load_timing_data(par: Path, tim: Path) -> TimingData:
+    """Check ``par``/``tim`` (module docstring), then PINT residuals against the model, offline."""
+    from astropy.utils import iers
+
+    par, tim = Path(par), Path(tim)
+    tim_text = read_text(tim, "tim")
+    n_text = check_tim_text(tim_text, tim.name)
+    model = load_model(par)
+    from pint.residuals import Residuals
+    from pint.toa import TOAs
+
+    try:
+        with iers.conf.set_temp("auto_download", False):
+            if "AbsPhase" in model.components:
+                model.remove_component("AbsPhase")  # its TZR TOA would need clock files
+            toas = TOAs(str(tim))
+    except Exception as err:  # noqa: BLE001 - PINT's tim reader raises ValueError, RuntimeError, IndexError, ...
+        raise DataFileError("tim", f"PINT cannot read {tim.name} ({type(err).__name__}: "
+                            f"{str(err).splitlines()[0][:120] if str(err) else ''})", "a tim file PINT reads") from err
+    if toas.ntoas == 0:
+        raise DataFileError("tim", f"{tim.name} holds no TOA", "a tim file with TOA lines")
+    if n_text >= 0 and "INCLUDE" not in tim_text.upper() and toas.ntoas != n_text:
+        raise DataFileError("tim", f"PINT read {toas.ntoas} of the {n_text} TOA lines of {tim.name}",
+                            "TOA lines PINT accepts")
+    freq = toas.get_freqs().to_value("Hz")
+    err_s = toas.get_errors().to_value("s")
+    for label, values in (("frequency", freq), ("uncertainty", err_s)):
+        bad = ~(np.isfinite(values) & (values > 0))
+        if bad.any():
+            raise DataFileError("tim", f"{int(bad.sum())} TOA(s) of {tim.name} with a non-finite or non-positive "
+                                f"{label} (first: TOA {int(np.flatnonzero(bad)[0])})", f"finite {label} > 0")
+    try:
+        with iers.conf.set_temp("auto_download", False):
+            toas.clock_corr_info.update({"include_bipm": False, "bipm_version": "BIPM2019", "include_gps": False})
+            toas.compute_TDBs(method="default", ephem="builtin")
+            toas.compute_posvels(ephem="builtin", planets=False)
+            resid = Residuals(toas, model, subtract_mean=False).time_resids.to_value("s")
+            sigma = model.scaled_toa_uncertainty(toas).to_value("s")
+    except Exception as err:  # noqa: BLE001 - PINT's residual path raises many types for inconsistent pairs
+        raise DataFileError("par/tim", f"PINT could not compute residuals of {tim.name} against {par.name} "
+                            f"offline ({type(err).__name__}: {str(err)[:100]})", "a matching par/tim pair") from err
+    resid, sigma = np.asarray(resid, dtype=float), np.asarray(sigma, dtype=float)
+    if not (np.all(np.isfinite(resid)) and np.all(np.isfinite(sigma)) and np.all(sigma > 0)):
+        raise DataFileError("par/tim", f"non-finite residuals or scaled uncertainties for {tim.name}",
+                            "a par whose EFAC/EQUAD and model give finite residuals")
+    px, px_err = _param(model, "PX")
+    return TimingData(resid_s=resid, sigma_s=sigma, freq_hz=freq, mjd=np.asarray(toas.get_mjds().value, dtype=float),
+                      flags=[dict(f) for f in toas.table["flags"]], psr=str(model.PSR.value).strip(),
+                      px_mas=px, px_err_mas=px_err, dm_pc_cm3=_param(model, "DM")[0], par=str(par), tim=str(tim))
+
+
+def pulsar_distance_m(px_mas: float, px_err_mas: float, dm_pc_cm3: float) -> tuple[float, str]:
+    """Distance (m) and how it was obtained: ``1/PX`` at ≥ 3σ parallax, else ``DM/⟨n_e⟩`` (module docstring)."""
+    if math.isfinite(px_mas) and px_mas > 0 and math.isfinite(px_err_mas) and px_err_mas > 0 \
+            and px_mas / px_err_mas >= PX_MIN_SIGNIFICANCE:
+        return 1e3 / px_mas * PARSEC_M, f"parallax {px_mas:.3g} ± {px_err_mas:.2g} mas"
+    if math.isfinite(dm_pc_cm3) and dm_pc_cm3 > 0:
+        return dm_pc_cm3 / MEAN_NE_CM3 * PARSEC_M, f"DM {dm_pc_cm3:.4g} pc cm^-3 / <n_e> {MEAN_NE_CM3} cm^-3"
+    raise DataFileError("par", f"neither a significant parallax (PX = {px_mas}) nor a DM > 0", "PX or DM in the par")
