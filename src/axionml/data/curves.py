@@ -26,6 +26,9 @@ Fields
     0 = train, 1 = validation, 2 = test (see :mod:`axionml.data.build` for how it is drawn).
 ``template`` (n, n_chan) float32, optional
     The noise-free injected signal, whitened (``s/σ``); zeros for label 0.
+``mask`` (n, n_chan) bool, optional
+    True where the channel has data (real data: a TOA in that epoch); ``x`` is 0 where it is False.
+    Absent = every channel has data.
 """
 
 from __future__ import annotations
@@ -89,6 +92,7 @@ class CurveSet:
     split: np.ndarray | None = None
     template: np.ndarray | None = None
     attrs: dict[str, Any] = field(default_factory=dict)
+    mask: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.freqs_hz = np.asarray(self.freqs_hz, dtype=np.float64)
@@ -99,6 +103,8 @@ class CurveSet:
             setattr(self, name, np.asarray(getattr(self, name), dtype=dtype))
         if self.template is not None:
             self.template = np.asarray(self.template, dtype=np.float32)
+        if self.mask is not None:
+            self.mask = np.asarray(self.mask)
         self.attrs = dict(self.attrs)
         self.attrs.setdefault("version", _package_version())
         self.attrs["tier_names"] = [str(t) for t in self.attrs.get("tier_names", [])]
@@ -173,6 +179,11 @@ class CurveSet:
                 raise DataFileError("template", f"shape {self.template.shape}", f"{self.x.shape} like x")
             if not np.all(np.isfinite(self.template)):
                 raise DataFileError("template", "contains NaN or inf", "finite values")
+        if self.mask is not None:
+            if self.mask.dtype != np.bool_ or self.mask.shape != self.x.shape:
+                raise DataFileError("mask", f"dtype {self.mask.dtype}, shape {self.mask.shape}", f"bool {self.x.shape} like x")
+            if np.any(self.x[~self.mask] != 0):
+                raise DataFileError("mask", "x is non-zero on a masked channel", "x = 0 where mask is False")
 
     # ------------------------------------------------------------------ selection
     def subset(self, idx: Sequence[int] | np.ndarray) -> CurveSet:
@@ -187,7 +198,8 @@ class CurveSet:
         per_curve = {name: getattr(self, name)[idx] for name in PER_CURVE_DTYPES}
         sigma = self.sigma_s[idx] if self.sigma_s.ndim == 2 else self.sigma_s
         template = None if self.template is None else self.template[idx]
-        return replace(self, sigma_s=sigma, template=template, attrs=dict(self.attrs), **per_curve)
+        mask = None if self.mask is None else self.mask[idx]
+        return replace(self, sigma_s=sigma, template=template, mask=mask, attrs=dict(self.attrs), **per_curve)
 
     def split_part(self, part: int) -> CurveSet:
         """The curves whose ``split`` is ``part`` (:data:`SPLIT_TRAIN`, ``SPLIT_VAL`` or ``SPLIT_TEST``)."""
@@ -216,7 +228,10 @@ class CurveSet:
                                        for s in sets])
         else:
             template = None
-        return cls(freqs_hz=first.freqs_hz, sigma_s=sigma, template=template, attrs=dict(first.attrs),
+        mask = None
+        if any(s.mask is not None for s in sets):
+            mask = np.concatenate([s.mask if s.mask is not None else np.ones(s.x.shape, dtype=bool) for s in sets])
+        return cls(freqs_hz=first.freqs_hz, sigma_s=sigma, template=template, mask=mask, attrs=dict(first.attrs),
                    **per_curve)
 
     # ------------------------------------------------------------------ I/O
@@ -241,6 +256,8 @@ class CurveSet:
                     h5.create_dataset(name, data=arr, **opts)
                 if self.template is not None:
                     h5.create_dataset("template", data=self.template, chunks=True, compression="lzf")
+                if self.mask is not None:
+                    h5.create_dataset("mask", data=self.mask, chunks=True, compression="lzf")
                 for key, value in self.attrs.items():
                     h5.attrs[key] = _to_attr(value)
             os.replace(tmp, target)
@@ -266,6 +283,7 @@ class CurveSet:
                 arrays = {name: h5[name][()] for name in required}
                 arrays["split"] = h5["split"][()] if "split" in h5 else None
                 arrays["template"] = h5["template"][()] if "template" in h5 else None
+                arrays["mask"] = h5["mask"][()] if "mask" in h5 else None
                 attrs = {key: _from_attr(value) for key, value in h5.attrs.items()}
         except DataFileError:
             raise

@@ -132,7 +132,7 @@ class TemplateBank:
 
 
 def log_lr_from_correlations(corr: np.ndarray, norms2: np.ndarray, amp_low: float, amp_high: float) -> np.ndarray:
-    """Marginalised ``log Λ`` (n,) from correlations (n, M) and ‖u_m‖² (M,), A ~ U[amp_low, amp_high].
+    """Marginalised ``log Λ`` (n,) from correlations (n, M) and ‖u_m‖² (M,) or (n, M), A ~ U[amp_low, amp_high].
 
     ``amp_low == amp_high`` is a point prior (``log λ = A c − A² N / 2``).  See the module docstring.
     """
@@ -141,7 +141,8 @@ def log_lr_from_correlations(corr: np.ndarray, norms2: np.ndarray, amp_low: floa
     if not (np.isfinite(amp_low) and np.isfinite(amp_high) and 0 <= amp_low <= amp_high):
         raise ConfigError("amplitude range", f"[{amp_low!r}, {amp_high!r}]", "0 <= low <= high, finite")
     corr = np.asarray(corr, dtype=np.float64)
-    n2 = np.asarray(norms2, dtype=np.float64)[None, :]
+    n2 = np.asarray(norms2, dtype=np.float64)
+    n2 = n2 if n2.ndim == 2 else n2[None, :]   # (n, M): one bank per curve (masked, projected curves)
     m = corr.shape[1]
     if amp_high - amp_low <= 1e-9 * max(1.0, amp_high):
         per_mass = amp_high * corr - 0.5 * amp_high**2 * n2

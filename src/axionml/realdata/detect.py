@@ -16,7 +16,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -68,26 +68,42 @@ class ProjectedOptimalDetector:
     templates_s: np.ndarray
     snr_definition: str = "matched"
     kind: str = "Gaussian likelihood in the projected space"
+    _cache: dict = field(default_factory=dict, repr=False)
+
+    def _bank(self, mask: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Projected unit-SNR shapes, their squared norms and the leverages of one (mask, scale) epoch."""
+        key = mask.tobytes() + scale.tobytes()
+        if key not in self._cache:
+            if len(self._cache) > 4096:
+                self._cache.clear()
+            hat = self.nuisance.hat(self.freqs_hz, scale[None], mask[None])[0]
+            white = np.where(mask[None], self.templates_s / scale[None], 0.0)
+            proj = np.where(mask[None], white - white @ hat.T, 0.0)
+            shapes = unit_snr_shapes(proj, self.snr_definition)
+            self._cache[key] = (shapes, np.einsum("mk,mk->m", shapes, shapes), np.diag(hat).copy())
+        return self._cache[key]
 
     def score(self, x: np.ndarray, mask: np.ndarray, scale_s: np.ndarray, amp_low: float,
-              amp_high: float) -> np.ndarray:
-        """``log Λ`` (n,) for whitened curves ``x`` with ``mask`` and noise scales ``scale_s`` (n, n_chan) s."""
+              amp_high: float, groups: np.ndarray | None = None) -> np.ndarray:
+        """``log Λ`` (n,) for whitened curves ``x`` with ``mask`` and noise scales ``scale_s`` (n, n_chan) s.
+
+        ``groups`` (n,) ints, optional: curves with equal values share mask and scale (e.g. the real
+        epoch a simulated one was drawn from), which saves finding the unique rows.
+        """
         x, mask = np.asarray(x, dtype=np.float64), np.asarray(mask, dtype=bool)
         scale = np.broadcast_to(np.asarray(scale_s, dtype=np.float64), x.shape)
         out = np.empty(x.shape[0])
-        keys = np.concatenate([mask, scale], axis=1)
-        unique, inverse = np.unique(keys, axis=0, return_inverse=True)
-        inverse = np.asarray(inverse).ravel()
-        for g in range(unique.shape[0]):
+        if groups is None:
+            keys = np.concatenate([mask, scale], axis=1)
+            inverse = np.asarray(np.unique(keys, axis=0, return_inverse=True)[1]).ravel()
+        else:
+            inverse = np.unique(np.asarray(groups), return_inverse=True)[1].ravel()
+        corr = np.empty((x.shape[0], self.templates_s.shape[0]))
+        norms2 = np.empty_like(corr)
+        for g in range(int(inverse.max()) + 1 if inverse.size else 0):
             rows = np.flatnonzero(inverse == g)
-            m, s = mask[rows[0]], scale[rows[0]]
-            hat = self.nuisance.hat(self.freqs_hz, s[None], m[None])[0]
-            lev = np.diag(hat)
-            white = np.where(m[None], self.templates_s / s[None], 0.0)
-            proj = white - white @ hat.T
-            shapes = unit_snr_shapes(np.where(m[None], proj, 0.0), self.snr_definition)
-            y = x[rows] * np.sqrt(np.clip(1.0 - lev, 0.0, None))[None]
-            corr = y @ shapes.T
-            norms2 = np.einsum("mk,mk->m", shapes, shapes)
-            out[rows] = log_lr_from_correlations(corr, norms2, amp_low, amp_high)
+            shapes, n2, lev = self._bank(mask[rows[0]], scale[rows[0]])
+            corr[rows] = (x[rows] * np.sqrt(np.clip(1.0 - lev, 0.0, None))[None]) @ shapes.T
+            norms2[rows] = n2[None]
+        out[:] = log_lr_from_correlations(corr, norms2, amp_low, amp_high)
         return out

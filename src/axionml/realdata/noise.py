@@ -32,7 +32,7 @@ counting whatever persistent structure is there as possible signal (a conservati
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -77,9 +77,11 @@ class NoiseSettings:
     floor: bool = True
     tails: bool = True
     n_iter: int = 4
+    #: whitened epochs are the ones the pattern was fitted on (their share of it is corrected for)
+    pattern_in_sample: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("pattern", "floor", "tails"):
+        for name in ("pattern", "floor", "tails", "pattern_in_sample"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"realdata.noise.{name}", f"got {getattr(self, name)!r}", "true | false")
         if isinstance(self.n_iter, bool) or not isinstance(self.n_iter, int) or not 1 <= self.n_iter <= 20:
@@ -97,11 +99,25 @@ class FittedNoise:
     equad_s: float = 0.0
     dof: float = GAUSSIAN_DOF
     settings: NoiseSettings = field(default_factory=NoiseSettings)
+    #: (n_chan,) s² added to every scale: the pattern's estimation variance when it is applied to epochs
+    #: it was not fitted on (:meth:`for_new_epochs`); zeros otherwise.
+    extra_var_s2: np.ndarray | None = None
+    #: (n_chan,) s², the estimation variance of ``pattern_s`` (filled by :func:`fit_noise`).
+    pattern_var_s2: np.ndarray | None = None
 
     # ------------------------------------------------------------------ pieces
     def scale_s(self, sigma_s: np.ndarray) -> np.ndarray:
-        """Noise scale ``s = sqrt((EFAC σ)² + EQUAD²)`` in s."""
-        return np.sqrt((self.efac * np.asarray(sigma_s, dtype=np.float64)) ** 2 + self.equad_s**2)
+        """Noise scale ``s = sqrt((EFAC σ)² + EQUAD² [+ extra_var_s2])`` in s."""
+        var = (self.efac * np.asarray(sigma_s, dtype=np.float64)) ** 2 + self.equad_s**2
+        if self.extra_var_s2 is not None:
+            var = var + self.extra_var_s2
+        return np.sqrt(var)
+
+    def for_new_epochs(self) -> FittedNoise:
+        """This model for epochs it was not fitted on: the pattern's estimation variance joins the scale,
+        and no pattern-fit leverage is corrected (those epochs did not shape the pattern)."""
+        extra = self.pattern_var_s2 if self.settings.pattern and self.pattern_var_s2 is not None else None
+        return replace(self, extra_var_s2=extra, settings=replace(self.settings, pattern_in_sample=False))
 
     def summary(self) -> dict[str, object]:
         """The fitted numbers, for reports."""
@@ -111,11 +127,16 @@ class FittedNoise:
                 "pattern_max_abs_us": float(np.max(np.abs(self.pattern_s))) * 1e6, **vars(self.settings)}
 
     def _whiten(self, resid_s: np.ndarray, sigma_s: np.ndarray, mask: np.ndarray, subtract_pattern: bool,
-                extra_leverage: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+                extra_leverage: np.ndarray | None = None, groups: np.ndarray | None = None,
+                ) -> tuple[np.ndarray, np.ndarray]:
         scale = self.scale_s(sigma_s)
         r = np.asarray(resid_s, dtype=np.float64) - (self.pattern_s[None, :] if subtract_pattern else 0.0)
         y = np.where(mask, r / scale, 0.0)
-        hat = self.nuisance.hat(self.freqs_hz, scale, mask)
+        if groups is None:
+            hat = self.nuisance.hat(self.freqs_hz, scale, mask)
+        else:   # rows with equal group share mask and σ: one hat matrix per group
+            first, inverse = np.unique(groups, return_index=True, return_inverse=True)[1:]
+            hat = self.nuisance.hat(self.freqs_hz, scale[first], mask[first])[np.asarray(inverse).ravel()]
         y_perp, lev = self.nuisance.project(y, hat)
         lev = lev + (0.0 if extra_leverage is None else extra_leverage)
         x = np.where(mask, y_perp / np.sqrt(np.clip(1.0 - lev, 1e-6, None)), 0.0)
@@ -123,7 +144,7 @@ class FittedNoise:
 
     def pattern_leverage(self, sigma_s: np.ndarray, mask: np.ndarray) -> np.ndarray:
         """``g_ek``: epoch ``e``'s share of the pattern estimate in channel ``k`` (0 without a pattern)."""
-        if not self.settings.pattern:
+        if not (self.settings.pattern and self.settings.pattern_in_sample):
             return np.zeros(np.shape(mask))
         w = np.where(mask, 1.0 / self.scale_s(sigma_s) ** 2, 0.0)
         total = w.sum(axis=0, keepdims=True)
@@ -153,7 +174,7 @@ class FittedNoise:
         resid = self.scale_s(sigma) * unit_t(self.dof, mask.shape, rng)
         if signal_s is not None:
             resid = resid + np.asarray(signal_s, dtype=np.float64)
-        x, scale = self._whiten(np.where(mask, resid, 0.0), sigma, mask, subtract_pattern=False)
+        x, scale = self._whiten(np.where(mask, resid, 0.0), sigma, mask, subtract_pattern=False, groups=epoch)
         return {"x": x, "mask": mask, "scale_s": scale, "sigma_s": sigma, "epoch": epoch}
 
 
@@ -213,6 +234,9 @@ def fit_noise(curves: EpochCurves, nuisance: Nuisance, settings: NoiseSettings |
             noise.pattern_s = _fit_pattern(noise, curves)
         if settings.floor:
             noise.efac, noise.equad_s = _fit_floor(noise, curves, settings.pattern)
+    if settings.pattern:
+        weight = np.where(curves.mask, noise.scale_s(curves.sigma_s) ** -2.0, 0.0).sum(axis=0)
+        noise.pattern_var_s2 = np.where(weight > 0, 1.0 / np.where(weight > 0, weight, 1.0), 0.0)
     if settings.tails:
         x, _ = noise.whiten(curves)
         noise.dof = fit_unit_t_dof(x[curves.mask])

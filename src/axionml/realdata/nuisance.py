@@ -95,10 +95,10 @@ class Nuisance:
             raise ConfigError("mask", f"an epoch with {int(n_obs.min())} channels for {self.n_params} nuisance terms",
                               f"epochs with more than {self.n_params} channels")
         basis = np.where(mask[..., None], self.design(freqs_hz)[None] / sigma[..., None], 0.0)   # (n, k, p)
-        gram = np.einsum("nkp,nkq->npq", basis, basis)
-        return np.einsum("nkp,npq,njq->nkj", basis, np.linalg.inv(gram), basis)
+        gram = np.matmul(np.swapaxes(basis, 1, 2), basis)
+        return np.matmul(np.matmul(basis, np.linalg.inv(gram)), np.swapaxes(basis, 1, 2))
 
     def project(self, y: np.ndarray, hat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(y⊥, leverage)``: whitened residuals ``y`` (n, n_chan, zero where masked) projected, and ``h_k``."""
         y = np.asarray(y, dtype=np.float64)
-        return y - np.einsum("nkj,nj->nk", hat, y), np.einsum("nkk->nk", hat)
+        return y - np.matmul(hat, y[..., None])[..., 0], np.diagonal(hat, axis1=1, axis2=2).copy()

@@ -1,0 +1,242 @@
+"""One receiver/backend of one pulsar, from par/tim to whitened curves, verdict numbers and limits.
+
+:func:`analyse` runs, in order: PINT residuals (:mod:`~axionml.realdata.toas`) → epochs and masks
+(:mod:`~axionml.realdata.epochs`) → the noise model fitted to them (:mod:`~axionml.realdata.noise`) →
+whitened real curves and simulated nulls on the same masks and σ → the peak search and the optimal
+detector on both, before (the simulation's white-noise assumption) and after (the fitted model) →
+the per-epoch and persistent limits on 1/f_a (:mod:`~axionml.realdata.limits`) in both conventions.
+Everything it returns is plain arrays and dicts; :mod:`axionml.realdata.outputs` writes them.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from axionml.realdata.detect import ProjectedOptimalDetector, masked_peak_score, peak_score_threshold
+from axionml.realdata.epochs import EpochCurves, bin_epochs, select_toas
+from axionml.realdata.limits import per_epoch_limit, stacked_amplitude, upper_limit
+from axionml.realdata.noise import FittedNoise, NoiseSettings, fit_noise
+from axionml.realdata.settings import RealDataSettings
+from axionml.realdata.toas import TimingData, pulsar_distance_m
+
+log = logging.getLogger(__name__)
+
+#: Conventions every limit is computed in (DESIGN §2).
+CONVENTIONS = ("physical", "paper")
+
+
+def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
+    """Exact binomial interval for ``k`` successes in ``n`` trials."""
+    from scipy.stats import beta
+
+    alpha = 1.0 - level
+    low = float(beta.ppf(alpha / 2, k, n - k + 1)) if k > 0 else 0.0
+    high = float(beta.ppf(1 - alpha / 2, k + 1, n - k)) if k < n else 1.0
+    return low, high
+
+
+def whiteness(x: np.ndarray, mask: np.ndarray) -> dict[str, float]:
+    """Variance, lag-1 channel correlation, excess kurtosis and KS p-value vs N(0,1) of the observed channels."""
+    from scipy.stats import kstest, kurtosis
+
+    x, mask = np.asarray(x, dtype=np.float64), np.asarray(mask, dtype=bool)
+    v = x[mask]
+    both = mask[:, 1:] & mask[:, :-1]
+    lag1 = float(np.sum((x[:, 1:] * x[:, :-1])[both]) / max(1, both.sum()) / np.mean(v**2))
+    return {"var": float(np.var(v)), "lag1_corr": lag1, "excess_kurtosis": float(kurtosis(v)),
+            "ks_pvalue_vs_normal": float(kstest(v, "norm").pvalue), "max_abs": float(np.max(np.abs(v)))}
+
+
+@dataclass
+class Detectors:
+    """The two reference detectors on one grid, with their thresholds."""
+
+    optimal: ProjectedOptimalDetector
+    prior_snr: tuple[float, float]
+    peak_threshold: float
+
+    def scores(self, x: np.ndarray, mask: np.ndarray, scale_s: np.ndarray,
+               groups: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        return {"peak": masked_peak_score(x, mask),
+                "optimal": self.optimal.score(x, mask, scale_s, *self.prior_snr, groups=groups)}
+
+
+@dataclass
+class PulsarResult:
+    """What :func:`analyse` found for one pulsar/backend (fields documented where they are filled)."""
+
+    psr: str
+    flag_value: str
+    distance_m: float
+    distance_source: str
+    curves: EpochCurves
+    noise: FittedNoise
+    x: np.ndarray
+    scale_s: np.ndarray
+    scores: dict[str, np.ndarray]
+    thresholds: dict[str, float]
+    null_scores: dict[str, np.ndarray]
+    summary: dict[str, object] = field(default_factory=dict)
+    limits: list[dict[str, object]] = field(default_factory=list)
+    x_unsubtracted: np.ndarray | None = None
+
+
+def bank_templates(physics, freqs_hz: np.ndarray, offsets_per_channel: int, margin: float = 2.0,
+                   first_offset: float = 0.5):
+    """``(masses_ev, templates_s)``: ``offsets_per_channel`` resonances per channel, the first ``first_offset``
+    of a cell above the allowed range's lower edge (0.5: a midpoint grid), and their delays (s, 1/f_a = 1 GeV⁻¹).
+
+    The range starts on a channel edge, so an odd count with ``first_offset=0.5`` puts resonances on channel
+    centres, where the ``abs``/``sample`` delay is infinite: the limits use ``first_offset=0.25``.
+    """
+    from axionml.data.injection import SignalModel
+    from axionml.physics.delay import mass_for_resonance_ev
+
+    model = SignalModel(physics, freqs_hz, np.ones(freqs_hz.size), edge_margin_channels=margin)
+    lo, hi = model.resonance_range_hz()
+    n = max(1, int(round((hi - lo) / model.channel_width_hz * offsets_per_channel)))
+    nu = lo + (np.arange(n) + first_offset) * (hi - lo) / n
+    masses = np.asarray(mass_for_resonance_ev(nu, physics.convention), dtype=float)
+    return masses, model.template_s(masses)
+
+
+def fpr_table(real: dict[str, np.ndarray], null: dict[str, np.ndarray], thresholds: dict[str, float]) -> dict:
+    """Per detector: real positive fraction (with its 95% interval) and simulated-null FPR at one threshold,
+    and the KS p-value of the real scores against the simulated-null scores."""
+    from scipy.stats import ks_2samp
+
+    table = {}
+    for name, threshold in thresholds.items():
+        k, n = int(np.sum(real[name] > threshold)), int(real[name].size)
+        table[name] = {"threshold": float(threshold), "real_positive": k, "n_real": n, "real_fpr": k / n,
+                       "real_fpr_95ci": clopper_pearson(k, n), "sim_null_fpr": float(np.mean(null[name] > threshold)),
+                       "ks_pvalue_real_vs_sim": float(ks_2samp(real[name], null[name]).pvalue)}
+    return table
+
+
+def _model_check(curves: EpochCurves, noise: FittedNoise, detectors: Detectors, n_sim: int,
+                 rng: np.random.Generator, target_fpr: float, white_thresholds: dict[str, float]) -> dict:
+    x, scale = noise.whiten(curves)
+    real = detectors.scores(x, curves.mask, scale)
+    sim = noise.simulate(curves, n_sim, rng)
+    null = detectors.scores(sim["x"], sim["mask"], sim["scale_s"], sim["epoch"])
+    calibrated = {name: float(np.quantile(s, 1.0 - target_fpr)) for name, s in null.items()}
+    return {"noise_model": noise.summary(), "whiteness_real": whiteness(x, curves.mask),
+            "whiteness_sim": whiteness(sim["x"], sim["mask"]),
+            "at_white_noise_thresholds": fpr_table(real, null, white_thresholds),
+            "at_thresholds_set_on_this_models_nulls": fpr_table(real, null, calibrated),
+            "_x": x, "_scale": scale, "_real": real, "_null": null, "_calibrated": calibrated}
+
+
+def held_out_check(curves: EpochCurves, settings: RealDataSettings, detectors: Detectors,
+                   rng: np.random.Generator) -> dict:
+    """Fit the model on even epochs, test on odd ones (and the reverse): real FPR at thresholds from the
+    other half's simulated nulls — the check that the pattern and tails are not fitted noise."""
+    k = n = 0
+    for part in (0, 1):
+        fit_idx = np.arange(curves.n_epochs) % 2 == part
+        sub = lambda sel: EpochCurves(curves.freqs_hz, curves.resid_s[sel], curves.sigma_s[sel],  # noqa: E731
+                                      curves.mask[sel], curves.n_toa[sel], curves.mjd[sel])
+        noise = fit_noise(sub(fit_idx), settings.nuisance, settings.noise).for_new_epochs()
+        test = sub(~fit_idx)
+        x, scale = noise.whiten(test)
+        sim = noise.simulate(test, settings.n_sim // 2, rng)
+        null = detectors.optimal.score(sim["x"], sim["mask"], sim["scale_s"], *detectors.prior_snr, groups=sim["epoch"])
+        real = detectors.optimal.score(x, test.mask, scale, *detectors.prior_snr)
+        k += int(np.sum(real > np.quantile(null, 1.0 - settings.target_fpr)))
+        n += real.size
+    return {"detector": "optimal", "real_positive": k, "n_real": n, "real_fpr": k / max(n, 1),
+            "real_fpr_95ci": clopper_pearson(k, n), "target_fpr": settings.target_fpr}
+
+
+def analyse(data: TimingData, settings: RealDataSettings, physics, rng: np.random.Generator) -> PulsarResult:
+    """The whole single-backend analysis of the module docstring."""
+    grid = settings.grid
+    select = select_toas(data.flag_values(grid.flag), grid)
+    curves = bin_epochs(data.resid_s[select], data.sigma_s[select], data.freq_hz[select], data.mjd[select], grid)
+    distance_m, distance_source = pulsar_distance_m(data.px_mas, data.px_err_mas, data.dm_pc_cm3)
+    masses, templates = bank_templates(physics, curves.freqs_hz, settings.bank_offsets_per_channel)
+    detectors = Detectors(ProjectedOptimalDetector(settings.nuisance, curves.freqs_hz, templates, "matched"),
+                          settings.prior_snr, peak_score_threshold(settings.target_fpr))
+    # before: what the simulation assumes (offset removed, white Gaussian noise with the par's σ)
+    from axionml.realdata.nuisance import Nuisance
+
+    naive = FittedNoise(Nuisance(("offset",)), curves.freqs_hz, np.zeros(grid.n_chan),
+                        settings=NoiseSettings(pattern=False, floor=False, tails=False))
+    naive_det = replace(detectors, optimal=ProjectedOptimalDetector(naive.nuisance, curves.freqs_hz, templates))
+    white = naive.simulate(curves, settings.n_sim, rng)
+    white_thr = {"peak": detectors.peak_threshold,
+                 "optimal": float(np.quantile(naive_det.scores(white["x"], white["mask"], white["scale_s"], white["epoch"])["optimal"],
+                                              1.0 - settings.target_fpr))}
+    before = _model_check(curves, naive, naive_det, settings.n_sim, rng, settings.target_fpr, white_thr)
+    noise = fit_noise(curves, settings.nuisance, settings.noise)
+    white = FittedNoise(settings.nuisance, curves.freqs_hz, np.zeros(grid.n_chan),
+                        settings=NoiseSettings(pattern=False, floor=False, tails=False)).simulate(curves, settings.n_sim, rng)
+    white_thr_after = {"peak": detectors.peak_threshold,
+                       "optimal": float(np.quantile(detectors.scores(white["x"], white["mask"], white["scale_s"], white["epoch"])["optimal"],
+                                                    1.0 - settings.target_fpr))}
+    after = _model_check(curves, noise, detectors, settings.n_sim, rng, settings.target_fpr, white_thr_after)
+    result = PulsarResult(psr=data.psr, flag_value=grid.flag_value, distance_m=distance_m,
+                          distance_source=distance_source, curves=curves, noise=noise, x=after.pop("_x"),
+                          scale_s=after.pop("_scale"), scores=after.pop("_real"), null_scores=after.pop("_null"),
+                          thresholds=after.pop("_calibrated"))
+    for key in ("_x", "_scale", "_real", "_null", "_calibrated"):
+        before.pop(key)
+    result.x_unsubtracted = noise.whiten(curves, subtract_pattern=False)[0]
+    result.summary = {
+        "psr": data.psr, "backend": grid.flag_value, "n_toa_selected": int(select.sum()),
+        "n_epochs": curves.n_epochs, "n_chan": grid.n_chan,
+        "grid_mhz": [float(curves.freqs_hz[0] / 1e6), float(curves.freqs_hz[-1] / 1e6), grid.channel_width_hz / 1e6],
+        "channels_per_epoch": {"min": int(curves.mask.sum(1).min()), "median": float(np.median(curves.mask.sum(1))),
+                               "max": int(curves.mask.sum(1).max())},
+        "masked_fraction": curves.masked_fraction, "distance_kpc": distance_m / 3.0856775814913673e19,
+        "distance_source": distance_source, "optimal_prior": f"matched SNR uniform in {list(settings.prior_snr)}, "
+        f"{settings.bank_offsets_per_channel} masses per channel, {physics.convention} convention",
+        "before_simulation_assumption": before, "after_fitted_noise_model": after,
+        "held_out_check": held_out_check(curves, settings, detectors, rng),
+    }
+    return result
+
+
+def pulsar_limits(result: PulsarResult, settings: RealDataSettings, physics, rng: np.random.Generator,
+                  network_score=None) -> list[dict[str, object]]:
+    """Per-epoch and persistent 95% limits on 1/f_a per mass, in both conventions (rows for the CSV).
+
+    ``network_score(sim) -> (n,)``, if given, adds the network's per-epoch limit beside the optimal detector's.
+    """
+    limits = settings.limits
+    curves, noise = result.curves, result.noise
+    rows = []
+    for convention in CONVENTIONS:
+        phys = replace(physics, convention=convention, distance_m=result.distance_m)
+        masses, templates = bank_templates(phys, curves.freqs_hz, limits.masses_per_channel, first_offset=0.25)
+        det = ProjectedOptimalDetector(settings.nuisance, curves.freqs_hz,
+                                       bank_templates(phys, curves.freqs_hz, settings.bank_offsets_per_channel)[1])
+        stacked = upper_limit(stacked_amplitude(settings.nuisance, curves.freqs_hz, templates,
+                                                result.x_unsubtracted, result.scale_s, curves.mask))
+        from axionml.physics.delay import resonance_frequency_hz
+
+        scorers = {"optimal": (lambda sim: det.score(sim["x"], sim["mask"], sim["scale_s"], *settings.prior_snr,
+                                                     groups=sim["epoch"]),
+                               result.thresholds["optimal"])}
+        if network_score is not None:
+            scorers["network"] = network_score
+        for i, (m, t) in enumerate(zip(masses, templates)):
+            row = {"psr": result.psr, "backend": result.flag_value, "convention": convention, "m_a_ev": float(m),
+                   "resonance_hz": float(resonance_frequency_hz(m, convention)),
+                   "distance_kpc": result.distance_m / 3.0856775814913673e19,
+                   "persistent_a_hat": float(stacked["a_hat"][i]), "persistent_a_sigma": float(stacked["a_sigma"][i]),
+                   "persistent_significance": float(stacked["significance"][i]),
+                   "persistent_inv_fa_95_gev": float(stacked["inv_fa_95_gev"][i])}
+            for name, (score_fn, threshold) in scorers.items():
+                sim_fn = lambda signal, noise_rng: noise.simulate(curves, limits.n_sim, noise_rng, signal)  # noqa: E731
+                guess = 5.0 * stacked["a_sigma"][i] * np.sqrt(curves.n_epochs)   # ~ SNR 5 in one epoch
+                lim = per_epoch_limit(sim_fn, score_fn, threshold, t, limits.n_sim, rng, limits.efficiency, guess)
+                row[f"per_epoch_{name}_inv_fa_95_gev"] = lim["inv_fa_95_gev"]
+                row[f"per_epoch_{name}_peak_delay_95_s"] = lim["peak_delay_95_s"]
+            rows.append(row)
+        log.info("%s %s: limits at %d masses (%s convention)", result.psr, result.flag_value, len(masses), convention)
+    return rows
