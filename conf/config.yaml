@@ -17,7 +17,10 @@ defaults:
   - logger: tensorboard
   - callbacks: default
   - evaluate: default
+  - realdata: default         # `axionml realdata par=... tim=...`: real TOAs -> masked curves, noise model, limits
   - experiment: null          # smoke | paper | ...
   - _self_
 
 seed: 0
+par: null                     # realdata: a par file, or a folder of par/tim pairs (null = PINT's B1855+09)
+tim: null                     # realdata: the tim file of that par (null with a folder or the default)

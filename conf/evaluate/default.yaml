@@ -42,13 +42,3 @@ evaluate:
     target_false_alarm: 1.0e-3    # report the per-epoch FPR the rule tolerates for this false-alarm probability
   predict:
     threshold: ${evaluate.threshold}
-  realdata:                   # `axionml realdata`: real known-null curves (evaluate/realdata.py)
-    par: null                 # null = PINT's bundled B1855+09_NANOGrav_9yv1.gls.par
-    tim: null                 # null = PINT's bundled B1855+09_NANOGrav_9yv1.tim
-    flag: f                   # TOA flag that selects one receiver/backend ...
-    flag_value: L-wide_PUPPI  # ... (430_ASP | 430_PUPPI | L-wide_ASP | L-wide_PUPPI)
-    first_centre_hz: 1.162e+9 # evenly spaced channel grid the TOAs are binned onto
-    channel_width_hz: 1.25e+7
-    n_chan: 48                # 1162.0 ... 1749.5 MHz (PUPPI's 12.5 MHz channels)
-    epoch_gap_days: 0.5       # a gap longer than this starts a new epoch
-    min_coverage: 0.8         # drop epochs with fewer channels than this share

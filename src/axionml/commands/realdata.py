@@ -1,9 +1,14 @@
-"""``axionml realdata [output=FILE.h5]``: the real known-null curve set and a summary of it.
+"""``axionml realdata [par=FILE tim=FILE | par=FOLDER] [ckpt=MODEL] [output=FOLDER]``.
 
-Builds the curves of :func:`axionml.evaluate.realdata.build_real_curves` from the TOAs named in
-``evaluate.realdata`` (PINT's bundled NANOGrav 9-year B1855+09 by default), writes them as a curve
-set (``<paths.data_dir>/real/<simulator>.h5`` unless ``output`` is given) and beside it a
-``.summary.json`` with their whiteness and the reference detectors' false-positive rates.
+Real TOAs to a verdict and a limit (:mod:`axionml.realdata`): every par/tim pair is read and checked
+first (any bad file: one line, exit 2, nothing written); then, per pulsar, the selected backend's
+TOAs are cut into masked epochs on the ``realdata.grid``, a noise model is fitted to them, the real
+epochs are whitened and scored by the peak search, the optimal detector and (with ``ckpt=``) the
+network, each at a threshold set on simulated nulls of the fitted model for ``realdata.target_fpr``,
+and the 95% limits on 1/f_a are computed in both conventions.  Written into ``output`` (default
+``<paths.data_dir>/real``), per pulsar ``<PSR>_<backend>.{h5,scores.csv,limits.csv,summary.json,curves.png}``;
+with several pulsars also ``combined.limits.csv`` and ``combined.summary.json`` (the persistent
+amplitude shared by all pulsars, each scaled by its distance).
 """
 
 from __future__ import annotations
@@ -14,10 +19,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from axionml.config import instantiate_checked
 from axionml.evaluate import report
-from axionml.evaluate.baselines import peak_statistic, peak_threshold_white
-from axionml.evaluate.realdata import RealDataSpec, build_real_curves, optimal_on_real, whiteness
-from axionml.exceptions import ConfigError
+from axionml.exceptions import AxionMLError, ConfigError, DataFileError
+from axionml.realdata.combine import combined_limits, combined_summary, three_masses
+from axionml.realdata.outputs import write_pulsar
+from axionml.realdata.pipeline import analyse, bank_templates, pulsar_limits
+from axionml.realdata.settings import RealDataSettings
+from axionml.realdata.toas import load_timing_data
 
 if TYPE_CHECKING:  # pragma: no cover
     from omegaconf import DictConfig
@@ -25,29 +34,77 @@ if TYPE_CHECKING:  # pragma: no cover
 log = logging.getLogger(__name__)
 
 
+def _network(cfg: DictConfig, result, settings: RealDataSettings, rng: np.random.Generator):
+    """Network scores of the real epochs and its threshold set on the fitted model's simulated nulls."""
+    from axionml.evaluate.scoring import check_grid, load_model, network_scores
+
+    try:
+        module = load_model(cfg.get("ckpt"))
+    except AxionMLError:
+        raise
+    except Exception as err:  # noqa: BLE001 - any loader failure means "not a usable axionml checkpoint"
+        raise DataFileError("ckpt", f"{cfg.ckpt} could not be loaded ({type(err).__name__})",
+                            "a checkpoint written by axionml training") from err
+    check_grid(module.freqs_hz, result.curves.freqs_hz, "the realdata grid")
+    null = result.noise.simulate(result.curves, settings.n_sim, rng)
+    null_scores = network_scores(module, null["x"])
+    threshold = float(np.quantile(null_scores, 1.0 - settings.target_fpr))
+    scores = network_scores(module, np.where(result.curves.mask, result.x, 0.0))
+    fixed = float(cfg.evaluate.threshold)
+    return {"scores": scores, "threshold": threshold, "null_fpr": float(np.mean(null_scores > threshold)),
+            "threshold_source": f"{1 - settings.target_fpr:.0%} quantile of the network's scores on "
+                                f"{settings.n_sim} simulated nulls of the fitted noise model",
+            "fixed_threshold": fixed, "positive_fraction_at_fixed_threshold": float(np.mean(scores > fixed)),
+            "sim_null_fpr_at_fixed_threshold": float(np.mean(null_scores > fixed)),
+            "input": "whitened x with masked channels set to 0 (the checkpoint's single input channel)",
+            "_module": module}
+
+
 def run(cfg: DictConfig) -> list[Path]:
-    """``axionml realdata [output=FILE.h5]``: build the real known-null set, write it and a summary."""
-    node = cfg.evaluate.get("realdata") or {}
-    spec = RealDataSpec(**{k: v for k, v in dict(node).items()})
-    curves = build_real_curves(spec, str(cfg.physics.get("convention", "physical")))
-    output = cfg.get("output")
-    target = Path(str(output)) if output else (Path(str(cfg.paths.data_dir)) / "real"
-                                               / f"{curves.attrs['simulator'].replace(':', '_')}.h5")
-    if target.suffix.lower() not in (".h5", ".hdf5"):
-        raise ConfigError("output", f"got {str(target)!r}", "a path ending in .h5")
-    path = curves.save(target)
-    peak = peak_statistic(curves.x)
-    optimal = optimal_on_real(cfg, curves)
-    summary = {"curve_set": str(path), "n_epochs": len(curves), "n_chan": curves.n_chan,
-               "grid_hz": [float(curves.freqs_hz[0]), float(curves.freqs_hz[-1]), spec.channel_width_hz],
-               "n_imputed_channels": curves.attrs["n_imputed"], "offline": curves.attrs["offline"],
-               "whiteness": whiteness(curves.x),
-               "peak_search_fpr_at_white_5pct": float(np.mean(peak > peak_threshold_white(curves.n_chan, 0.05))),
-               "optimal_detector": optimal,
-               "train_a_model_on_this_grid": "python train.py experiment=smoke " + " ".join(spec.observation_overrides()),
-               "score_it": f"axionml predict ckpt=<that model> input={path} output=<scores.csv>"}
-    summary_path = report.write_json_atomic(path.with_suffix(".summary.json"), summary)
-    log.info("real known-null set: %d epochs x %d channels, whiteness %s", len(curves), curves.n_chan,
-             summary["whiteness"])
-    return [path, summary_path]
+    """Analyse every par/tim pair of ``cfg.realdata`` and write the outputs listed in the module docstring."""
+    settings = instantiate_checked(cfg.realdata, "realdata", RealDataSettings, _convert_="all")
+    physics = instantiate_checked(cfg.physics, "physics")
+    folder = Path(str(cfg.get("output") or Path(str(cfg.paths.data_dir)) / "real"))
+    if folder.suffix:
+        raise ConfigError("output", f"got {str(folder)!r}", "a folder (the files are named after each pulsar)")
+    pairs = settings.pairs()
+    datasets = [load_timing_data(par, tim) for par, tim in pairs]   # every file checked before any work
+    rng = np.random.default_rng(settings.seed)
+    results, skipped = [], []
+    for data in datasets:
+        try:
+            result = analyse(data, settings, physics, rng)
+        except (ConfigError, DataFileError) as err:
+            if len(datasets) == 1:
+                raise
+            skipped.append({"psr": data.psr, "par": data.par, "reason": str(err)})
+            log.warning("%s: skipped (%s)", data.psr, err)
+            continue
+        network = _network(cfg, result, settings, rng) if cfg.get("ckpt") else None
+        score_fn = None
+        if network is not None:
+            from axionml.evaluate.scoring import network_scores
+
+            module = network.pop("_module")
+            score_fn = (lambda sim, m=module: network_scores(m, sim["x"]), network["threshold"])
+        limits = pulsar_limits(result, settings, physics, rng, score_fn) if settings.limits.enabled else []
+        result.summary["limits_at_three_masses"] = three_masses(limits, settings.limits.report_positions)
+        results.append((result, network, limits))
+    if not results:
+        raise DataFileError("par", f"no pulsar has usable {settings.grid.flag_value} epochs",
+                            "realdata.grid.flag_value of a backend the pulsars share")
+    written: list[Path] = []
+    mid = bank_templates(physics, results[0][0].curves.freqs_hz, 1, first_offset=0.25)[1]
+    for result, network, limits in results:
+        written += write_pulsar(result, folder, str(physics.convention), limits, mid[mid.shape[0] // 2], network,
+                                int(cfg.evaluate.ensemble.min_epochs))
+    if len(results) > 1 or skipped:
+        rows = combined_limits([r for r, _, _ in results], settings, physics) if settings.limits.enabled else []
+        if rows:
+            written.append(report.write_csv_atomic(folder / "combined.limits.csv", rows))
+        summary = combined_summary([r for r, _, _ in results], rows, skipped, settings,
+                                   int(cfg.evaluate.ensemble.min_epochs))
+        written.append(report.write_json_atomic(folder / "combined.summary.json", summary))
+    log.info("realdata: %d pulsar(s) analysed, %d skipped", len(results), len(skipped))
+    return written
 

@@ -1,0 +1,34 @@
+# `axionml realdata [par=FILE tim=FILE | par=FOLDER] [ckpt=MODEL] [output=FOLDER]` (axionml.realdata).
+# Real TOAs -> per-epoch masked curves on one backend's channel grid -> a noise model fitted to them ->
+# whitened curves, simulated nulls, detector verdicts and the 95% limit on 1/f_a in both conventions.
+_target_: axionml.realdata.settings.RealDataSettings
+par: ${par}
+tim: ${tim}
+grid:
+  flag: f                     # TOA flag that selects one receiver/backend ...
+  flag_value: L-wide_PUPPI    # ... (B1855+09: 430_ASP | 430_PUPPI | L-wide_ASP | L-wide_PUPPI)
+  first_centre_hz: 1.1495e+9  # evenly spaced grid: 1149.5 ... 1762.0 MHz (PUPPI's 12.5 MHz channels)
+  channel_width_hz: 1.25e+7
+  n_chan: 50
+  epoch_gap_days: 0.5         # a gap longer than this starts a new epoch
+  min_coverage: 0.8           # drop epochs with data in fewer than this share of the channels
+  min_epochs: 4               # fewer usable epochs than this: an error
+nuisance:
+  terms: [offset, dm]         # per-epoch fit: offset (always), dm (DMX-like nu^-2), fd (log-nu powers)
+  fd_order: 1
+noise:
+  pattern: true               # persistent per-channel offset pattern (degenerate with a static axion delay)
+  floor: true                 # EFAC and EQUAD of the binned channels, maximum likelihood
+  tails: true                 # Student-t tails, dof by maximum likelihood
+  n_iter: 4
+limits:
+  enabled: true
+  masses_per_channel: 1       # limit masses: resonances a quarter channel above each channel edge
+  n_sim: 400                  # simulated epochs per efficiency point
+  efficiency: 0.95            # per-epoch limit: amplitude detected in this share of epochs
+  report_positions: [0.25, 0.5, 0.75]   # band positions of the three masses quoted in the summary
+n_sim: 4000                   # simulated null epochs (thresholds, simulated-null FPR)
+target_fpr: 0.05              # every detector's threshold is set on simulated nulls for this FPR
+prior_snr: [3.0, 8.0]         # optimal detector: matched SNR prior per epoch
+bank_offsets_per_channel: 4
+seed: ${seed}

@@ -1,0 +1,109 @@
+"""Write what :mod:`axionml.realdata.pipeline` found: curve set, per-epoch scores, limits, summary, figure.
+
+File names come from the pulsar and backend names read from the par/tim files, so they pass through
+:func:`~axionml.realdata.toas.safe_name` and :func:`output_stem` checks the result stays inside the
+output folder.  Everything is written atomically (temporary name, then rename), and only after every
+number has been computed, so a failure leaves no half-written output.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from axionml.evaluate import report
+from axionml.exceptions import ConfigError
+from axionml.realdata.pipeline import PulsarResult, clopper_pearson
+from axionml.realdata.toas import safe_name
+
+
+def output_stem(folder: Path, psr: str, backend: str) -> Path:
+    """``folder/<psr>_<backend>`` with both names sanitised; ConfigError if it would leave ``folder``."""
+    folder = Path(folder).resolve()
+    stem = folder / f"{safe_name(psr)}_{safe_name(backend, 'backend')}"
+    if stem.resolve().parent != folder:
+        raise ConfigError("output", f"{stem} is outside {folder}", "a pulsar/backend name without path separators")
+    return stem
+
+
+def curve_set(result: PulsarResult, convention: str):
+    """The whitened real epochs as a :class:`~axionml.data.curves.CurveSet` with a ``mask`` (label 0, test split)."""
+    from axionml.data.curves import SPLIT_TEST, CurveSet
+
+    n = result.curves.n_epochs
+    noise = result.noise
+    attrs = {"config_yaml": json.dumps(noise.summary(), default=str), "seed": 0,
+             "simulator": f"real:{result.psr}:{result.flag_value}", "convention": convention,
+             "tier_names": ["real_null"], "snr_definition": "matched", "which": "realdata",
+             "nuisance_terms": list(noise.nuisance.terms), "pattern_subtracted": bool(noise.settings.pattern),
+             "epoch_mjd": ",".join(f"{m:.4f}" for m in result.curves.mjd),
+             "offline": "no clock/GPS/BIPM corrections, builtin ephemeris, AbsPhase dropped; per-epoch offset fitted"}
+    x = np.where(result.curves.mask, result.x, 0.0).astype(np.float32)
+    return CurveSet(freqs_hz=result.curves.freqs_hz, x=x, sigma_s=result.scale_s, label=np.zeros(n, dtype=np.int8),
+                    snr_peak=np.zeros(n), snr_matched=np.zeros(n), m_a_ev=np.full(n, np.nan),
+                    inv_fa_gev=np.full(n, np.nan), tier=np.zeros(n, dtype=np.int8),
+                    split=np.full(n, SPLIT_TEST, dtype=np.int8), mask=result.curves.mask.copy(), attrs=attrs)
+
+
+def score_rows(result: PulsarResult, network: dict[str, object] | None = None) -> list[dict[str, object]]:
+    """One CSV row per real epoch: MJD, channels, each detector's score and decision at its threshold."""
+    rows = []
+    for e in range(result.curves.n_epochs):
+        row = {"epoch": e, "mjd": float(result.curves.mjd[e]), "n_channels": int(result.curves.mask[e].sum())}
+        for name, scores in result.scores.items():
+            row[f"{name}_score"] = float(scores[e])
+            row[f"{name}_positive"] = int(scores[e] > result.thresholds[name])
+        if network is not None:
+            row["network_score"] = float(network["scores"][e])
+            row["network_positive"] = int(network["scores"][e] > network["threshold"])
+        rows.append(row)
+    return rows
+
+
+def verdict(result: PulsarResult, min_positive_fraction: float = 0.95, min_epochs: int = 1000,
+            network: dict[str, object] | None = None) -> dict[str, object]:
+    """Per detector: positive fraction (95% interval) beside the simulated-null FPR, and the ensemble rule
+    ("detection" only if more than ``min_positive_fraction`` of at least ``min_epochs`` epochs are positive)
+    with the false-alarm probability ``P(K ≥ k | n, FPR)`` of the observed count under the null."""
+    from scipy.stats import binom
+
+    out = {}
+    detectors = {name: (result.scores[name], result.thresholds[name],
+                        float(np.mean(result.null_scores[name] > result.thresholds[name]))) for name in result.scores}
+    if network is not None:
+        detectors["network"] = (np.asarray(network["scores"]), float(network["threshold"]), float(network["null_fpr"]))
+    for name, (scores, threshold, null_fpr) in detectors.items():
+        k, n = int(np.sum(scores > threshold)), int(scores.size)
+        rule = n >= min_epochs and k / n > min_positive_fraction
+        out[name] = {"threshold": threshold, "positive": k, "n_epochs": n, "positive_fraction": k / n,
+                     "positive_fraction_95ci": clopper_pearson(k, n), "sim_null_fpr": null_fpr,
+                     "false_alarm_probability_of_count": float(binom.sf(k - 1, n, null_fpr)),
+                     "ensemble_rule": "detection" if rule else (
+                         f"no detection ({n} epochs < {min_epochs} required)" if n < min_epochs
+                         else f"no detection ({k / n:.1%} <= {min_positive_fraction:.0%} positive)")}
+    return out
+
+
+def write_pulsar(result: PulsarResult, folder: Path, convention: str, limits: list[dict[str, object]],
+                 template_s: np.ndarray, network: dict[str, object] | None = None,
+                 min_epochs: int = 1000) -> list[Path]:
+    """Write the curve set, scores CSV, limits CSV, summary JSON and the curves PNG for one pulsar/backend
+    (``template_s``: the delay drawn in the figure's signal panel)."""
+    from axionml.realdata.figure import draw_curves
+
+    stem = output_stem(folder, result.psr, result.flag_value)
+    curves = curve_set(result, convention)          # validated before anything is written
+    summary = dict(result.summary)
+    summary["verdict"] = verdict(result, min_epochs=min_epochs, network=network)
+    if network is not None:
+        summary["network"] = {k: v for k, v in network.items() if k != "scores"}
+    paths = [curves.save(stem.with_suffix(".h5")),
+             report.write_csv_atomic(stem.with_name(stem.name + ".scores.csv"), score_rows(result, network))]
+    if limits:
+        paths.append(report.write_csv_atomic(stem.with_name(stem.name + ".limits.csv"), limits))
+    paths.append(draw_curves(result, stem.with_name(stem.name + ".curves.png"), template_s))
+    summary["files"] = [str(p) for p in paths]
+    paths.append(report.write_json_atomic(stem.with_name(stem.name + ".summary.json"), summary))
+    return paths
