@@ -145,3 +145,28 @@ def test_subset_split_part_and_concat():
     other.freqs_hz = other.freqs_hz * 1.5
     with pytest.raises(DataFileError, match="freqs_hz"):
         CurveSet.concat([cs, other])
+
+
+def test_mask_round_trip_subset_concat_and_checks(tmp_path):
+    from axionml.data.curves import CurveSet
+    from axionml.exceptions import DataFileError
+
+    n, k = 4, 5
+    mask = np.ones((n, k), dtype=bool)
+    mask[1, 2] = False
+    x = np.random.default_rng(0).normal(size=(n, k)).astype(np.float32)
+    x[~mask] = 0.0
+    fields = dict(freqs_hz=np.arange(1, k + 1) * 1e9, sigma_s=np.ones(k), label=np.zeros(n), snr_peak=np.zeros(n),
+                  snr_matched=np.zeros(n), m_a_ev=np.full(n, np.nan), inv_fa_gev=np.full(n, np.nan), tier=np.zeros(n),
+                  attrs={"config_yaml": "", "seed": 0, "simulator": "real", "convention": "physical",
+                         "tier_names": ["t"], "snr_definition": "peak"})
+    cs = CurveSet(x=x, mask=mask, **fields)
+    back = CurveSet.load(cs.save(tmp_path / "m.h5"))
+    assert np.array_equal(back.mask, mask) and back.subset([1]).mask[0, 2] == np.False_
+    both = CurveSet.concat([cs, CurveSet(x=x * 0, **fields)])
+    assert both.mask.shape == (2 * n, k) and both.mask[n:].all()
+    assert CurveSet.load(CurveSet(x=x, **fields).save(tmp_path / "nomask.h5")).mask is None
+    with pytest.raises(DataFileError, match="mask"):
+        CurveSet(x=np.ones((n, k), dtype=np.float32), mask=mask, **fields)   # data on a masked channel
+    with pytest.raises(DataFileError, match="mask"):
+        CurveSet(x=x, mask=mask.astype(np.int8), **fields)

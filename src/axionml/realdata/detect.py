@@ -79,8 +79,13 @@ class ProjectedOptimalDetector:
             hat = self.nuisance.hat(self.freqs_hz, scale[None], mask[None])[0]
             white = np.where(mask[None], self.templates_s / scale[None], 0.0)
             proj = np.where(mask[None], white - white @ hat.T, 0.0)
-            shapes = unit_snr_shapes(proj, self.snr_definition)
-            self._cache[key] = (shapes, np.einsum("mk,mk->m", shapes, shapes), np.diag(hat).copy())
+            seen = np.max(np.abs(proj), axis=1) > 1e-12 * max(1.0, float(np.max(np.abs(white))))
+            shapes = np.zeros_like(proj)
+            if seen.any():
+                shapes[seen] = unit_snr_shapes(proj[seen], self.snr_definition)
+            # a template wholly in masked channels predicts nothing here: ‖u‖² → 0 gives log λ_m → 0
+            norms2 = np.where(seen, np.einsum("mk,mk->m", shapes, shapes), 1e-12)
+            self._cache[key] = (shapes, norms2, np.diag(hat).copy())
         return self._cache[key]
 
     def score(self, x: np.ndarray, mask: np.ndarray, scale_s: np.ndarray, amp_low: float,
