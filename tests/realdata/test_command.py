@@ -1,0 +1,85 @@
+"""``axionml realdata``: bad input exits 2 with one line and writes nothing; a tiny run writes every output."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from realdata_helpers import PAR, tim_text
+
+from axionml.cli import main
+
+pytestmark = pytest.mark.filterwarnings("ignore")
+
+
+def run_cli(tmp_path, capsys, *overrides):
+    out = tmp_path / "out"
+    status = main(["realdata", f"output={out}", f"paths.data_dir={tmp_path / 'data'}", *overrides])
+    return status, out, capsys.readouterr()
+
+
+@pytest.mark.parametrize("par, tim, match", [
+    (PAR.replace("F0 100.0 1\n", ""), None, "F0"),
+    (PAR, tim_text().replace("   1.000  ao", "   -1.0  ao", 1), "uncertainty"),
+    (PAR, tim_text(n_epochs=1), "min_epochs"),
+])
+def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, write_pair, par, tim, match):
+    p, t = write_pair(par=par, tim=tim)
+    status, out, cap = run_cli(tmp_path, capsys, f"par={p}", f"tim={t}", "realdata.grid.flag_value=L",
+                               "realdata.grid.first_centre_hz=1.4e9", "realdata.grid.channel_width_hz=1e7",
+                               "realdata.grid.n_chan=4", "realdata.grid.min_epochs=2")
+    assert status == 2 and match in cap.err and len(cap.err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_bad_settings_and_missing_files(tmp_path, capsys, write_pair):
+    p, _ = write_pair()
+    status, out, cap = run_cli(tmp_path, capsys, f"par={p}", f"tim={tmp_path / 'nope.tim'}")
+    assert status == 2 and "no such file" in cap.err and not out.exists()
+    status, out, cap = run_cli(tmp_path, capsys, "realdata.noise.tails=maybe")
+    assert status == 2 and "realdata.noise.tails" in cap.err
+    status, out, cap = run_cli(tmp_path, capsys, f"par={p}", f"tim={p.with_suffix('.tim')}", "realdata.grid.flag_value=X",
+                               "realdata.grid.first_centre_hz=1.4e9", "realdata.grid.channel_width_hz=1e7",
+                               "realdata.grid.n_chan=4")
+    assert status == 2 and "no TOA has -f 'X'" in cap.err and not out.exists()
+
+
+def test_tiny_pair_end_to_end_with_a_hostile_pulsar_name(tmp_path, capsys, write_pair):
+    skip = {1: 2, 3: 0}                       # two epochs miss one channel each -> masked, not imputed
+    p, t = write_pair(par=PAR.replace("J1000+1000", "../../evil:name"),
+                      tim=tim_text(n_epochs=6, freqs_mhz=tuple(1400.0 + 10.0 * k for k in range(8)), skip=skip))
+    status, out, cap = run_cli(tmp_path, capsys, f"par={p}", f"tim={t}", "realdata.grid.flag_value=L",
+                               "realdata.grid.first_centre_hz=1.4e9", "realdata.grid.channel_width_hz=1e7",
+                               "realdata.grid.n_chan=8", "realdata.grid.min_coverage=0.8", "realdata.n_sim=200",
+                               "realdata.limits.n_sim=40", "realdata.bank_offsets_per_channel=2",
+                               "physics.distance_m=3e19")
+    assert status == 0, cap.err
+    files = sorted(f.name for f in out.iterdir())
+    assert all(f.startswith("evil_name_L") for f in files) and len(files) == 5
+    from axionml.data.curves import CurveSet
+
+    curves = CurveSet.load(out / "evil_name_L.h5")
+    assert curves.mask is not None and (~curves.mask).sum() == 2 and np.all(curves.x[~curves.mask] == 0)
+    summary = json.loads((out / "evil_name_L.summary.json").read_text())
+    assert summary["n_epochs"] == 6 and summary["masked_fraction"] == pytest.approx(2 / 48)
+    assert {"peak", "optimal"} <= set(summary["verdict"])
+    assert len(summary["limits_at_three_masses"]) == 6      # three masses x two conventions
+    rows = (out / "evil_name_L.limits.csv").read_text().splitlines()
+    assert rows[0].startswith("psr,backend,convention,m_a_ev") and len(rows) > 2
+
+
+@pytest.mark.slow
+def test_b1855_defaults_end_to_end(tmp_path, capsys):
+    status, out, cap = run_cli(tmp_path, capsys, "realdata.n_sim=1000", "realdata.limits.n_sim=100")
+    assert status == 0, cap.err
+    summary = json.loads((out / "B1855+09_L-wide_PUPPI.summary.json").read_text())
+    assert summary["n_epochs"] >= 30 and summary["n_chan"] == 50 and summary["masked_fraction"] < 0.1
+    after = summary["after_fitted_noise_model"]
+    assert abs(after["whiteness_real"]["var"] - 1.0) < 0.05
+    for det in ("peak", "optimal"):
+        row = after["at_white_noise_thresholds"][det]
+        low, high = row["real_fpr_95ci"]
+        assert low <= row["sim_null_fpr"] <= high        # real nulls = simulated nulls within binomial error
+        before = summary["before_simulation_assumption"]["at_white_noise_thresholds"][det]
+        assert before["real_fpr_95ci"][0] > before["sim_null_fpr"]   # the white-noise assumption fails
