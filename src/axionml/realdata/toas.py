@@ -232,3 +232,18 @@ def pulsar_distance_m(px_mas: float, px_err_mas: float, dm_pc_cm3: float) -> tup
     if math.isfinite(dm_pc_cm3) and dm_pc_cm3 > 0:
         return dm_pc_cm3 / MEAN_NE_CM3 * PARSEC_M, f"DM {dm_pc_cm3:.4g} pc cm^-3 / <n_e> {MEAN_NE_CM3} cm^-3"
     raise DataFileError("par", f"neither a significant parallax (PX = {px_mas}) nor a DM > 0", "PX or DM in the par")
+
+
+def ng9_folder() -> Path:
+    """The NANOGrav 9-year par/tim folder shipped in the ``enterprise-pulsar`` wheel (the ``pta`` extra).
+
+    Found without importing enterprise (its own dependencies need not be installed).
+    """
+    import importlib.util
+
+    spec = importlib.util.find_spec("enterprise")
+    folder = Path(spec.origin).parent / "datafiles" / "ng9" if spec and spec.origin else None
+    if folder is None or not folder.is_dir():
+        raise DataFileError("par", "the NANOGrav 9-year files are not installed",
+                            "pip install --no-deps 'enterprise-pulsar>=3.4' (axionml's pta extra)")
+    return folder
