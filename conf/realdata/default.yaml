@@ -23,6 +23,7 @@ noise:
   n_iter: 4
 limits:
   enabled: true
+  per_epoch: true             # false: only the persistent (stacked) limit, which costs no simulation
   masses_per_channel: 1       # limit masses: resonances a quarter channel above each channel edge
   n_sim: 400                  # simulated epochs per efficiency point
   efficiency: 0.95            # per-epoch limit: amplitude detected in this share of epochs

@@ -231,7 +231,7 @@ def pulsar_limits(result: PulsarResult, settings: RealDataSettings, physics, rng
                    "persistent_a_hat": float(stacked["a_hat"][i]), "persistent_a_sigma": float(stacked["a_sigma"][i]),
                    "persistent_significance": float(stacked["significance"][i]),
                    "persistent_inv_fa_95_gev": float(stacked["inv_fa_95_gev"][i])}
-            for name, (score_fn, threshold) in scorers.items():
+            for name, (score_fn, threshold) in (scorers.items() if limits.per_epoch else ()):
                 sim_fn = lambda signal, noise_rng: noise.simulate(curves, limits.n_sim, noise_rng, signal)  # noqa: E731
                 guess = 5.0 * stacked["a_sigma"][i] * np.sqrt(curves.n_epochs)   # ~ SNR 5 in one epoch
                 lim = per_epoch_limit(sim_fn, score_fn, threshold, t, limits.n_sim, rng, limits.efficiency, guess)

@@ -43,14 +43,16 @@ class LimitSettings:
     """``realdata.limits``: which masses, how many simulated epochs per efficiency point, which target."""
 
     enabled: bool = True
+    per_epoch: bool = True
     masses_per_channel: int = 1
     n_sim: int = 400
     efficiency: float = 0.95
     report_positions: tuple[float, ...] = (0.25, 0.5, 0.75)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.enabled, bool):
-            raise ConfigError("realdata.limits.enabled", f"got {self.enabled!r}", "true | false")
+        for name in ("enabled", "per_epoch"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"realdata.limits.{name}", f"got {getattr(self, name)!r}", "true | false")
         _positive_int("realdata.limits.masses_per_channel", self.masses_per_channel)
         _positive_int("realdata.limits.n_sim", self.n_sim, 20)
         _fraction("realdata.limits.efficiency", self.efficiency)
@@ -102,6 +104,9 @@ class RealDataSettings:
         object.__setattr__(self, "limits", _build(LimitSettings, self.limits, "realdata.limits"))
         _positive_int("realdata.n_sim", self.n_sim, 100)
         _positive_int("realdata.bank_offsets_per_channel", self.bank_offsets_per_channel)
+        if self.bank_offsets_per_channel % 2:   # an odd midpoint grid puts resonances on channel centres (Δt = ∞)
+            raise ConfigError("realdata.bank_offsets_per_channel", f"got {self.bank_offsets_per_channel}",
+                              "an even integer (2, 4, 8, ...)")
         _positive_int("realdata.seed", self.seed, 0)
         _fraction("realdata.target_fpr", self.target_fpr)
         prior = tuple(self.prior_snr) if isinstance(self.prior_snr, (list, tuple)) else ()

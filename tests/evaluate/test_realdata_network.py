@@ -1,0 +1,35 @@
+"""``axionml realdata ckpt=...``: the network scores real epochs at a threshold set on simulated nulls."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+from axionml.cli import main
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "realdata"))
+from realdata_helpers import PAR, tim_text  # noqa: E402
+
+pytestmark = pytest.mark.filterwarnings("ignore")
+
+
+@pytest.mark.slow
+def test_network_verdict_on_the_models_grid(tmp_path, capsys, tiny_ckpt, tiny_freqs_hz):
+    par, tim = tmp_path / "p.par", tmp_path / "p.tim"
+    par.write_text(PAR)
+    tim.write_text(tim_text(n_epochs=5, freqs_mhz=tuple(tiny_freqs_hz / 1e6), skip={2: 7}))
+    out = tmp_path / "out"
+    status = main(["realdata", f"par={par}", f"tim={tim}", f"ckpt={tiny_ckpt}", f"output={out}",
+                   "realdata.grid.flag_value=L", f"realdata.grid.first_centre_hz={tiny_freqs_hz[0]}",
+                   "realdata.grid.channel_width_hz=1e7", "realdata.grid.n_chan=100", "realdata.n_sim=200",
+                   "realdata.limits.enabled=false", "realdata.bank_offsets_per_channel=2"])
+    cap = capsys.readouterr()
+    assert status == 0, cap.err
+    summary = json.loads((out / "J1000+1000_L.summary.json").read_text())
+    net = summary["verdict"]["network"]
+    assert net["n_epochs"] == 5 and 0.0 <= net["sim_null_fpr"] <= 0.1
+    assert "simulated nulls" in summary["network"]["threshold_source"]
+    assert "network_score" in (out / "J1000+1000_L.scores.csv").read_text().splitlines()[0]
