@@ -19,8 +19,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from axionml.commands.common import evaluate_settings
 from axionml.config import instantiate_checked
 from axionml.evaluate import report
+from axionml.evaluate.scoring import check_grid, load_model, network_scores
 from axionml.exceptions import AxionMLError, ConfigError, DataFileError
 from axionml.realdata.combine import combined_limits, combined_summary, three_masses
 from axionml.realdata.outputs import write_pulsar
@@ -34,10 +36,9 @@ if TYPE_CHECKING:  # pragma: no cover
 log = logging.getLogger(__name__)
 
 
-def _network(cfg: DictConfig, result, settings: RealDataSettings, rng: np.random.Generator):
-    """Network scores of the real epochs and its threshold set on the fitted model's simulated nulls."""
-    from axionml.evaluate.scoring import check_grid, load_model, network_scores
-
+def _network(cfg: DictConfig, result, settings: RealDataSettings, fixed: float, rng: np.random.Generator):
+    """Network scores of the real epochs and its threshold set on the fitted model's simulated nulls
+    (and, for comparison, what the fixed operating threshold ``fixed`` = ``evaluate.threshold`` gives)."""
     try:
         module = load_model(cfg.get("ckpt"))
     except AxionMLError:
@@ -50,7 +51,6 @@ def _network(cfg: DictConfig, result, settings: RealDataSettings, rng: np.random
     null_scores = network_scores(module, null["x"])
     threshold = float(np.quantile(null_scores, 1.0 - settings.target_fpr))
     scores = network_scores(module, np.where(result.curves.mask, result.x, 0.0))
-    fixed = float(cfg.evaluate.threshold)
     return {"scores": scores, "threshold": threshold, "null_fpr": float(np.mean(null_scores > threshold)),
             "threshold_source": f"{1 - settings.target_fpr:.0%} quantile of the network's scores on "
                                 f"{settings.n_sim} simulated nulls of the fitted noise model",
@@ -63,6 +63,7 @@ def _network(cfg: DictConfig, result, settings: RealDataSettings, rng: np.random
 def run(cfg: DictConfig) -> list[Path]:
     """Analyse every par/tim pair of ``cfg.realdata`` and write the outputs listed in the module docstring."""
     settings = instantiate_checked(cfg.realdata, "realdata", RealDataSettings, _convert_="all")
+    evaluate = evaluate_settings(cfg)
     physics = instantiate_checked(cfg.physics, "physics")
     folder = Path(str(cfg.get("output") or Path(str(cfg.paths.data_dir)) / "real"))
     if folder.suffix:
@@ -80,11 +81,9 @@ def run(cfg: DictConfig) -> list[Path]:
             skipped.append({"psr": data.psr, "par": data.par, "reason": str(err)})
             log.warning("%s: skipped (%s)", data.psr, err)
             continue
-        network = _network(cfg, result, settings, rng) if cfg.get("ckpt") else None
+        network = _network(cfg, result, settings, evaluate.threshold, rng) if cfg.get("ckpt") else None
         score_fn = None
         if network is not None:
-            from axionml.evaluate.scoring import network_scores
-
             module = network.pop("_module")
             score_fn = (lambda sim, m=module: network_scores(m, sim["x"]), network["threshold"])
         limits = pulsar_limits(result, settings, physics, rng, score_fn) if settings.limits.enabled else []
@@ -97,13 +96,13 @@ def run(cfg: DictConfig) -> list[Path]:
     mid = bank_templates(physics, results[0][0].curves.freqs_hz, 1, first_offset=0.25)[1]
     for result, network, limits in results:
         written += write_pulsar(result, folder, str(physics.convention), limits, mid[mid.shape[0] // 2], network,
-                                int(cfg.evaluate.ensemble.min_epochs))
+                                evaluate.ensemble.min_epochs)
     if len(results) > 1 or skipped:
         rows = combined_limits([r for r, _, _ in results], settings, physics) if settings.limits.enabled else []
         if rows:
             written.append(report.write_csv_atomic(folder / "combined.limits.csv", rows))
         summary = combined_summary([r for r, _, _ in results], rows, skipped, settings,
-                                   int(cfg.evaluate.ensemble.min_epochs))
+                                   evaluate.ensemble.min_epochs)
         written.append(report.write_json_atomic(folder / "combined.summary.json", summary))
     log.info("realdata: %d pulsar(s) analysed, %d skipped", len(results), len(skipped))
     return written

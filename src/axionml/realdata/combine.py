@@ -15,6 +15,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from axionml.physics.delay import resonance_frequency_hz
 from axionml.realdata.limits import stacked_amplitude, upper_limit
 from axionml.realdata.pipeline import CONVENTIONS, bank_templates, clopper_pearson
 
@@ -47,8 +48,6 @@ def combined_limits(results, settings, physics) -> list[dict[str, object]]:
                                         distance_factor=r.distance_m / phys.distance_m)
             total = stacked if total is None else total.combine(stacked)
         limit = upper_limit(total)
-        from axionml.physics.delay import resonance_frequency_hz
-
         for i, m in enumerate(masses):
             rows.append({"convention": convention, "m_a_ev": float(m),
                          "resonance_hz": float(resonance_frequency_hz(m, convention)), "n_pulsars": len(same),

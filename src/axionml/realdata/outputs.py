@@ -13,8 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
+from axionml.data.curves import SPLIT_TEST, CurveSet
 from axionml.evaluate import report
 from axionml.exceptions import ConfigError
+from axionml.realdata.figure import draw_curves
 from axionml.realdata.pipeline import PulsarResult, clopper_pearson
 from axionml.realdata.toas import safe_name
 
@@ -30,8 +32,6 @@ def output_stem(folder: Path, psr: str, backend: str) -> Path:
 
 def curve_set(result: PulsarResult, convention: str):
     """The whitened real epochs as a :class:`~axionml.data.curves.CurveSet` with a ``mask`` (label 0, test split)."""
-    from axionml.data.curves import SPLIT_TEST, CurveSet
-
     n = result.curves.n_epochs
     noise = result.noise
     attrs = {"config_yaml": json.dumps(noise.summary(), default=str), "seed": 0,
@@ -91,8 +91,6 @@ def write_pulsar(result: PulsarResult, folder: Path, convention: str, limits: li
                  min_epochs: int = 1000) -> list[Path]:
     """Write the curve set, scores CSV, limits CSV, summary JSON and the curves PNG for one pulsar/backend
     (``template_s``: the delay drawn in the figure's signal panel)."""
-    from axionml.realdata.figure import draw_curves
-
     stem = output_stem(folder, result.psr, result.flag_value)
     curves = curve_set(result, convention)          # validated before anything is written
     summary = dict(result.summary)

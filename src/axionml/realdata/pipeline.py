@@ -15,10 +15,13 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from axionml.data.injection import SignalModel
+from axionml.physics.delay import mass_for_resonance_ev, resonance_frequency_hz
 from axionml.realdata.detect import ProjectedOptimalDetector, masked_peak_score, peak_score_threshold
 from axionml.realdata.epochs import EpochCurves, bin_epochs, select_toas
 from axionml.realdata.limits import per_epoch_limit, stacked_amplitude, upper_limit
 from axionml.realdata.noise import FittedNoise, NoiseSettings, fit_noise
+from axionml.realdata.nuisance import Nuisance
 from axionml.realdata.settings import RealDataSettings
 from axionml.realdata.toas import TimingData, pulsar_distance_m
 
@@ -92,9 +95,6 @@ def bank_templates(physics, freqs_hz: np.ndarray, offsets_per_channel: int, marg
     The range starts on a channel edge, so an odd count with ``first_offset=0.5`` puts resonances on channel
     centres, where the ``abs``/``sample`` delay is infinite: the limits use ``first_offset=0.25``.
     """
-    from axionml.data.injection import SignalModel
-    from axionml.physics.delay import mass_for_resonance_ev
-
     model = SignalModel(physics, freqs_hz, np.ones(freqs_hz.size), edge_margin_channels=margin)
     lo, hi = model.resonance_range_hz()
     n = max(1, int(round((hi - lo) / model.channel_width_hz * offsets_per_channel)))
@@ -162,8 +162,6 @@ def analyse(data: TimingData, settings: RealDataSettings, physics, rng: np.rando
     detectors = Detectors(ProjectedOptimalDetector(settings.nuisance, curves.freqs_hz, templates, "matched"),
                           settings.prior_snr, peak_score_threshold(settings.target_fpr))
     # before: what the simulation assumes (offset removed, white Gaussian noise with the par's σ)
-    from axionml.realdata.nuisance import Nuisance
-
     naive = FittedNoise(Nuisance(("offset",)), curves.freqs_hz, np.zeros(grid.n_chan),
                         settings=NoiseSettings(pattern=False, floor=False, tails=False))
     naive_det = replace(detectors, optimal=ProjectedOptimalDetector(naive.nuisance, curves.freqs_hz, templates))
@@ -217,8 +215,6 @@ def pulsar_limits(result: PulsarResult, settings: RealDataSettings, physics, rng
                                        bank_templates(phys, curves.freqs_hz, settings.bank_offsets_per_channel)[1])
         stacked = upper_limit(stacked_amplitude(settings.nuisance, curves.freqs_hz, templates,
                                                 result.x_unsubtracted, result.scale_s, curves.mask))
-        from axionml.physics.delay import resonance_frequency_hz
-
         scorers = {"optimal": (lambda sim: det.score(sim["x"], sim["mask"], sim["scale_s"], *settings.prior_snr,
                                                      groups=sim["epoch"]),
                                result.thresholds["optimal"])}

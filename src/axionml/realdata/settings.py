@@ -6,10 +6,11 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-from axionml.exceptions import ConfigError
+from axionml.exceptions import ConfigError, DataFileError
 from axionml.realdata.epochs import EpochGrid
 from axionml.realdata.noise import NoiseSettings
 from axionml.realdata.nuisance import Nuisance
+from axionml.realdata.toas import example_paths
 
 
 def _build(cls: type, node: Any, field_name: str):
@@ -121,9 +122,6 @@ class RealDataSettings:
 
     def pairs(self) -> list[tuple[Path, Path]]:
         """The par/tim pairs to analyse: one pair, PINT's example, or every ``X.par`` with an ``X*.tim`` in a folder."""
-        from axionml.exceptions import DataFileError
-        from axionml.realdata.toas import example_paths
-
         if self.par is None and self.tim is None:
             return [example_paths()]
         if self.par is not None and self.tim is None and Path(self.par).is_dir():
@@ -144,8 +142,6 @@ def folder_pairs(folder: Path) -> list[tuple[Path, Path]]:
     NANOGrav names them ``<PSR>_NANOGrav_9yv1.gls.par`` and ``<PSR>_NANOGrav_9yv1.tim``: the pair shares
     the part before the first ``.``.
     """
-    from axionml.exceptions import DataFileError
-
     pairs = []
     tims = {p.name.split(".")[0]: p for p in sorted(folder.glob("*.tim"))}
     for par in sorted(folder.glob("*.par")):
