@@ -16,6 +16,8 @@ from __future__ import annotations
 import hydra
 from omegaconf import DictConfig
 
+from axionml.config import conf_dir  # the same tree as the axionml command line ($AXIONML_CONF_DIR too)
+
 
 def train(cfg: DictConfig) -> float:
     """Run ``cfg.stage`` and return the optimised metric: the last stage's best monitored value."""
@@ -35,7 +37,7 @@ def train(cfg: DictConfig) -> float:
     return result.metric
 
 
-@hydra.main(config_path="conf", config_name="config", version_base="1.3")
+@hydra.main(config_path=str(conf_dir()), config_name="config", version_base="1.3")
 def main(cfg: DictConfig) -> float:
     import sys
 
@@ -43,7 +45,9 @@ def main(cfg: DictConfig) -> float:
 
     from axionml.config import config_error_from
     from axionml.exceptions import ConfigError
+    from axionml.logs import print_each_line_once
 
+    print_each_line_once()  # Lightning prints its own lines; Hydra's train.log still gets every line
     try:
         return train(cfg)
     except ConfigError as err:  # bad input: one line, exit status 2 (as the axionml CLI)

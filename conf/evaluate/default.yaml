@@ -3,11 +3,12 @@
 # This file is placed at the config root so that `ckpt`, `input` and `output` are plain top-level
 # overrides on the command line; everything else lives under `evaluate.`.
 ckpt: null            # path to an axionml Lightning checkpoint (required by evaluate and predict)
-input: null           # predict: curve-set HDF5 to score (DESIGN §3)
+input: null           # predict: curve-set HDF5 to score (format: axionml.data.curves)
 output: null          # predict: CSV to write (index, score, decision, threshold)
 sweep_dir: null       # ablation: the folder of a `train.py -m experiment=smoke_ablation` sweep (one run per subfolder)
 
 evaluate:
+  _target_: axionml.evaluate.settings.EvaluateSettings   # validated once there; sections are its dataclasses
   threshold: null             # network decision threshold on P(signal); null = the checkpoint's operating
                               # point (calibrated on validation noise for stage.target_fpr); Table 1 also
                               # reports the fixed 0.5 (labelled `network @ 0.5`)
@@ -45,13 +46,3 @@ evaluate:
     target_false_alarm: 1.0e-3    # report the per-epoch FPR the rule tolerates for this false-alarm probability
   predict:
     threshold: ${evaluate.threshold}
-  realdata:                   # `axionml realdata`: real known-null curves (evaluate/realdata.py)
-    par: null                 # null = PINT's bundled B1855+09_NANOGrav_9yv1.gls.par
-    tim: null                 # null = PINT's bundled B1855+09_NANOGrav_9yv1.tim
-    flag: f                   # TOA flag that selects one receiver/backend ...
-    flag_value: L-wide_PUPPI  # ... (430_ASP | 430_PUPPI | L-wide_ASP | L-wide_PUPPI)
-    first_centre_hz: 1.162e+9 # evenly spaced channel grid the TOAs are binned onto
-    channel_width_hz: 1.25e+7
-    n_chan: 48                # 1162.0 ... 1749.5 MHz (PUPPI's 12.5 MHz channels)
-    epoch_gap_days: 0.5       # a gap longer than this starts a new epoch
-    min_coverage: 0.8         # drop epochs with fewer channels than this share

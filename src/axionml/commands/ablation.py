@@ -18,12 +18,19 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from axionml.data.build import ensure_curve_set
+from axionml.commands.common import evaluate_settings, physics_settings
+from axionml.data.build import ensure_curve_set, load_spec
 from axionml.data.curves import CurveSet
 from axionml.evaluate import report
 from axionml.evaluate.ablation import ablation_rows, markdown_ablation
-from axionml.evaluate.scoring import check_grid, load_model, network_scores, operating_threshold, \
-    optimal_detector, signal_model_for
+from axionml.evaluate.scoring import (
+    check_grid,
+    load_model,
+    network_scores,
+    operating_threshold,
+    optimal_detector,
+    signal_model_for,
+)
 from axionml.exceptions import ConfigError, DataFileError
 from axionml.figures.ablation import plot_ablation
 
@@ -74,18 +81,20 @@ def run(cfg: DictConfig) -> list[Path]:
     if not raw:
         raise ConfigError("sweep_dir", "not set", "sweep_dir=outputs/ablation/smoke (a train.py -m sweep folder)")
     sweep_dir = Path(str(raw))
+    settings, spec, physics = evaluate_settings(cfg), load_spec(cfg.data), physics_settings(cfg)
     runs = find_runs(sweep_dir)
     modules = {name: load_model(str(path)) for name, path in runs.items()}  # every checkpoint checked first
     test_path = ensure_curve_set(cfg, "test")
     curves = CurveSet.load(test_path)
     for name, module in modules.items():
         check_grid(module.freqs_hz, curves.freqs_hz, f"{test_path} (variant {name})")
-    tiers = {str(t): tuple(float(v) for v in r) for t, r in cfg.data.tiers.items()}
+    tiers = {str(t): (float(lo), float(hi)) for t, (lo, hi) in spec.tiers.items()}
     if list(tiers) != curves.tier_names:
         raise ConfigError("data.tiers", f"{list(tiers)} but the test set has {curves.tier_names}",
                           "the experiment the sweep was trained with")
-    definition = str(curves.attrs.get("snr_definition", cfg.data.snr_definition))
-    detector = optimal_detector(cfg, signal_model_for(cfg, curves), definition, curves)
+    definition = str(curves.attrs.get("snr_definition", spec.snr_definition))
+    model = signal_model_for(physics, curves, spec.edge_margin_channels)
+    detector = optimal_detector(model, definition, settings.optimal.offsets_per_channel, curves)
     corr = detector.correlations(curves.x)
     optimal = np.full(len(curves), np.nan)
     for index, (low, high) in enumerate(tiers.values()):
@@ -98,7 +107,7 @@ def run(cfg: DictConfig) -> list[Path]:
         thresholds[name] = operating_threshold(None, module)[0]
         info[name] = run_info(runs[name].parent.parent)
     rows = ablation_rows(curves.tier, curves.label, tiers, scores, thresholds, optimal,
-                         float(cfg.evaluate.optimal.threshold), info)
+                         settings.optimal.threshold, info)
     variants = list(modules)
     text = (f"Ablation on {test_path.name} ({len(curves)} curves, {definition} SNR). Cells: ROC AUC / TPR at 5% FPR; "
             f"last column: mean over tiers of the FPR at each network's calibrated threshold. Optimal detector: "

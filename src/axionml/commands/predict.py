@@ -19,10 +19,11 @@ import logging
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from axionml.commands.common import evaluate_settings
 from axionml.data.build import ensure_curve_set, load_spec
 from axionml.evaluate import report
 from axionml.evaluate.predict import read_curves_for_scoring
-from axionml.evaluate.scoring import check_grid, check_threshold, load_model, network_scores, operating_threshold
+from axionml.evaluate.scoring import check_grid, load_model, network_scores, operating_threshold
 from axionml.exceptions import AxionMLError, ConfigError, DataFileError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -65,12 +66,11 @@ def run(cfg: DictConfig) -> Path:
     target = Path(str(output)) if output else Path(str(cfg.paths.output_dir)) / "predict" / f"{source.stem}.csv"
     if target.suffix.lower() != ".csv":
         raise ConfigError("output", f"got {str(target)!r}", "a path ending in .csv")
-    field = "evaluate.predict.threshold"
-    check_threshold(cfg.evaluate.predict.get("threshold"), field)  # before any work
+    configured = evaluate_settings(cfg).predict.threshold  # validated before any work
     x, freqs = read_curves_for_scoring(source)  # cheap checks before the model loads
     module = _safe_load_model(cfg)
     check_grid(module.freqs_hz, freqs, str(source))
-    threshold, source_of = operating_threshold(cfg.evaluate.predict.get("threshold"), module, field)
+    threshold, source_of = operating_threshold(configured, module, "evaluate.predict.threshold")
     log.info("decision threshold %.4g (%s)", threshold, source_of)
     scores = network_scores(module, x)
     rows = [{"index": i, "score": float(s), "decision": int(s > threshold), "threshold": threshold}

@@ -32,7 +32,7 @@ import torch
 from torch.utils.data import DataLoader, Sampler, TensorDataset
 
 from axionml.data.curves import check_same_grid
-from axionml.exceptions import ConfigError
+from axionml.exceptions import ConfigError, require_int, require_number
 
 #: ``split`` values of a curve set (see :mod:`axionml.data.curves`).
 SPLIT_TRAIN, SPLIT_VAL = 0, 1
@@ -122,13 +122,10 @@ class CurveDataModule(L.LightningDataModule):
                  val_fraction: float = 0.2, seed: int = 0, expected_freqs_hz: np.ndarray | None = None,
                  paths: Mapping[str, str | os.PathLike] | None = None, readout_max_curves: int = 2000):
         super().__init__()
-        if isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size < 1:
-            raise ConfigError("datamodule.batch_size", f"got {batch_size!r}", "an integer >= 1")
-        if isinstance(num_workers, bool) or not isinstance(num_workers, int) or num_workers < 0:
-            raise ConfigError("datamodule.num_workers", f"got {num_workers!r}", "an integer >= 0")
-        if isinstance(val_fraction, bool) or not isinstance(val_fraction, (int, float)) \
-                or not (0.0 < val_fraction < 1.0):
-            raise ConfigError("datamodule.val_fraction", f"got {val_fraction!r}", "a number in (0, 1)")
+        require_int("datamodule.batch_size", batch_size, ge=1)
+        require_int("datamodule.num_workers", num_workers, ge=0)
+        require_number("datamodule.val_fraction", val_fraction, gt=0, lt=1)
+        require_int("datamodule.readout_max_curves", readout_max_curves, ge=2)
         names = [sets] if isinstance(sets, str) else list(sets)
         if not names or any(not isinstance(n, str) for n in names):
             raise ConfigError("datamodule.sets", f"got {sets!r}", "a non-empty list of curve-set names")

@@ -10,30 +10,17 @@ checkpoint can never name a callable to run (issue 11, DESIGN §9 "Safety").
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
-from axionml.exceptions import ConfigError
-
-
-def _int(field: str, value: Any, minimum: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise ConfigError(field, f"got {value!r}", f"an integer >= {minimum}")
-    return int(value)
-
-
-def _bool(field: str, value: Any) -> bool:
-    if not isinstance(value, bool):
-        raise ConfigError(field, f"got {value!r}", "true or false")
-    return value
+from axionml.exceptions import ConfigError, require_int, require_number
 
 
 def _kernel_sizes(field: str, value: Any) -> list[int]:
     """Three odd kernel sizes >= 1, or one integer ``k`` (tsai's ``[k, k//2, k//4]``, each made odd)."""
     if isinstance(value, int) and not isinstance(value, bool):
-        _int(field, value)
+        require_int(field, value, ge=1)
         value = [k - 1 if k % 2 == 0 else k for k in (value // (2**i) for i in range(3))]
     if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) or len(value) != 3 \
             or any(isinstance(k, bool) or not isinstance(k, int) or k < 1 or k % 2 == 0 for k in value):
@@ -80,16 +67,13 @@ class NetworkSpec:
     def __post_init__(self) -> None:
         for name in ("n_filters", "depth", "lstm_hidden", "latent_dim", "latent_pool", "decoder_hidden",
                      "in_channels"):
-            _int(f"model.{name}", getattr(self, name))
-        _int("model.n_classes", self.n_classes, 2)
+            require_int(f"model.{name}", getattr(self, name), ge=1)
+        require_int("model.n_classes", self.n_classes, ge=2)
         for name in ("bottleneck", "residual"):
-            _bool(f"model.{name}", getattr(self, name))
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"model.{name}", f"got {getattr(self, name)!r}", "true or false")
         object.__setattr__(self, "kernel_sizes", tuple(_kernel_sizes("model.kernel_sizes", self.kernel_sizes)))
-        dropout = self.dropout
-        if isinstance(dropout, bool) or not isinstance(dropout, (int, float)) or not math.isfinite(dropout) \
-                or not 0.0 <= dropout < 1.0:
-            raise ConfigError("model.dropout", f"got {dropout!r}", "a number in [0, 1)")
-        object.__setattr__(self, "dropout", float(dropout))
+        object.__setattr__(self, "dropout", require_number("model.dropout", self.dropout, ge=0, lt=1))
 
     def to_dict(self) -> dict[str, Any]:
         """Plain values (``kernel_sizes`` as a list): what a checkpoint stores."""

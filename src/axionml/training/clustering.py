@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from axionml.exceptions import ConfigError, DataFileError
+from axionml.exceptions import ConfigError, DataFileError, require_int
 
 #: Default number of K-Means clusters (pure noise vs. signal).
 N_CLUSTERS = 2
@@ -54,8 +54,7 @@ class ClusterReadout:
         """
         from sklearn.cluster import KMeans
 
-        if isinstance(n_clusters, bool) or not isinstance(n_clusters, int) or n_clusters < 2:
-            raise ConfigError("stage.readout.n_clusters", f"got {n_clusters!r}", "an integer >= 2")
+        require_int("stage.n_clusters", n_clusters, ge=2)
         feats = np.asarray(features, dtype=np.float64)
         labels = np.asarray(labels).astype(int)
         if feats.ndim != 2 or feats.shape[0] < n_clusters or labels.shape != (feats.shape[0],):

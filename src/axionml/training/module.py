@@ -26,7 +26,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from axionml.exceptions import ConfigError, DataFileError, require_choice
+from axionml.exceptions import ConfigError, DataFileError, require_choice, require_int
 from axionml.models.network import PARTS, AttentionInceptionNet
 from axionml.models.spec import NetworkSpec
 from axionml.training.clustering import ClusterReadout, readout_accuracy
@@ -60,8 +60,7 @@ class AxionModule(L.LightningModule):
         freqs = [float(f) for f in np.asarray(freqs_hz, dtype=float).ravel()]
         if len(freqs) < 2 or not np.all(np.isfinite(freqs)):
             raise ConfigError("freqs_hz", f"{len(freqs)} values", ">= 2 finite channel centres in Hz")
-        if isinstance(n_clusters, bool) or not isinstance(n_clusters, int) or n_clusters < 2:
-            raise ConfigError("stage.n_clusters", f"got {n_clusters!r}", "an integer >= 2")
+        require_int("stage.n_clusters", n_clusters, ge=2)
         # plain values only (rebound before saving), so hyper-parameters load with torch.load(weights_only=True)
         model, freqs_hz, seed, n_clusters = spec.to_dict(), freqs, int(seed), int(n_clusters)
         self.save_hyperparameters("model", "freqs_hz", "seed", "n_clusters")

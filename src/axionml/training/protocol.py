@@ -25,7 +25,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
 from typing import Any
 
-from axionml.exceptions import ConfigError, require_choice
+from axionml.exceptions import ConfigError, require_choice, require_int, require_number
 
 MODES = ("autoencoder", "supervised")
 OPTIMIZERS = ("adam", "adamw")
@@ -38,27 +38,6 @@ DEFAULT_TRAINABLE = {"autoencoder": ("encoder", "latent", "decoder"), "supervise
 
 
 # -------------------------------------------------------------------- checks (one place)
-def _number(field: str, value: Any, *, low: float | None = 0.0, inclusive: bool = False,
-            high: float | None = None, allow_none: bool = False) -> float | None:
-    if value is None and allow_none:
-        return None
-    ok = not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
-    ok = ok and (low is None or (value >= low if inclusive else value > low)) and (high is None or value <= high)
-    if not ok:
-        bounds = (f"{'>=' if inclusive else '>'} {low:g}" if low is not None else "") + \
-                 (f" and <= {high:g}" if high is not None else "")
-        raise ConfigError(field, f"got {value!r}", f"a finite number {bounds.strip()}" + (" or null" if allow_none else ""))
-    return float(value)
-
-
-def _integer(field: str, value: Any, minimum: int = 1, allow_none: bool = False) -> int | None:
-    if value is None and allow_none:
-        return None
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise ConfigError(field, f"got {value!r}", f"an integer >= {minimum}" + (" or null" if allow_none else ""))
-    return int(value)
-
-
 def _names(field: str, value: Any, what: str) -> tuple[str, ...]:
     items = [value] if isinstance(value, str) else value
     if isinstance(items, (bytes, Mapping)) or not isinstance(items, Sequence) or not items \
@@ -124,21 +103,22 @@ class StageSpec:
         set_("data", _names(f"{p}.data", self.data, "curve-set"))
         require_choice(f"{p}.mode", self.mode, MODES)
         require_choice(f"{p}.optimizer", self.optimizer, OPTIMIZERS)
-        set_("lr", _number(f"{p}.lr", self.lr))
-        set_("lr_end", _number(f"{p}.lr_end", self.lr_end, allow_none=True))
-        set_("weight_decay", _number(f"{p}.weight_decay", self.weight_decay, inclusive=True))
-        set_("max_epochs", _integer(f"{p}.max_epochs", self.max_epochs))
+        set_("lr", require_number(f"{p}.lr", self.lr, gt=0))
+        set_("lr_end", require_number(f"{p}.lr_end", self.lr_end, gt=0, allow_none=True))
+        set_("weight_decay", require_number(f"{p}.weight_decay", self.weight_decay, ge=0))
+        set_("max_epochs", require_int(f"{p}.max_epochs", self.max_epochs, ge=1))
         require_choice(f"{p}.stop", self.stop, STOP_RULES)
         if self.stop == "none":
             set_("patience", None)
         else:
-            set_("patience", _integer(f"{p}.patience", self.patience))
-        set_("threshold", _number(f"{p}.threshold", self.threshold, low=None) if self.stop == "sustained" else None)
-        set_("min_delta", _number(f"{p}.min_delta", self.min_delta, inclusive=True))
+            set_("patience", require_int(f"{p}.patience", self.patience, ge=1, hint=f"(stop: {self.stop})"))
+        set_("threshold", require_number(f"{p}.threshold", self.threshold, hint="(stop: sustained)")
+             if self.stop == "sustained" else None)
+        set_("min_delta", require_number(f"{p}.min_delta", self.min_delta, ge=0))
         if not isinstance(self.monitor, str) or not self.monitor:
             raise ConfigError(f"{p}.monitor", f"got {self.monitor!r}", "a logged metric, e.g. val/acc or val/loss")
         require_choice(f"{p}.monitor_mode", self.monitor_mode, MONITOR_MODES)
-        set_("label_fraction", _number(f"{p}.label_fraction", self.label_fraction, high=1.0))
+        set_("label_fraction", require_number(f"{p}.label_fraction", self.label_fraction, gt=0, le=1))
         if self.trainable is not None:
             parts = _names(f"{p}.trainable", self.trainable, "network part")
             for part in parts:
@@ -233,11 +213,9 @@ class Protocol:
             require_choice("stage.run", stage, tuple(protocol))
         self.name = str(name)
         self.stages = [stage_from_mapping(stage, protocol[stage]) for stage in names]
-        self.target_fpr = _number("stage.target_fpr", target_fpr, high=1.0)
-        if self.target_fpr >= 1.0:
-            raise ConfigError("stage.target_fpr", f"got {target_fpr!r}", "a number in (0, 1)")
-        self.n_clusters = _integer("stage.n_clusters", n_clusters, 2)
-        self.readout_max_curves = _integer("stage.readout_max_curves", readout_max_curves, 2)
+        self.target_fpr = require_number("stage.target_fpr", target_fpr, gt=0, lt=1)
+        self.n_clusters = require_int("stage.n_clusters", n_clusters, ge=2)
+        self.readout_max_curves = require_int("stage.readout_max_curves", readout_max_curves, ge=2)
 
     @property
     def names(self) -> list[str]:

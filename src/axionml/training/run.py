@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from axionml.exceptions import ConfigError
+from axionml.exceptions import ConfigError, require_int
 
 log = logging.getLogger(__name__)
 
@@ -121,9 +121,7 @@ def plan_run(cfg: Any, run_dir: str | os.PathLike | None = None) -> RunPlan:
     if init_ckpt and resume_ckpt:
         raise ConfigError("ckpt_path", "given together with init_ckpt", "one of init_ckpt (new run from "
                           "weights) or ckpt_path (resume a run)")
-    seed = cfg.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ConfigError("seed", f"got {seed!r}", "an integer >= 0")
+    seed = require_int("seed", cfg.get("seed", 0), ge=0)
     grid = model_grid_hz(cfg)
     spec = instantiate_checked(cfg.get("model"), "model", NetworkSpec, _convert_="all")
     L.seed_everything(seed, workers=True, verbose=False)  # the network's initial weights come from here
