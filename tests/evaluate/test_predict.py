@@ -100,7 +100,7 @@ def test_predict_uses_the_checkpoints_calibrated_operating_point(tmp_path, tiny_
     assert main(["predict", f"ckpt={calibrated}", f"input={src}", f"output={out}"]) == 0
     rows = list(csv.DictReader(out.open()))
     thresholds = {float(r["threshold"]) for r in rows}
-    assert len(thresholds) == 1 and thresholds.pop() == pytest.approx(median)
+    assert len(thresholds) == 1 and thresholds.pop() == pytest.approx(median, rel=1e-5)  # CSV: 6 digits
     assert [int(r["decision"]) for r in rows] == [int(float(r["score"]) > median) for r in rows]
     assert sum(int(r["decision"]) for r in rows) == 25  # half the scores lie above their median
 

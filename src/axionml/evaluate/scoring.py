@@ -141,8 +141,8 @@ def network_scores(module, x: np.ndarray) -> np.ndarray:
 
 
 def load_model(ckpt: str | None):
-    """Load the checkpoint ``ckpt`` with :func:`axionml.training.module.load_for_inference` (``ConfigError`` when unset)."""
-    from axionml.training.module import load_for_inference  # lazy: torch and Lightning
+    """Load the checkpoint ``ckpt`` with :func:`axionml.training.checkpoint.load_for_inference` (``ConfigError`` when unset)."""
+    from axionml.training.checkpoint import load_for_inference  # lazy: torch and Lightning
 
     if not ckpt:
         raise ConfigError("ckpt", "not set", "ckpt=path/to/model.ckpt (an axionml checkpoint)")
