@@ -31,14 +31,16 @@ def _rss_kib(field: str) -> int:
     return 0
 
 
-def _build(kind: str):
+def _build(kind: str, n_chan: int):
     from omegaconf import OmegaConf
 
     model_cfg = OmegaConf.to_container(OmegaConf.load(REPO / "conf/model/attention_inception.yaml"))
     if kind == "attention":
         from hydra.utils import instantiate
 
-        return instantiate(model_cfg), model_cfg
+        from axionml.models.network import AttentionInceptionNet
+
+        return AttentionInceptionNet(instantiate(model_cfg), n_chan), model_cfg
     from tsai.models.InceptionTimePlus import InceptionTimePlus
 
     return InceptionTimePlus(1, 2, nf=model_cfg["n_filters"], depth=model_cfg["depth"],
@@ -52,7 +54,7 @@ def measure(kind: str, batch: int, steps: int, warmup: int, threads: int, n_chan
 
     torch.set_num_threads(threads)
     torch.manual_seed(0)
-    model, model_cfg = _build(kind)
+    model, model_cfg = _build(kind, n_chan)
     model.train()
     optimiser = torch.optim.AdamW(model.parameters(), lr=1e-3, weight_decay=1e-4)
     x = torch.randn(batch, 1, n_chan)

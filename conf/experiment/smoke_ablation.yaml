@@ -6,13 +6,8 @@
 # 4 epochs of 1,600 curves, or mixed 4 epochs of 6,400 curves); a label fraction keeps the steps per
 # epoch and only reduces the distinct labelled curves.
 defaults:
-  - smoke
+  - smoke              # its stage.protocol.mixed.max_epochs = 4 gives the equal budget
   - _self_
-
-stage:
-  protocol:
-    mixed:
-      max_epochs: 4
 
 hydra:
   mode: MULTIRUN
