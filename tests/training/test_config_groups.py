@@ -91,3 +91,35 @@ def test_optuna_sweeper_config_composes():
     sweeper = cfg.hydra.sweeper
     assert sweeper._target_.endswith("OptunaSweeper") and sweeper.direction == "maximize"
     assert "model.dropout" in sweeper.params
+
+
+@pytest.mark.parametrize("option", _options("ablation"))
+def test_ablation_variants_compose_into_their_protocol(option):
+    from omegaconf import OmegaConf
+
+    cfg = compose_config(["experiment=smoke", f"ablation={option}"])
+    names = load_protocol(cfg).names
+    fraction = cfg.stage.protocol.mixed.get("label_fraction", 1.0)
+    if option.startswith("pretrained_labels_"):
+        assert names == ["mixed"] and fraction == int(option.rsplit("_", 1)[1]) / 100
+        assert OmegaConf.to_container(cfg, resolve=False)["init_ckpt"].endswith("/full/checkpoints/1_high/stage_end.ckpt")
+    elif option.startswith("scratch_labels_"):
+        assert names == ["mixed"] and fraction == int(option.rsplit("_", 1)[1]) / 100 and cfg.init_ckpt is None
+    else:
+        assert names == {"full": list(PAPER_STAGES), "no_pretrain": ["medium", "low", "extremely_low"],
+                         "mixed": ["mixed"]}[option]
+
+
+def test_the_ablation_sweep_lists_every_variant_once():
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+            cfg = compose("config", overrides=["experiment=smoke_ablation"], return_hydra_config=True)
+    finally:
+        GlobalHydra.instance().clear()
+    swept = cfg.hydra.sweeper.params.ablation.split(",")
+    assert sorted(swept) == _options("ablation") and swept[0] == "full"  # the pretrained variants need it first
+    assert cfg.stage.protocol.mixed.max_epochs == 4  # 4 x 6,400 curves = 400 steps, as medium + low + extremely_low
