@@ -10,7 +10,7 @@ STAMP  := $(VENV)/.installed
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev,sweep]'
+	$(BIN)/python -m pip install --quiet -e '.[dev,sweep,dask]'
 	# psrsigsim 1.0.1 pins numpy<=1.17.3 and its dependency pdat pins fitsio==0.9.12 (which does not
 	# build against numpy 2); both run fine on numpy 2, so they go in without their pins. Their real
 	# runtime needs (fitsio, six, h5py, astropy, scipy) are in pyproject.toml.

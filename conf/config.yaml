@@ -11,6 +11,7 @@ defaults:
   # denoise: chosen by the simulator's own defaults list (analytic -> theory, toa/waterfall ->
   # pint_gls); override with denoise=<option> as usual.
   - data: paper               # SNR tier set: paper (peak SNR) | matched (matched-filter SNR)
+  - executor: local           # where build-data runs its blocks: local (joblib) | dask | slurm
   - model: attention_inception
   - stage: curriculum         # pretrain | high | medium | low | extremely_low | curriculum
   - trainer: cpu              # cpu | gpu | ddp

@@ -10,7 +10,8 @@ noiseless theoretical signal (label 1, ``x = s/σ``, no simulation or fit).
 Pipeline per *block* (``data.epochs_per_block`` epochs of one pulsar, the unit the red-noise fit
 works on): draw which curves carry a signal (fixed per set in a plan) → draw SNR targets, masses
 (:class:`~axionml.data.injection.SignalModel`) → ``simulator.simulate_block`` → ``denoiser.denoise``
-→ whiten.  Blocks run in parallel (joblib, ``data.n_workers``) with a progress bar; each block's
+→ whiten.  Chunks of blocks run in parallel on the ``executor`` (:mod:`axionml.data.executor`:
+joblib on ``data.n_workers`` local processes, or a Dask cluster) with a progress bar; each block's
 random stream is ``SeedSequence(seed, spawn_key=(set key, 1, block index))``, so the arrays do not
 depend on the number of workers.
 
@@ -28,10 +29,9 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
-import os
 import sys
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import lru_cache, partial
 from pathlib import Path
 from typing import Any
 
@@ -92,10 +92,14 @@ def _which_key(which: str) -> int:
     return int.from_bytes(hashlib.sha256(which.encode()).digest()[:4], "little")
 
 
+def _array_config(relevant: dict[str, Any]) -> dict[str, Any]:
+    """``relevant`` without the keys that never change the arrays (what the hash and the file record)."""
+    return {**relevant, "data": {k: v for k, v in relevant["data"].items() if k not in HASH_EXCLUDED_DATA_KEYS}}
+
+
 def config_hash(cfg: DictConfig, which: str) -> str:
     """12-hex-digit SHA-256 of everything that determines the arrays of set ``which``."""
-    relevant = relevant_config(cfg)
-    relevant["data"] = {k: v for k, v in relevant["data"].items() if k not in HASH_EXCLUDED_DATA_KEYS}
+    relevant = _array_config(relevant_config(cfg))
     payload = json.dumps({"format": FORMAT_VERSION, "which": which, **relevant}, sort_keys=True, default=str)
     return hashlib.sha256(payload.encode()).hexdigest()[:12]
 
@@ -273,9 +277,13 @@ def _progress():
                     TimeRemainingColumn(), disable=not sys.stderr.isatty(), transient=False)
 
 
-def build_curve_set(cfg: DictConfig, which: str) -> CurveSet:
-    """Simulate set ``which`` (``pretrain``, ``test`` or a tier name) in memory."""
-    from joblib import Parallel, delayed
+def build_curve_set(cfg: DictConfig, which: str, executor: Any = None) -> CurveSet:
+    """Simulate set ``which`` (``pretrain``, ``test`` or a tier name) in memory.
+
+    ``executor`` runs the chunks of blocks (:mod:`axionml.data.executor`); ``None`` = the one of
+    ``cfg.executor``, started and stopped here.
+    """
+    from axionml.data.executor import executor_from_config
 
     relevant = relevant_config(cfg)
     spec = load_spec(cfg.data)
@@ -293,22 +301,19 @@ def build_curve_set(cfg: DictConfig, which: str) -> CurveSet:
     for index, start in enumerate(range(0, n, size)):
         rows = slice(start, min(start + size, n))
         blocks.append((index, {key: getattr(plan, key)[rows] for key in ("label", "snr_low", "snr_high", "noiseless")}))
-    n_workers = spec.n_workers or os.cpu_count() or 1
-    n_workers = max(1, min(n_workers, len(blocks)))
-    n_tasks = len(blocks) if ctx.simulator.needs_denoise else min(len(blocks), 8 * n_workers)
-    chunks = [blocks[i::n_tasks] for i in range(n_tasks)]   # strided: every task mixes the set
     results: dict[int, dict[str, np.ndarray]] = {}
-    log.info("building %s curve set %r: %d curves in %d blocks on %d worker(s)",
-             ctx.simulator.name, which, n, len(blocks), n_workers)
-    with _progress() as progress:
+    executor = executor if executor is not None else executor_from_config(cfg)
+    with executor, _progress() as progress:
+        n_workers = max(1, min(executor.workers(), len(blocks)))
+        n_tasks = len(blocks) if ctx.simulator.needs_denoise else min(len(blocks), 8 * n_workers)
+        chunks = [blocks[i::n_tasks] for i in range(n_tasks)]   # strided: every task mixes the set
+        log.info("building %s curve set %r: %d curves in %d blocks on %d %s worker(s)",
+                 ctx.simulator.name, which, n, len(blocks), n_workers, executor.name)
         task = progress.add_task(f"{which} ({ctx.simulator.name})", total=n)
-        if n_workers == 1:
-            outputs = (_run_blocks(relevant_json, which, chunk) for chunk in chunks)
-        else:
-            outputs = Parallel(n_jobs=n_workers, return_as="generator")(
-                delayed(_run_blocks)(relevant_json, which, chunk) for chunk in chunks)
+        outputs = executor.map(partial(_run_blocks, relevant_json, which), chunks)
         done, next_log = 0, 0.1
-        for chunk, out in zip(chunks, outputs):
+        for position, out in outputs:   # in order of completion (Dask), of submission (local)
+            chunk = chunks[position]
             for (index, rows), res in zip(chunk, out):
                 results[index] = res
                 progress.advance(task, rows["label"].size)
@@ -324,7 +329,7 @@ def build_curve_set(cfg: DictConfig, which: str) -> CurveSet:
     else:
         sigma = np.concatenate([np.broadcast_to(sg, (res["x"].shape[0], sg.shape[1])) for sg, res in zip(sigmas, ordered)])
     attrs = {
-        "config_yaml": OmegaConf.to_yaml(OmegaConf.create(relevant)),
+        "config_yaml": OmegaConf.to_yaml(OmegaConf.create(_array_config(relevant))),  # same file on any executor
         "config_hash": config_hash(cfg, which),
         "seed": relevant["seed"],
         "simulator": str(ctx.simulator.name),
@@ -352,7 +357,7 @@ def _cached_file_ok(path: Path, expected_hash: str) -> bool:
         return False
 
 
-def ensure_curve_set(cfg: DictConfig, which: str) -> Path:
+def ensure_curve_set(cfg: DictConfig, which: str, executor: Any = None) -> Path:
     """Path of set ``which`` for this config: reused when cached, built and written otherwise.
 
     Parameters
@@ -361,6 +366,8 @@ def ensure_curve_set(cfg: DictConfig, which: str) -> Path:
         Composed config (uses the groups of :data:`RELEVANT_GROUPS`, ``seed``, ``paths.data_dir``).
     which
         ``"pretrain"``, ``"test"`` or a tier name of ``cfg.data.tiers``.
+    executor
+        Where the blocks run (:mod:`axionml.data.executor`); ``None`` = ``cfg.executor``.
 
     Raises
     ------
@@ -373,7 +380,7 @@ def ensure_curve_set(cfg: DictConfig, which: str) -> Path:
             log.info("reusing cached curve set %s", path)
             return path
         log.warning("cached curve set %s is unreadable or stale; rebuilding it", path)
-    build_curve_set(cfg, which).save(path)
+    build_curve_set(cfg, which, executor).save(path)
     log.info("wrote curve set %s", path)
     return path
 
@@ -382,5 +389,8 @@ def run(cfg: DictConfig) -> Path | list[Path]:
     """``axionml build-data``: build/reuse ``cfg.data.which`` (``all`` = pretrain, every tier, test)."""
     spec = load_spec(cfg.data)
     names = spec.set_names() if spec.which == ALL else (spec.which,)
-    paths = [ensure_curve_set(cfg, name) for name in names]
+    from axionml.data.executor import executor_from_config
+
+    with executor_from_config(cfg) as executor:   # one pool / cluster for every set (started on first use)
+        paths = [ensure_curve_set(cfg, name, executor) for name in names]
     return paths if spec.which == ALL else paths[0]
