@@ -18,9 +18,13 @@ from omegaconf import DictConfig
 
 def train(cfg: DictConfig) -> float:
     """Run ``cfg.stage`` and return the optimised metric: the last stage's final ``val/acc``."""
+    from lightning.pytorch.utilities import rank_zero_only
+
     from axionml.training.curriculum import run_curriculum
 
     result = run_curriculum(cfg)
+    if rank_zero_only.rank != 0:  # DDP: the other ranks return the same metric, silently
+        return result.metric
     for name, stats in result.summary.items():
         print(f"stage {name:>13}: {stats['epochs']:3d} epochs, val/acc last {stats['last']:.4f}, "
               f"best {stats['best']:.4f}")

@@ -1,11 +1,23 @@
-# Data-parallel over all local GPUs.  find_unused_parameters: each mode trains only one of the two
-# heads (classifier head or reconstruction decoder), so the other's parameters receive no gradient.
+# Distributed data parallel: `devices` processes on each of `num_nodes` machines, one model replica
+# each; every rank trains on its own shard of the set (Lightning's DistributedSampler) and gradients,
+# metrics (torchmetrics, sync_dist) and stop decisions are reduced across ranks.
+#   one node, all GPUs:      python train.py trainer=ddp
+#   two nodes x 4 GPUs:      trainer=ddp trainer.devices=4 trainer.num_nodes=2 (under Slurm: conf/hydra/launcher/slurm.yaml)
+#   CPU processes (gloo):    trainer=ddp_cpu trainer.devices=2
+# Under Slurm/torchrun Lightning reads the ranks from the environment; otherwise it starts the other
+# ranks itself by re-running the command (`python train.py ...`).  Batch size is per rank:
+# the effective batch is stage.datamodule.batch_size x devices x num_nodes.
 defaults:
-  - cpu
+  - gpu
   - _self_
-torch_threads: null
 accelerator: gpu
 devices: auto
-strategy: ddp_find_unused_parameters_true
+num_nodes: 1
 precision: bf16-mixed
 sync_batchnorm: true
+strategy:
+  _target_: lightning.pytorch.strategies.DDPStrategy
+  # each mode trains one of the two heads (classifier or reconstruction decoder), so the other's
+  # parameters get no gradient
+  find_unused_parameters: true
+  process_group_backend: null   # null = nccl on GPUs, gloo on CPUs

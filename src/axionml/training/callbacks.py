@@ -62,7 +62,8 @@ class SustainedThresholdStopping(Callback):
             return
         value = _metric(trainer, self.monitor)
         self.streak = self.streak + 1 if value is not None and value >= self.threshold else 0
-        if self.streak >= self.patience:
+        # every rank stops at the same epoch (under DDP a rank that stopped alone would hang the others)
+        if trainer.strategy.reduce_boolean_decision(self.streak >= self.patience, all=False):
             log.info("%s >= %s for %d epochs: stopping", self.monitor, self.threshold, self.streak)
             trainer.should_stop = True
 

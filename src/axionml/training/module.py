@@ -175,7 +175,9 @@ class AxionModule(L.LightningModule):
             self.train_f1(pred, y)
             self.log("train/acc", self.train_acc, on_step=False, on_epoch=True)
             self.log("train/f1", self.train_f1, on_step=False, on_epoch=True)
-        self.log("train/loss", loss, on_step=True, on_epoch=True, prog_bar=True, batch_size=x.shape[0])
+        # sync_dist: under DDP the logged loss is the mean over every rank's shard, not rank 0's
+        self.log("train/loss", loss, on_step=True, on_epoch=True, prog_bar=True, batch_size=x.shape[0],
+                 sync_dist=True)
         return loss
 
     def validation_step(self, batch: tuple[torch.Tensor, torch.Tensor], batch_idx: int) -> None:
@@ -193,7 +195,7 @@ class AxionModule(L.LightningModule):
             self.val_f1(pred, y)
             self.log("val/acc", self.val_acc, on_step=False, on_epoch=True, prog_bar=True)
             self.log("val/f1", self.val_f1, on_step=False, on_epoch=True)
-        self.log("val/loss", loss, on_step=False, on_epoch=True, batch_size=x.shape[0])
+        self.log("val/loss", loss, on_step=False, on_epoch=True, batch_size=x.shape[0], sync_dist=True)
 
     def on_validation_epoch_start(self) -> None:
         self._val_features.clear()
