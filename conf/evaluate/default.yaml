@@ -3,10 +3,11 @@
 # This file is placed at the config root so that `ckpt`, `input` and `output` are plain top-level
 # overrides on the command line; everything else lives under `evaluate.`.
 ckpt: null            # path to an axionml Lightning checkpoint (required by evaluate and predict)
-input: null           # predict: curve-set HDF5 to score (DESIGN §3)
+input: null           # predict: curve-set HDF5 to score (format: axionml.data.curves)
 output: null          # predict: CSV to write (index, score, decision)
 
 evaluate:
+  _target_: axionml.evaluate.settings.EvaluateSettings   # validated once there; sections are its dataclasses
   threshold: 0.5              # operating threshold on the network's P(signal)
   bound_only: false           # true: no ckpt; only the optimal detector and the peak search (the bound)
   output_subdir: null         # evaluate writes into ${paths.output_dir}/evaluate/<this>; null = <run>-<stage>-<ckpt stem>
