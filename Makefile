@@ -45,8 +45,11 @@ figures: $(STAMP)
 	$(BIN)/axionml figure waterfall
 	$(BIN)/axionml figure snr
 
+# One table (curves/s per simulator level on 1 / 2 local workers and a 2-worker Dask cluster; training
+# samples/s, 1 process vs 2-process DDP; the scaling ratios; the machine), printed and written into
+# benchmarks/README.md.  Each script is bounded (3 min); run a single benchmarks/bench_*.py for its details.
 bench: $(STAMP)
-	for script in benchmarks/bench_*.py; do $(BIN)/python $$script || exit 1; done
+	$(BIN)/python benchmarks/run_all.py
 
 clean-venv:
 	rm -rf $(VENV)

@@ -9,7 +9,17 @@ on random curves.  Time is the process's CPU time (``time.process_time``), which
 thread does not depend on what else the machine runs; the best round counts (wall-clock
 samples/s of that round are shown too).  Peak memory is the process's high-water RSS (VmHWM)
 minus its RSS just before the first step (torch itself excluded).
-Target (issue 5): the attention model costs at most 1.5x the bare backbone.
+Target: the attention model costs at most 1.5x the bare backbone.
+
+    .venv/bin/python benchmarks/bench_training.py --scaling [--json]
+
+``--scaling``: training samples/s of the ``tiny`` (``experiment=smoke``, 100 channels) and
+``paper`` (``experiment=paper``, 640 channels) models through Lightning's ``Trainer.fit`` on
+``trainer=cpu`` (1 process) and ``trainer=ddp_cpu trainer.devices=2`` (2 gloo processes, each with
+the same per-rank batch, so the global batch doubles), on random curves held in memory.  Wall
+clock from the first step after ``--warmup`` to the end of training, all ranks' samples counted;
+no tracing, no memory measurement in this mode.  ``--json``: one JSON row per measurement
+(``benchmarks/run_all.py``).
 """
 
 from __future__ import annotations
@@ -78,6 +88,68 @@ def measure(kind: str, batch: int, steps: int, warmup: int, threads: int, n_chan
                                                                     "lstm_hidden")}}
 
 
+#: model -> (experiment, per-rank batch, timed steps, warm-up steps)
+SCALING = {"tiny": ("smoke", 64, 24, 4), "paper": ("paper", 32, 4, 1)}
+
+
+def fit_rate(model: str, world: int) -> dict | None:
+    """Samples/s of a short ``Trainer.fit`` of ``model`` on ``world`` CPU processes (rank 0 returns it)."""
+    import lightning as L
+    import torch
+    from hydra.utils import instantiate
+    from torch.utils.data import DataLoader, TensorDataset
+
+    from axionml.config import compose_config
+    from axionml.training.curriculum import model_grid_hz
+    from axionml.training.module import AxionModule
+
+    experiment, batch, steps, warmup = SCALING[model]
+    trainer_args = ["trainer=cpu"] if world == 1 else ["trainer=ddp_cpu", f"trainer.devices={world}"]
+    cfg = compose_config([f"experiment={experiment}", *trainer_args])
+    L.seed_everything(0, verbose=False)
+    grid = model_grid_hz(cfg)
+    module = AxionModule(model=cfg.model, freqs_hz=grid, mode="supervised", optimizer="adamw", lr=1e-3)
+    n = world * batch * (steps + warmup)
+    data = TensorDataset(torch.randn(n, 1, grid.size), torch.randint(0, 2, (n,)))
+    times: dict[str, float] = {}
+
+    class Clock(L.Callback):
+        def on_train_batch_start(self, trainer, pl_module, batch_, batch_idx):
+            if batch_idx == warmup:
+                times["start"] = time.perf_counter()
+
+        def on_train_end(self, trainer, pl_module):
+            times["end"] = time.perf_counter()
+
+    trainer = instantiate(cfg.trainer, max_epochs=1, limit_val_batches=0, logger=False, callbacks=[Clock()],
+                          enable_checkpointing=False, enable_progress_bar=False)
+    trainer.fit(module, train_dataloaders=DataLoader(data, batch_size=batch, shuffle=True, drop_last=True))
+    if not trainer.is_global_zero:
+        return None
+    wall = times["end"] - times["start"]
+    label = "1 process" if world == 1 else f"DDP {world} processes (gloo)"
+    return {"section": "training", "model": model, "world": world, "name": f"{model} model, {label}",
+            "value": world * batch * steps / wall, "unit": "samples/s",
+            "note": f"{grid.size} ch, batch {batch}/rank, {steps} steps in {wall:.1f} s"}
+
+
+def scaling(as_json: bool) -> int:
+    rows = []
+    for model in SCALING:
+        for world in (1, 2):
+            cmd = [sys.executable, __file__, "--fit", model, str(world)]
+            out = subprocess.run(cmd, check=True, capture_output=True, text=True, timeout=600).stdout
+            row = json.loads(out.strip().splitlines()[-1])
+            rows.append(row)
+            print(json.dumps(row) if as_json else f"{row['name']:<42} {row['value']:9.1f} samples/s  {row['note']}",
+                  flush=True)
+    if not as_json:
+        for model in SCALING:
+            rate = {r["world"]: r["value"] for r in rows if r["model"] == model}
+            print(f"{model}: DDP 2 / 1 process {rate[2] / rate[1]:.2f}x")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--batch", type=int, default=64)
@@ -87,7 +159,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--n-chan", type=int, default=640)
     parser.add_argument("--rounds", type=int, default=2)
     parser.add_argument("--one", choices=["attention", "bare"], help=argparse.SUPPRESS)
+    parser.add_argument("--scaling", action="store_true", help="tiny and paper models, 1 process vs 2-process DDP")
+    parser.add_argument("--json", action="store_true", help="with --scaling: JSON rows (for run_all.py)")
+    parser.add_argument("--fit", nargs=2, metavar=("MODEL", "WORLD"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    if args.fit:   # one measurement (DDP re-runs this same command for rank 1)
+        row = fit_rate(args.fit[0], int(args.fit[1]))
+        if row is not None:
+            print(json.dumps(row))
+        return 0
+    if args.scaling:
+        return scaling(args.json)
     if args.one:
         print(json.dumps(measure(args.one, args.batch, args.steps, args.warmup, args.threads, args.n_chan)))
         return 0
