@@ -20,5 +20,8 @@ data:
 
 stage:
   datamodule:
-    batch_size: 128
-    num_workers: 2
+    batch_size: 128           # per GPU (per rank under trainer=ddp)
+    num_workers: 2            # persistent loader processes feeding the GPU from the in-memory set (more on big hosts)
+    pin_memory: null          # page-locked batches when CUDA is available
+# GPU-ready: trainer=gpu (bf16) or trainer=ddp; add trainer.compile=true for long runs.
+# benchmarks/gpu_check.sh runs this model through a reduced curriculum on one GPU.

@@ -15,6 +15,7 @@ stage:
     _target_: axionml.data.datamodule.CurveDataModule
     batch_size: 64
     num_workers: 0
+    pin_memory: null    # page-locked batches for GPU copies; null = when CUDA is available
     val_fraction: 0.2   # used only if a set carries no train/validation split
   protocol:
     pretrain:        # 1,000 pure-noise / noiseless-signal pairs, until val acc = 100% for 5 epochs

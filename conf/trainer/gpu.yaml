@@ -6,3 +6,5 @@ torch_threads: null
 accelerator: gpu
 devices: 1
 precision: bf16-mixed
+compile: false            # true: torch.compile the network (pays over a long curriculum, not a smoke run)
+compile_mode: null        # torch.compile mode: null | reduce-overhead | max-autotune

@@ -54,7 +54,10 @@ class CurveDataModule(L.LightningDataModule):
     which
         ``"pretrain"`` or a tier name of ``cfg.data.tiers``.
     batch_size, num_workers
-        Loader settings.
+        Loader settings (per rank under DDP; Lightning shards each loader with a ``DistributedSampler``).
+    pin_memory
+        Page-locked host batches for fast, asynchronous copies to a GPU; ``None`` = when CUDA is
+        available.  The whole set is held in memory as tensors either way.
     val_fraction, seed
         Used only when the set has no train/validation ``split``.
     expected_freqs_hz
@@ -65,8 +68,11 @@ class CurveDataModule(L.LightningDataModule):
 
     def __init__(self, cfg=None, which: str = "high", batch_size: int = 64, num_workers: int = 0,
                  val_fraction: float = 0.2, seed: int = 0, expected_freqs_hz: np.ndarray | None = None,
-                 path: str | os.PathLike | None = None):
+                 path: str | os.PathLike | None = None, pin_memory: bool | None = None):
         super().__init__()
+        if pin_memory is not None and not isinstance(pin_memory, bool):
+            raise ConfigError("stage.datamodule.pin_memory", f"got {pin_memory!r}", "true, false or null (auto)")
+        self.pin_memory = torch.cuda.is_available() if pin_memory is None else pin_memory
         require_int("stage.datamodule.batch_size", batch_size, ge=1)
         require_int("stage.datamodule.num_workers", num_workers, ge=0)
         require_number("stage.datamodule.val_fraction", val_fraction, gt=0, lt=1)
@@ -116,7 +122,8 @@ class CurveDataModule(L.LightningDataModule):
     def _loader(self, dataset: TensorDataset, shuffle: bool, drop_last: bool = False) -> DataLoader:
         generator = torch.Generator().manual_seed(self.seed) if shuffle else None
         return DataLoader(dataset, batch_size=self.batch_size, shuffle=shuffle, num_workers=self.num_workers,
-                          generator=generator, persistent_workers=self.num_workers > 0, drop_last=drop_last)
+                          generator=generator, persistent_workers=self.num_workers > 0, drop_last=drop_last,
+                          pin_memory=self.pin_memory)
 
     def train_dataloader(self) -> DataLoader:
         # drop_last avoids a trailing size-1 batch, which BatchNorm cannot normalise in training mode

@@ -10,17 +10,27 @@ from __future__ import annotations
 
 from typing import Any
 
-from axionml.exceptions import require_int
+from axionml.exceptions import ConfigError, require_choice, require_int
 
 
-def build_trainer(torch_threads: int | None = None, **trainer_kwargs: Any):
+def build_trainer(torch_threads: int | None = None, compile: bool = False, compile_mode: str | None = None,
+                  **trainer_kwargs: Any):
     """``lightning.pytorch.Trainer(**trainer_kwargs)`` after ``torch.set_num_threads(torch_threads)``.
 
-    ``torch_threads=None`` leaves torch's default (one thread per core).
+    ``torch_threads=None`` leaves torch's default (one thread per core).  ``compile=True`` adds
+    :class:`~axionml.training.compile.CompileNetwork` (``torch.compile`` of the network with
+    ``compile_mode``) to the callbacks.
     """
     import lightning as L
     import torch
 
     if torch_threads is not None:
         torch.set_num_threads(require_int("trainer.torch_threads", torch_threads, ge=1, allow_none=True))
+    if not isinstance(compile, bool):
+        raise ConfigError("trainer.compile", f"got {compile!r}", "true or false")
+    if compile:
+        from axionml.training.compile import COMPILE_MODES, CompileNetwork
+
+        require_choice("trainer.compile_mode", compile_mode, COMPILE_MODES)
+        trainer_kwargs["callbacks"] = [*(trainer_kwargs.get("callbacks") or []), CompileNetwork(compile_mode)]
     return L.Trainer(**trainer_kwargs)
