@@ -6,7 +6,6 @@ import pytest
 
 from axionml.commands.common import evaluate_settings
 from axionml.config import compose_config
-from axionml.evaluate.realdata import RealDataSpec
 from axionml.evaluate.settings import EfficiencySettings, EvaluateSettings, OptimalSettings
 from axionml.exceptions import ConfigError
 
@@ -14,7 +13,7 @@ from axionml.exceptions import ConfigError
 def test_the_default_config_builds_the_settings_classes():
     settings = evaluate_settings(compose_config([]))
     assert isinstance(settings, EvaluateSettings)
-    assert isinstance(settings.optimal, OptimalSettings) and isinstance(settings.realdata, RealDataSpec)
+    assert isinstance(settings.optimal, OptimalSettings)
     assert settings.efficiency.definitions == ("peak", "matched")
     assert settings.predict.threshold == settings.threshold == 0.5
     assert settings.efficiency.snr_values()[[0, -1]].tolist() == [0.0, 8.0]
@@ -39,8 +38,6 @@ def test_the_default_config_builds_the_settings_classes():
     ("evaluate.ensemble.min_epochs=false", "evaluate.ensemble.min_epochs"),
     ("evaluate.ensemble.signal_snr=-2", "evaluate.ensemble.signal_snr"),
     ("evaluate.predict.threshold=2", "evaluate.predict.threshold"),
-    ("evaluate.realdata.n_chan=1", "evaluate.realdata.n_chan"),
-    ("evaluate.realdata.min_coverage=0", "evaluate.realdata.min_coverage"),
 ])
 def test_bad_values_name_their_field_even_in_disabled_sections(override, field):
     with pytest.raises(ConfigError) as info:

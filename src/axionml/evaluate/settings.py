@@ -1,8 +1,8 @@
-"""Settings of ``axionml evaluate`` / ``predict`` / ``realdata``: the ``evaluate`` config group, validated once.
+"""Settings of ``axionml evaluate`` / ``predict``: the ``evaluate`` config group, validated once.
 
 ``conf/evaluate/default.yaml`` builds :class:`EvaluateSettings` via ``_target_``; its sub-sections
-(``optimal``, ``peak_search``, ``efficiency``, ``negative_control``, ``ensemble``, ``predict``,
-``realdata``) are mappings turned into the dataclasses below, so an unknown key or a bad value is
+(``optimal``, ``peak_search``, ``efficiency``, ``negative_control``, ``ensemble``, ``predict``)
+are mappings turned into the dataclasses below, so an unknown key or a bad value is
 one :class:`~axionml.exceptions.ConfigError` naming ``evaluate.<section>.<key>`` before anything runs.
 Every section is checked, whether or not it is enabled.
 """
@@ -18,7 +18,6 @@ import numpy as np
 from axionml.data.injection import SNR_DEFINITIONS
 from axionml.evaluate.controls import NegativeControlRule
 from axionml.evaluate.ensemble import EnsembleRule
-from axionml.evaluate.realdata import RealDataSpec
 from axionml.exceptions import ConfigError, require_choice, require_int, require_number
 
 
@@ -169,9 +168,9 @@ class EvaluateSettings:
         Folder under ``<paths.output_dir>/evaluate``; ``None`` = named after the checkpoint.
     seed
         Seed of the fresh draws (efficiency, controls, ensembles); integer >= 0.
-    optimal, peak_search, efficiency, negative_control, ensemble, predict, realdata
-        The sections, as mappings or as the dataclasses of this module
-        (``realdata``: :class:`~axionml.evaluate.realdata.RealDataSpec`).
+    optimal, peak_search, efficiency, negative_control, ensemble, predict
+        The sections, as mappings or as the dataclasses of this module.
+        (``axionml realdata`` has its own group, ``conf/realdata``: :mod:`axionml.realdata.settings`.)
     """
 
     threshold: float = 0.5
@@ -184,7 +183,6 @@ class EvaluateSettings:
     negative_control: NegativeControlSettings = field(default_factory=NegativeControlSettings)
     ensemble: EnsembleSettings = field(default_factory=EnsembleSettings)
     predict: PredictSettings = field(default_factory=PredictSettings)
-    realdata: RealDataSpec = field(default_factory=RealDataSpec)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "threshold", require_number("evaluate.threshold", self.threshold, ge=0, le=1,
@@ -202,4 +200,4 @@ class EvaluateSettings:
 #: The sections of :class:`EvaluateSettings` and the class each becomes.
 SECTIONS: dict[str, type] = {"optimal": OptimalSettings, "peak_search": PeakSearchSettings,
                              "efficiency": EfficiencySettings, "negative_control": NegativeControlSettings,
-                             "ensemble": EnsembleSettings, "predict": PredictSettings, "realdata": RealDataSpec}
+                             "ensemble": EnsembleSettings, "predict": PredictSettings}
