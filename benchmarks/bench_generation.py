@@ -28,7 +28,7 @@ import time
 #: level -> (overrides, curves per tier set, epochs per block)
 LEVELS = {
     "analytic": (["simulator=analytic"], 20_000, 256),
-    "toa": (["simulator=toa", "denoise.fast_path=true"], 512, 32),
+    "toa": (["simulator=toa", "denoise.fast_path=true"], 256, 32),
     "waterfall": (["simulator=waterfall", "denoise.fast_path=true"], 16, 4),
 }
 EXECUTORS = (("local", 1), ("local", 2), ("dask", 2))

@@ -89,7 +89,7 @@ def measure(kind: str, batch: int, steps: int, warmup: int, threads: int, n_chan
 
 
 #: model -> (experiment, per-rank batch, timed steps, warm-up steps)
-SCALING = {"tiny": ("smoke", 64, 24, 4), "paper": ("paper", 32, 4, 1)}
+SCALING = {"tiny": ("smoke", 64, 24, 4), "paper": ("paper", 32, 3, 1)}
 
 
 def fit_rate(model: str, world: int) -> dict | None:

@@ -1,0 +1,55 @@
+"""benchmarks/run_all.py: the one table, its ratios and verdicts, and the README block it replaces."""
+
+from __future__ import annotations
+
+import importlib.util
+
+import pytest
+
+from axionml.config import repo_root
+
+
+@pytest.fixture(scope="module")
+def run_all():
+    spec = importlib.util.spec_from_file_location("axionml_bench_run_all", repo_root() / "benchmarks" / "run_all.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _gen(level, executor, workers, value):
+    return {"section": "generation", "level": level, "executor": executor, "workers": workers,
+            "name": f"{level}, {executor} x{workers}", "value": value, "unit": "curves/s", "note": ""}
+
+
+ROWS = [_gen("toa", "local", 1, 100.0), _gen("toa", "local", 2, 190.0), _gen("toa", "dask", 2, 150.0),
+        _gen("analytic", "local", 1, 1000.0), _gen("analytic", "local", 2, 1500.0),
+        {"section": "training", "model": "tiny", "world": 1, "name": "tiny, 1", "value": 100.0, "unit": "samples/s"},
+        {"section": "training", "model": "tiny", "world": 2, "name": "tiny, 2", "value": 170.0, "unit": "samples/s"}]
+
+
+def test_ratios_and_verdicts(run_all):
+    got = {what: (round(ratio, 3), verdict) for what, ratio, verdict in run_all.ratios(ROWS)}
+    assert got["toa: local 2 workers / 1 worker"] == (1.9, "meets ≥ 1.8×")
+    assert got["toa: Dask 2 workers / local 2 workers"] == (0.789, "misses ≥ 0.85")
+    assert got["analytic: local 2 workers / 1 worker"] == (1.5, "no target")
+    assert got["tiny model: DDP 2 processes / 1 process"] == (1.7, "no target")
+
+
+def test_table_names_the_machine_and_the_readme_block_is_replaced(run_all, tmp_path):
+    info = {"cpu": "Test CPU", "cores": "2", "memory": "24 GiB", "python": "3.11", "commit": "abc123"}
+    block = run_all.table(ROWS, info, ((1.0, 2.0, 3.0), (4.0, 5.0, 6.0)), ["bench_x.py: exit 1"], 90.0)
+    assert "**Test CPU**, 2 cores" in block and "1.0 / 2.0 / 3.0 before" in block and "`abc123`" in block
+    assert block.count("| generation |") == 5 and "| error | bench_x.py: exit 1 |" in block
+    readme = tmp_path / "README.md"
+    readme.write_text("# Benchmarks\n\nnotes kept\n")
+    run_all.write_readme(block, readme)
+    run_all.write_readme(block.replace("Test CPU", "Other CPU"), readme)     # the second run replaces the first
+    text = readme.read_text()
+    assert text.count(run_all.BEGIN) == 1 and "Other CPU" in text and "Test CPU" not in text
+    assert text.startswith("# Benchmarks\n") and "notes kept" in text
+
+
+def test_rows_ignore_lines_that_are_not_rows(run_all):
+    out = 'header\n{"name": "a", "value": 1.5, "unit": "x"}\n{"broken": \n{"name": "b"}\n'
+    assert run_all._rows(out) == [{"name": "a", "value": 1.5, "unit": "x"}]
