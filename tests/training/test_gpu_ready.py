@@ -8,16 +8,30 @@ from axionml.config import compose_config
 from axionml.exceptions import ConfigError
 
 
-def test_compile_adds_a_callback_that_compiles_in_place_and_keeps_the_state_dict():
+def _trainer(**kwargs):
+    from axionml.training.trainer import build_trainer
+
+    return build_trainer(accelerator="cpu", devices=1, logger=False, enable_checkpointing=False,
+                         enable_progress_bar=False, **kwargs)
+
+
+def test_compile_setting_adds_the_compile_callback():
+    from axionml.training.compile import CompileNetwork
+
+    (callback,) = [cb for cb in _trainer(compile=True, compile_mode="reduce-overhead").callbacks
+                   if isinstance(cb, CompileNetwork)]
+    assert callback.mode == "reduce-overhead"
+    assert not any(isinstance(cb, CompileNetwork) for cb in _trainer().callbacks)
+
+
+@pytest.mark.slow   # importing torch's compiler stack takes tens of seconds on a loaded machine
+def test_compile_callback_compiles_in_place_and_keeps_the_state_dict():
     import torch
 
     from axionml.training.compile import CompileNetwork
-    from axionml.training.trainer import build_trainer
 
-    trainer = build_trainer(compile=True, compile_mode="reduce-overhead", accelerator="cpu", devices=1,
-                            logger=False, enable_checkpointing=False, enable_progress_bar=False)
+    trainer = _trainer(compile=True)
     (callback,) = [cb for cb in trainer.callbacks if isinstance(cb, CompileNetwork)]
-    assert callback.mode == "reduce-overhead"
 
     class Holder(torch.nn.Module):
         def __init__(self):
