@@ -53,3 +53,39 @@ def test_table_names_the_machine_and_the_readme_block_is_replaced(run_all, tmp_p
 def test_rows_ignore_lines_that_are_not_rows(run_all):
     out = 'header\n{"name": "a", "value": 1.5, "unit": "x"}\n{"broken": \n{"name": "b"}\n'
     assert run_all._rows(out) == [{"name": "a", "value": 1.5, "unit": "x"}]
+
+
+@pytest.fixture(scope="module")
+def gpu_check():
+    spec = importlib.util.spec_from_file_location("axionml_gpu_check", repo_root() / "benchmarks" / "gpu_check.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_gpu_check_dry_run_composes_the_paper_run_on_a_gpu(gpu_check, tmp_path, capsys):
+    assert gpu_check.main(["--dry-run", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "precision: bf16-mixed" in out and "accelerator: gpu" in out
+    assert "n_filters: 32" in out                                   # the paper model, not the tiny one
+    assert "stages: ['pretrain', 'high', 'medium', 'low', 'extremely_low']" in out
+    assert not any(tmp_path.iterdir())                              # nothing built or trained
+
+
+def test_gpu_check_without_a_gpu_says_how_to_check_the_script(gpu_check, tmp_path, capsys):
+    import torch
+
+    if torch.cuda.is_available():
+        pytest.skip("a GPU is present")
+    assert gpu_check.main(["--out", str(tmp_path)]) == 2
+    assert "--cpu" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_gpu_check_cpu_fallback_runs_the_curriculum_and_prints_the_tables(gpu_check, tmp_path, capsys):
+    assert gpu_check.main(["--cpu", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "samples/s (steady)" in out
+    for stage in ("pretrain", "high", "medium", "low", "extremely_low"):
+        assert f"\n{stage} " in out
+    assert "| SNR tier |" in out and "extremely_low (0.1–0.5)" in out
