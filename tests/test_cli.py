@@ -29,9 +29,15 @@ def test_bad_override_is_a_config_error():
         compose_config(["no_such_group=foo"])
 
 
-def test_help_prints_usage():
+def test_help_prints_usage_and_exits_0():
     proc = subprocess.run([sys.executable, "-m", "axionml.cli", "--help"], capture_output=True, text=True)
-    assert "usage: axionml" in proc.stdout + proc.stderr
+    assert proc.returncode == 0 and proc.stdout.startswith("usage: axionml") and "--config-dir" in proc.stdout
+
+
+def test_no_command_is_a_one_line_error(capsys):
+    assert cli.main([]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no command" in err[0] and "figure" in err[0]
 
 
 def test_every_command_target_module_exists():

@@ -1,7 +1,7 @@
 """Compose the project's Hydra configuration (``conf/``) outside of ``@hydra.main``.
 
 The ``axionml`` command line and the tests use :func:`compose_config`; ``train.py`` uses
-``@hydra.main`` on the checkout's ``conf/`` folder, so every command sees the same config tree.
+``@hydra.main`` on :func:`conf_dir` too, so every command sees the same config tree.
 
 Where the tree is found (:func:`conf_dir`): ``$AXIONML_CONF_DIR`` when set (a whole tree of one's
 own); else the copy shipped inside the package (``axionml/conf``, what a wheel installs); else the
