@@ -18,7 +18,7 @@ def _options(group: str) -> list[str]:
 def test_groups_have_the_documented_options():
     assert {"attention_inception", "tiny"} <= set(_options("model"))
     assert set(_options("stage")) == {"protocol", "curriculum", *STAGES}
-    assert set(_options("trainer")) == {"cpu", "gpu", "ddp"}
+    assert set(_options("trainer")) == {"cpu", "gpu", "ddp", "ddp_cpu"}
     assert {"smoke", "paper"} <= set(_options("experiment"))
 
 
