@@ -93,6 +93,7 @@ def test_narrow_per_channel_bump_survives_the_fit():
     assert spike > 5 * sigma  # expected ≈ 7.75σ (1/32 taken by the epoch offset) ± 1σ
 
 
+@pytest.mark.slow  # a full PINT fit with a registered observatory site
 def test_registered_topocentric_site_without_clock_file_works_offline():
     block = make_block(16, 32, seed=3)
     gbt_xyz = (882589.289, -4924872.368, 3943729.418)

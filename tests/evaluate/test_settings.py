@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+
 import pytest
 
 from axionml.commands.common import evaluate_settings
@@ -17,6 +19,11 @@ def test_the_default_config_builds_the_settings_classes():
     assert settings.efficiency.definitions == ("peak", "matched")
     assert settings.predict.threshold == settings.threshold == 0.5
     assert settings.efficiency.snr_values()[[0, -1]].tolist() == [0.0, 8.0]
+
+
+@pytest.fixture(scope="module")
+def base_cfg():
+    return compose_config(["evaluate.efficiency.enabled=false"])
 
 
 @pytest.mark.parametrize("override, field", [
@@ -39,10 +46,26 @@ def test_the_default_config_builds_the_settings_classes():
     ("evaluate.ensemble.signal_snr=-2", "evaluate.ensemble.signal_snr"),
     ("evaluate.predict.threshold=2", "evaluate.predict.threshold"),
 ])
-def test_bad_values_name_their_field_even_in_disabled_sections(override, field):
+def test_bad_values_name_their_field_even_in_disabled_sections(base_cfg, override, field):
+    # one composition for all cases: the override, parsed by Hydra's own parser, is set on a copy
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from omegaconf import OmegaConf, open_dict
+
+    parsed = OverridesParser.create().parse_override(override)
+    cfg = copy.deepcopy(base_cfg)
+    with open_dict(cfg):
+        OmegaConf.update(cfg, parsed.key_or_group, parsed.value(), force_add=parsed.is_add())
     with pytest.raises(ConfigError) as info:
-        evaluate_settings(compose_config([override, "evaluate.efficiency.enabled=false"]))
+        evaluate_settings(cfg)
     assert info.value.field == field and "\n" not in str(info.value)
+
+
+def test_a_bad_value_on_the_command_line_is_one_line_and_exit_2(capsys):
+    from axionml.cli import main
+
+    assert main(["predict", "input=whatever.h5", "evaluate.ensemble.min_epochs=false"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("axionml: error: evaluate.ensemble.min_epochs")
 
 
 def test_sections_may_be_given_as_objects_or_mappings():
