@@ -35,10 +35,13 @@ scenarios:
     label: "$\\Delta t_{\\min}=10^{-19}$ s, 1–116 GHz"
 # AxionLimits files (shipped with axionml, or read from paths.limits_dir); fill 'above' the curve or a closed 'polygon'.
 # Drawn in this order (white dwarfs first: their white fill would hide the solar core).
-overlays:
+bounds:
   - {file: WhiteDwarfs.txt, label: White dwarfs, facecolor: white, edgecolor: black, fill: above}
   - {file: SolarCore.txt, label: Solar core, facecolor: grey, edgecolor: none, fill: above}
   - {file: NeutronStarCooling.txt, label: NS cooling, facecolor: cyan, edgecolor: none, fill: polygon}
   - {file: NeutronStarCooling_Kumamoto.txt, label: NS cooling (Kumamoto+), facecolor: cyan, edgecolor: none, fill: polygon}
   - {file: SN1987A.txt, label: SN1987A, facecolor: lightgreen, edgecolor: none, fill: above}
   - {file: PlanckBAO.txt, label: Planck+BAO, facecolor: darkgreen, edgecolor: none, fill: above}
+# 95% limits on 1/f_a from real data, drawn beside the bounds: limits CSV files written by `axionml realdata`
+# (<PSR>_<backend>.limits.csv or combined.limits.csv), rows of the figure's physics.convention only.
+overlays: []

@@ -59,11 +59,68 @@ def test_bad_sensitivity_config_exits_2(physics_conf, tmp_path, capsys, override
 
 @pytest.mark.parametrize("override, field", [
     ("sensitivity.scenarios.current.color=notacolour", "scenario current.color"),
-    ("sensitivity.overlays.0.facecolor=notacolour", "overlay WhiteDwarfs.txt.facecolor"),
+    ("sensitivity.bounds.0.facecolor=notacolour", "overlay WhiteDwarfs.txt.facecolor"),
 ])
 def test_bad_colours_name_their_field(physics_conf, tmp_path, capsys, override, field):
     out = tmp_path / "colours"
     assert main(["figure", "sensitivity", f"paths.figures_dir={out}", *FAST, override]) == 2
     err = capsys.readouterr().err.strip()
     assert field in err and len(err.splitlines()) == 1
+    assert not (out / "sensitivity.png").exists()
+
+
+def _real_limits_csv(path, conventions=("physical", "paper"), bad=None):
+    """A limits CSV with the columns `axionml realdata` writes (two masses per convention)."""
+    header = ["psr", "backend", "convention", "m_a_ev", "resonance_hz", "persistent_inv_fa_95_gev",
+              "per_epoch_optimal_inv_fa_95_gev"]
+    lines = [",".join(header)]
+    for convention in conventions:
+        for m, lim in ((1.3e-5, 6.0), (1.1e-5, 3.6)):
+            lines.append(f"B1855+09,L-wide_PUPPI,{convention},{m},1.3e9,{lim},{bad or 26.0}")
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_realdata_limits_are_read_in_the_figures_convention(tmp_path):
+    from axionml.figures.realdata_overlay import read_realdata_limits, y_range_with
+
+    limits = read_realdata_limits(_real_limits_csv(tmp_path / "a.limits.csv"), "paper")
+    assert [lim.kind for lim in limits] == ["persistent", "per-epoch optimal"]
+    assert limits[0].label == "B1855+09 L-wide_PUPPI"
+    assert list(limits[0].m_a_ev) == [1.1e-5, 1.3e-5] and list(limits[0].inv_fa_95_gev) == [3.6, 6.0]
+    assert y_range_with(limits, 1e-18, 1e-4) == (1e-18, pytest.approx(260.0))
+
+
+@pytest.mark.parametrize("convention", ["physical", "paper"])
+def test_sensitivity_figure_draws_realdata_overlays(physics_conf, tmp_path, convention, png_ok):
+    from PIL import Image
+
+    csv_file = _real_limits_csv(tmp_path / "B1855+09_L-wide_PUPPI.limits.csv")
+    out = tmp_path / "overlay"
+    rc = main(["figure", "sensitivity", f"paths.figures_dir={out}", f"paths.limits_dir={_limits_dir(tmp_path)}",
+               f"physics.convention={convention}", f"sensitivity.overlays=[{csv_file}]", *FAST])
+    assert rc == 0
+    assert png_ok(out / "sensitivity.png")
+    assert Image.open(out / "sensitivity.png").text["RealDataLimits"] == str(csv_file)
+
+
+@pytest.mark.parametrize("kind, word", [
+    ("other_convention", "'physical' convention"),
+    ("no_column", "no column 'persistent_inv_fa_95_gev'"),
+    ("bad_number", "per_epoch_optimal_inv_fa_95_gev = 'nan'"),
+    ("missing", "cannot read"),
+])
+def test_bad_realdata_overlay_exits_2_with_one_line(physics_conf, tmp_path, capsys, kind, word):
+    path = tmp_path / "x.limits.csv"
+    if kind == "other_convention":
+        _real_limits_csv(path, conventions=("paper",))
+    elif kind == "no_column":
+        path.write_text("convention,m_a_ev,inv_fa\nphysical,1e-5,3\n")
+    elif kind == "bad_number":
+        _real_limits_csv(path, bad="nan")
+    out = tmp_path / "refused"
+    assert main(["figure", "sensitivity", f"paths.figures_dir={out}", "physics.convention=physical",
+                 f"sensitivity.overlays=[{path}]", *FAST]) == 2
+    err = capsys.readouterr().err.strip()
+    assert word in err and str(path) in err and len(err.splitlines()) == 1
     assert not (out / "sensitivity.png").exists()

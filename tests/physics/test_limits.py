@@ -72,4 +72,4 @@ def test_the_paper_config_overlays_exactly_the_packaged_bounds():
 
     cfg = compose_config([])
     assert cfg.paths.limits_dir is None
-    assert sorted(o.file for o in cfg.sensitivity.overlays) == sorted(PAPER_BOUNDS)
+    assert sorted(o.file for o in cfg.sensitivity.bounds) == sorted(PAPER_BOUNDS)

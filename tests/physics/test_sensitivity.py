@@ -97,7 +97,7 @@ def test_far_from_band_masses_behave_analytically():
 def test_study_runs_scenarios_and_validates():
     study = SensitivityStudy(scenarios={"a": {"name": "a", "dt_min_s": 1e-8, "band_low_hz": 1e9,
                                               "band_high_hz": 2e9, "resolution_hz": 1e7}},
-                             n_masses=9, overlays=[{"file": "x.txt", "label": "x", "facecolor": "grey"}])
+                             n_masses=9, bounds=[{"file": "x.txt", "label": "x", "facecolor": "grey"}])
     (result,) = study.run(PhysicsSettings())
     assert result.m_a_ev.shape == result.inv_fa_min_gev.shape == (9,)
     assert result.matrix(study.inv_fa_grid_gev).shape == (9, study.n_inv_fa)

@@ -16,6 +16,7 @@ from axionml.commands.common import physics_settings
 from axionml.config import instantiate_checked, settings_from
 from axionml.data.build import build_context, relevant_config
 from axionml.figures.peak import PeakFigure, plot_peak
+from axionml.figures.realdata_overlay import read_overlays
 from axionml.figures.sensitivity import check_colours, plot_sensitivity
 from axionml.figures.snr import plot_snr
 from axionml.figures.style import prepare_folder
@@ -47,8 +48,9 @@ def sensitivity(cfg: DictConfig) -> Path:
     physics = physics_settings(cfg)
     study = instantiate_checked(OmegaConf.select(cfg, "sensitivity"), "sensitivity", SensitivityStudy)
     check_colours(study)
-    curves = load_limits(OmegaConf.select(cfg, "paths.limits_dir", default=None), [o.file for o in study.overlays])
-    return plot_sensitivity(physics, study, curves, figures_dir(cfg))
+    real_limits = read_overlays(study.overlays, physics.convention)   # bad CSV: exit 2 before any computing
+    curves = load_limits(OmegaConf.select(cfg, "paths.limits_dir", default=None), [o.file for o in study.bounds])
+    return plot_sensitivity(physics, study, curves, figures_dir(cfg), real_limits)
 
 
 def waterfall_simulator(cfg: DictConfig) -> WaterfallSimulator:

@@ -225,6 +225,18 @@ def _as_records(value, cls, field_name):
     return tuple(out)
 
 
+def _as_paths(value, field_name) -> tuple[str, ...]:
+    """A list of file paths (strings), or ConfigError naming ``field_name``."""
+    if value is None:
+        return ()
+    items = [value] if isinstance(value, str) else list(value)
+    for item in items:
+        if not isinstance(item, str) or not item.strip():
+            raise ConfigError(field_name, f"entry {item!r} is not a path", "a list of limits CSV paths "
+                              "written by axionml realdata, e.g. [data/real/B1855+09_L-wide_PUPPI.limits.csv]")
+    return tuple(items)
+
+
 @dataclass
 class SensitivityStudy:
     """The (m_a, 1/f_a) sensitivity computation of ``conf/sensitivity/paper.yaml``.
@@ -241,8 +253,11 @@ class SensitivityStudy:
         ``"worst"`` or ``"grid"`` (module docstring).
     chunk_channels
         Channels per chunk in the band scan.
-    overlays
+    bounds
         Published bounds to draw (:class:`Overlay` fields).
+    overlays
+        Limits CSV files written by ``axionml realdata`` (``*.limits.csv``, ``combined.limits.csv``) drawn
+        beside the bounds (:mod:`axionml.figures.realdata_overlay`); paths, default none.
     method
         ``"scan"`` (every channel, chunked) or ``"candidates"`` (exact shortcut), see
         :func:`max_delay_over_band`.
@@ -257,12 +272,14 @@ class SensitivityStudy:
     n_inv_fa: int = 141
     alignment: str = "worst"
     chunk_channels: int = DEFAULT_CHUNK_CHANNELS
-    overlays: Sequence = field(default_factory=tuple)
+    bounds: Sequence = field(default_factory=tuple)
     method: str = "scan"
+    overlays: Sequence = field(default_factory=tuple)
 
     def __post_init__(self):
         self.scenarios = _as_records(self.scenarios, Scenario, "sensitivity.scenarios")
-        self.overlays = _as_records(self.overlays, Overlay, "sensitivity.overlays")
+        self.bounds = _as_records(self.bounds, Overlay, "sensitivity.bounds")
+        self.overlays = _as_paths(self.overlays, "sensitivity.overlays")
         require_choice("sensitivity.alignment", self.alignment, ALIGNMENTS)
         require_choice("sensitivity.method", self.method, METHODS)
         for lo, hi in (("m_a_min_ev", "m_a_max_ev"), ("inv_fa_min_gev", "inv_fa_max_gev")):
