@@ -1,19 +1,22 @@
 """``axionml realdata [par=FILE tim=FILE | par=FOLDER] [ckpt=MODEL] [output=FOLDER]``.
 
 Real TOAs to a verdict and a limit (:mod:`axionml.realdata`): every par/tim pair is read and checked
-first (any bad file: one line, exit 2, nothing written); then, per pulsar, the selected backend's
-TOAs are cut into masked epochs on the ``realdata.grid``, a noise model is fitted to them, the real
+first (any bad file: one line, exit 2, nothing written); then, per pulsar and backend, the TOAs are
+cut into masked epochs on the ``realdata.grid`` (``realdata.grid.flag_value=auto``: every backend on
+its own automatic grid, :mod:`axionml.realdata.grids`), a noise model is fitted to them, the real
 epochs are whitened and scored by the peak search, the optimal detector and (with ``ckpt=``) the
 network, each at a threshold set on simulated nulls of the fitted model for ``realdata.target_fpr``,
 and the 95% limits on 1/f_a are computed in both conventions.  Written into ``output`` (default
 ``<paths.data_dir>/real``), per pulsar ``<PSR>_<backend>.{h5,scores.csv,limits.csv,summary.json,curves.png}``;
-with several pulsars also ``combined.limits.csv`` and ``combined.summary.json`` (the persistent
-amplitude shared by all pulsars, each scaled by its distance).
+with several pulsars or backends also ``combined.limits.csv`` and ``combined.summary.json`` (the
+persistent amplitude shared by all pulsars of a backend grid, each scaled by its distance; the pooled
+per-epoch verdict).  The whole set is written all-or-nothing (:func:`~axionml.realdata.outputs.staged_outputs`).
 """
 
 from __future__ import annotations
 
 import logging
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -23,7 +26,8 @@ from axionml.config import instantiate_checked
 from axionml.evaluate import report
 from axionml.exceptions import AxionMLError, ConfigError, DataFileError
 from axionml.realdata.combine import combined_limits, combined_summary, three_masses
-from axionml.realdata.outputs import write_pulsar
+from axionml.realdata.grids import backend_grids
+from axionml.realdata.outputs import staged_outputs, write_pulsar
 from axionml.realdata.pipeline import analyse, bank_templates, pulsar_limits
 from axionml.realdata.settings import RealDataSettings
 from axionml.realdata.toas import load_timing_data
@@ -69,42 +73,60 @@ def run(cfg: DictConfig) -> list[Path]:
         raise ConfigError("output", f"got {str(folder)!r}", "a folder (the files are named after each pulsar)")
     pairs = settings.pairs()
     datasets = [load_timing_data(par, tim) for par, tim in pairs]   # every file checked before any work
-    rng = np.random.default_rng(settings.seed)
-    results, skipped = [], []
+    grids, skipped = backend_grids(datasets, settings.grid)
+    jobs = [(data, replace(settings, grid=grid)) for data in datasets for value, grid in grids.items()
+            if value in set(data.flag_values(settings.grid.flag).tolist())]
+    if not jobs and len(datasets) == 1 and len(grids) == 1:
+        jobs = [(datasets[0], settings)]        # analyse() raises the one clear line (no TOA on this backend)
     for data in datasets:
+        if not any(d is data for d, _ in jobs):
+            skipped.append({"psr": data.psr, "par": str(data.par), "reason": f"no TOA on the backends "
+                            f"{', '.join(grids) or '(none with a usable grid)'}"})
+    rng = np.random.default_rng(settings.seed)
+    results = []
+    for data, job in jobs:
         try:
-            result = analyse(data, settings, physics, rng)
+            result = analyse(data, job, physics, rng)
         except (ConfigError, DataFileError) as err:
-            if len(datasets) == 1:
+            if len(jobs) == 1:
                 raise
-            skipped.append({"psr": data.psr, "par": data.par, "reason": str(err)})
-            log.warning("%s: skipped (%s)", data.psr, err)
+            skipped.append({"psr": data.psr, "backend": job.grid.flag_value, "par": str(data.par), "reason": str(err)})
+            log.warning("%s %s: skipped (%s)", data.psr, job.grid.flag_value, err)
             continue
-        network = _network(cfg, result, settings, rng) if cfg.get("ckpt") else None
+        network = None
+        if cfg.get("ckpt"):
+            try:
+                network = _network(cfg, result, job, rng)
+            except ConfigError as err:           # a checkpoint trained for another grid
+                if len(jobs) == 1:
+                    raise
+                result.summary["network"] = f"not scored: {err}"
         score_fn = None
         if network is not None:
             from axionml.evaluate.scoring import network_scores
 
             module = network.pop("_module")
             score_fn = (lambda sim, m=module: network_scores(m, sim["x"]), network["threshold"])
-        limits = pulsar_limits(result, settings, physics, rng, score_fn) if settings.limits.enabled else []
-        result.summary["limits_at_three_masses"] = three_masses(limits, settings.limits.report_positions)
+        limits = pulsar_limits(result, job, physics, rng, score_fn) if job.limits.enabled else []
+        result.summary["limits_at_three_masses"] = three_masses(limits, job.limits.report_positions)
         results.append((result, network, limits))
+        log.info("%s %s: %d epochs analysed", result.psr, result.flag_value, result.curves.n_epochs)
     if not results:
         raise DataFileError("par", f"no pulsar has usable {settings.grid.flag_value} epochs",
-                            "realdata.grid.flag_value of a backend the pulsars share")
+                            "realdata.grid.flag_value=auto or a backend the pulsars share")
     written: list[Path] = []
-    mid = bank_templates(physics, results[0][0].curves.freqs_hz, 1, first_offset=0.25)[1]
-    for result, network, limits in results:
-        written += write_pulsar(result, folder, str(physics.convention), limits, mid[mid.shape[0] // 2], network,
-                                int(cfg.evaluate.ensemble.min_epochs))
-    if len(results) > 1 or skipped:
-        rows = combined_limits([r for r, _, _ in results], settings, physics) if settings.limits.enabled else []
-        if rows:
-            written.append(report.write_csv_atomic(folder / "combined.limits.csv", rows))
-        summary = combined_summary([r for r, _, _ in results], rows, skipped, settings,
-                                   int(cfg.evaluate.ensemble.min_epochs))
-        written.append(report.write_json_atomic(folder / "combined.summary.json", summary))
-    log.info("realdata: %d pulsar(s) analysed, %d skipped", len(results), len(skipped))
+    with staged_outputs(folder, written) as stage:      # all files or none (axionml.realdata.outputs)
+        for result, network, limits in results:
+            mid = bank_templates(physics, result.curves.freqs_hz, 1, first_offset=0.25)[1]
+            write_pulsar(result, stage, str(physics.convention), limits, mid[mid.shape[0] // 2], network,
+                         int(cfg.evaluate.ensemble.min_epochs))
+        if len(results) > 1 or skipped:
+            rows = combined_limits([r for r, _, _ in results], settings, physics) if settings.limits.enabled else []
+            if rows:
+                report.write_csv_atomic(stage / "combined.limits.csv", rows)
+            summary = combined_summary([r for r, _, _ in results], rows, skipped, settings,
+                                       int(cfg.evaluate.ensemble.min_epochs))
+            report.write_json_atomic(stage / "combined.summary.json", summary)
+    log.info("realdata: %d pulsar/backend analyses, %d skipped", len(results), len(skipped))
     return written
 

@@ -82,6 +82,7 @@ def plot_sensitivity(physics: PhysicsSettings, study: SensitivityStudy, curves: 
         ax.fill(x, y, facecolor=overlay.facecolor, edgecolor=overlay.edgecolor, lw=0.8, zorder=1,
                 label=overlay.label)
     notes = []
+    y_low, y_high = y_range_with(list(real_limits), study.inv_fa_min_gev, study.inv_fa_max_gev)
     # Probeable regions on top of the bounds, the largest first so the smaller one stays visible.
     for res in sorted(results, key=lambda r: float(np.nanmin(r.inv_fa_min_gev))):
         boundary = np.clip(res.inv_fa_min_gev, 1e-300, _FILL_TOP_GEV)
@@ -90,14 +91,13 @@ def plot_sensitivity(physics: PhysicsSettings, study: SensitivityStudy, curves: 
                         label=label)
         ax.plot(res.m_a_ev, boundary, color=res.scenario.color, lw=1.2, zorder=3)
         lowest = float(np.nanmin(res.inv_fa_min_gev))
-        if lowest > study.inv_fa_max_gev:
+        if lowest > y_high:
             notes.append(f"{res.scenario.name} ({res.scenario.color}): above the plotted range, "
                          f"min $1/f_a$ = {lowest:.2g} GeV$^{{-1}}$")
         i = int(np.argmin(np.abs(np.log(res.m_a_ev / 1e-5))))
         log.info("sensitivity %s: 1/f_a,min(%.3g eV) = %.4g GeV^-1; lowest %.4g GeV^-1", res.scenario.name,
                  res.m_a_ev[i], res.inv_fa_min_gev[i], lowest)
     draw_realdata_limits(ax, list(real_limits))
-    y_low, y_high = y_range_with(list(real_limits), study.inv_fa_min_gev, study.inv_fa_max_gev)
     if notes:
         ax.text(0.02, 0.02, "\n".join(notes), transform=ax.transAxes, fontsize=7, va="bottom", zorder=4,
                 bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})

@@ -5,8 +5,10 @@ distance (Δt ∝ D, DESIGN §2; distances from :func:`~axionml.realdata.toas.pu
 templates ``t_m`` computed at the reference distance ``physics.distance_m``, pulsar ``p`` sees
 ``(D_p/D_ref) · a · t_m``; the stacked amplitudes of the pulsars on one grid combine by inverse
 variance (:meth:`~axionml.realdata.limits.Stacked.combine`) into one ``â`` per mass and one 95% upper
-limit.  Pulsars on different grids (backends) are combined on the masses of the first pulsar's grid
-only when their grids are identical; others are reported separately.
+limit.  With ``realdata.grid.flag_value=auto`` every backend has one grid shared by all its pulsars
+(:func:`~axionml.realdata.grids.backend_grids`), so the combination runs per backend grid, mass by
+mass; grids of different backends have different masses and get their own rows.  The per-epoch
+verdict pools every epoch of every pulsar and backend (each at its own calibrated threshold).
 """
 
 from __future__ import annotations
@@ -17,6 +19,9 @@ import numpy as np
 
 from axionml.realdata.limits import stacked_amplitude, upper_limit
 from axionml.realdata.pipeline import CONVENTIONS, bank_templates, clopper_pearson
+
+#: One kiloparsec in metres.
+KPC_M = 3.0856775814913673e19
 
 
 def three_masses(rows: list[dict[str, object]], positions) -> list[dict[str, object]]:
@@ -33,48 +38,82 @@ def three_masses(rows: list[dict[str, object]], positions) -> list[dict[str, obj
     return out
 
 
-def combined_limits(results, settings, physics) -> list[dict[str, object]]:
-    """Rows (per convention and mass) of the combined persistent limit of every pulsar on the first one's grid."""
-    first = results[0].curves.freqs_hz
-    same = [r for r in results if r.curves.freqs_hz.shape == first.shape and np.allclose(r.curves.freqs_hz, first)]
-    rows = []
-    for convention in CONVENTIONS:
-        phys = replace(physics, convention=convention)
-        masses, templates = bank_templates(phys, first, settings.limits.masses_per_channel, first_offset=0.25)
-        total = None
-        for r in same:
-            stacked = stacked_amplitude(settings.nuisance, first, templates, r.x_unsubtracted, r.scale_s, r.curves.mask,
-                                        distance_factor=r.distance_m / phys.distance_m)
-            total = stacked if total is None else total.combine(stacked)
-        limit = upper_limit(total)
-        from axionml.physics.delay import resonance_frequency_hz
+def backend_groups(results) -> dict[str, list]:
+    """Results grouped by backend grid (same flag value and identical channel centres), in first-seen order."""
+    groups: dict[str, list] = {}
+    for r in results:
+        key = r.flag_value
+        while key in groups and not (groups[key][0].curves.freqs_hz.shape == r.curves.freqs_hz.shape
+                                     and np.allclose(groups[key][0].curves.freqs_hz, r.curves.freqs_hz)):
+            key += "'"                              # same name, another grid: its own group
+        groups.setdefault(key, []).append(r)
+    return groups
 
-        for i, m in enumerate(masses):
-            rows.append({"convention": convention, "m_a_ev": float(m),
-                         "resonance_hz": float(resonance_frequency_hz(m, convention)), "n_pulsars": len(same),
-                         "reference_distance_kpc": phys.distance_m / 3.0856775814913673e19,
-                         "persistent_a_hat": float(limit["a_hat"][i]), "persistent_a_sigma": float(limit["a_sigma"][i]),
-                         "persistent_significance": float(limit["significance"][i]),
-                         "persistent_inv_fa_95_gev": float(limit["inv_fa_95_gev"][i])})
+
+def combined_limits(results, settings, physics) -> list[dict[str, object]]:
+    """Rows (per backend grid, convention and mass) of the combined persistent limit of every pulsar on that grid.
+
+    Pulsars on one grid share the limit masses (resonances a quarter channel above each channel edge);
+    each contributes its stacked amplitude scaled by ``D_p / D_ref`` and the estimates combine by inverse
+    variance.  Different grids have different masses, so each grid gets its own rows.
+    """
+    from axionml.physics.delay import resonance_frequency_hz
+
+    rows = []
+    for backend, group in backend_groups(results).items():
+        freqs = group[0].curves.freqs_hz
+        for convention in CONVENTIONS:
+            phys = replace(physics, convention=convention)
+            masses, templates = bank_templates(phys, freqs, settings.limits.masses_per_channel, first_offset=0.25)
+            total = None
+            for r in group:
+                stacked = stacked_amplitude(settings.nuisance, freqs, templates, r.x_unsubtracted, r.scale_s,
+                                            r.curves.mask, distance_factor=r.distance_m / phys.distance_m)
+                total = stacked if total is None else total.combine(stacked)
+            limit = upper_limit(total)
+            for i, m in enumerate(masses):
+                rows.append({"backend": backend, "convention": convention, "m_a_ev": float(m),
+                             "resonance_hz": float(resonance_frequency_hz(m, convention)), "n_pulsars": len(group),
+                             "n_epochs": int(sum(r.curves.n_epochs for r in group)),
+                             "reference_distance_kpc": phys.distance_m / KPC_M,
+                             "persistent_a_hat": float(limit["a_hat"][i]),
+                             "persistent_a_sigma": float(limit["a_sigma"][i]),
+                             "persistent_significance": float(limit["significance"][i]),
+                             "persistent_inv_fa_95_gev": float(limit["inv_fa_95_gev"][i])})
     return rows
 
 
-def combined_summary(results, rows, skipped, settings, min_epochs: int) -> dict[str, object]:
-    """Epoch counts, the pooled per-epoch verdict of each detector, and the combined limit at three masses."""
+def pooled_verdict(results, name: str, min_epochs: int, min_positive_fraction: float = 0.95) -> dict[str, object]:
+    """Detector ``name`` over every epoch of every result: positives, 95% interval, the epoch-weighted
+    simulated-null FPR, the count's false-alarm probability and the ensemble rule."""
     from scipy.stats import binom
 
-    verdict = {}
-    for name in ("peak", "optimal"):
-        k = sum(int(np.sum(r.scores[name] > r.thresholds[name])) for r in results)
-        n = sum(r.curves.n_epochs for r in results)
-        fpr = float(np.mean([np.mean(r.null_scores[name] > r.thresholds[name]) for r in results]))
-        rule = n >= min_epochs and k / n > 0.95
-        verdict[name] = {"positive": k, "n_epochs": n, "positive_fraction": k / n,
-                         "positive_fraction_95ci": clopper_pearson(k, n), "sim_null_fpr": fpr,
-                         "false_alarm_probability_of_count": float(binom.sf(k - 1, n, fpr)),
-                         "ensemble_rule": "detection" if rule else "no detection"}
+    k = sum(int(np.sum(r.scores[name] > r.thresholds[name])) for r in results)
+    n = sum(r.curves.n_epochs for r in results)
+    fpr = float(sum(r.curves.n_epochs * np.mean(r.null_scores[name] > r.thresholds[name]) for r in results) / n)
+    rule = n >= min_epochs and k / n > min_positive_fraction
+    return {"positive": k, "n_epochs": n, "positive_fraction": k / n, "positive_fraction_95ci": clopper_pearson(k, n),
+            "sim_null_fpr": fpr, "false_alarm_probability_of_count": float(binom.sf(k - 1, n, fpr)),
+            "ensemble_rule": "detection" if rule else (
+                f"no detection ({n} epochs < {min_epochs} required)" if n < min_epochs
+                else f"no detection ({k / n:.1%} <= {min_positive_fraction:.0%} positive)")}
+
+
+def combined_summary(results, rows, skipped, settings, min_epochs: int) -> dict[str, object]:
+    """Epoch counts, the pooled per-epoch verdict of each detector, and the combined limit at three masses
+    per backend grid (the grid with the most epochs first)."""
+    groups = backend_groups(results)
+    order = sorted(groups, key=lambda b: -sum(r.curves.n_epochs for r in groups[b]))
     return {"pulsars": [{"psr": r.psr, "backend": r.flag_value, "n_epochs": r.curves.n_epochs,
-                         "masked_fraction": r.curves.masked_fraction, "distance_kpc": r.distance_m / 3.0856775814913673e19,
+                         "n_chan": int(r.curves.freqs_hz.size),
+                         "channels_per_epoch_median": float(np.median(r.curves.mask.sum(1))),
+                         "masked_fraction": r.curves.masked_fraction, "distance_kpc": r.distance_m / KPC_M,
                          "distance_source": r.distance_source} for r in results],
-            "skipped": skipped, "n_epochs_total": sum(r.curves.n_epochs for r in results),
-            "pooled_verdict": verdict, "combined_limits_at_three_masses": three_masses(rows, settings.limits.report_positions)}
+            "skipped": skipped, "n_pulsars": len({r.psr for r in results}), "n_analyses": len(results),
+            "n_epochs_total": sum(r.curves.n_epochs for r in results),
+            "masked_fraction": float(sum((~r.curves.mask).sum() for r in results)
+                                     / sum(r.curves.mask.size for r in results)),
+            "pooled_verdict": {name: pooled_verdict(results, name, min_epochs) for name in ("peak", "optimal")},
+            "combined_limits_at_three_masses": {
+                b: three_masses([row for row in rows if row["backend"] == b], settings.limits.report_positions)
+                for b in order}}

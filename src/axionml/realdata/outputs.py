@@ -2,13 +2,21 @@
 
 File names come from the pulsar and backend names read from the par/tim files, so they pass through
 :func:`~axionml.realdata.toas.safe_name` and :func:`output_stem` checks the result stays inside the
-output folder.  Everything is written atomically (temporary name, then rename), and only after every
-number has been computed, so a failure leaves no half-written output.
+output folder.  The whole set of a run is all-or-nothing: :func:`staged_outputs` gives a fresh hidden
+folder inside the output folder, every file is written there (only after every number of its pulsar
+has been computed), and only when the run has written all of them are they moved (``os.replace``,
+same file system) into the output folder; any failure removes the staging folder, so the output
+folder holds either the complete new set or what it held before.
 """
 
 from __future__ import annotations
 
 import json
+import os
+import shutil
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +34,29 @@ def output_stem(folder: Path, psr: str, backend: str) -> Path:
     if stem.resolve().parent != folder:
         raise ConfigError("output", f"{stem} is outside {folder}", "a pulsar/backend name without path separators")
     return stem
+
+
+@contextmanager
+def staged_outputs(folder: Path, published: list[Path]) -> Iterator[Path]:
+    """Yield a fresh staging folder in ``folder``; on success move its files into ``folder`` (appending the
+    final paths to ``published``), on any error delete it (and ``folder`` itself if this call created it)."""
+    folder = Path(folder)
+    created = not folder.exists()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        stage = Path(tempfile.mkdtemp(prefix=".realdata-", suffix=".partial", dir=folder))
+    except OSError as err:
+        raise ConfigError("output", f"cannot create {folder}: {err.strerror or err}", "a writable folder") from err
+    try:
+        yield stage
+        names = sorted(p.name for p in stage.iterdir())
+        for name in names:
+            os.replace(stage / name, folder / name)
+        published.extend(folder / name for name in names)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+        if created and not any(folder.iterdir()):
+            folder.rmdir()
 
 
 def curve_set(result: PulsarResult, convention: str):
@@ -104,6 +135,6 @@ def write_pulsar(result: PulsarResult, folder: Path, convention: str, limits: li
     if limits:
         paths.append(report.write_csv_atomic(stem.with_name(stem.name + ".limits.csv"), limits))
     paths.append(draw_curves(result, stem.with_name(stem.name + ".curves.png"), template_s))
-    summary["files"] = [str(p) for p in paths]
+    summary["files"] = [p.name for p in paths] + [stem.name + ".summary.json"]   # beside this file
     paths.append(report.write_json_atomic(stem.with_name(stem.name + ".summary.json"), summary))
     return paths
