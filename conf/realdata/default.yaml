@@ -6,7 +6,9 @@ par: ${par}
 tim: ${tim}
 grid:
   flag: f                     # TOA flag that selects one receiver/backend ...
-  flag_value: L-wide_PUPPI    # ... (B1855+09: 430_ASP | 430_PUPPI | L-wide_ASP | L-wide_PUPPI)
+  flag_value: L-wide_PUPPI    # ... (B1855+09: 430_ASP | 430_PUPPI | L-wide_ASP | L-wide_PUPPI), or auto:
+                              # every backend on its own grid from its TOAs (axionml.realdata.grids;
+                              # first_centre_hz, channel_width_hz, n_chan are then derived, not read)
   first_centre_hz: 1.1495e+9  # evenly spaced grid: 1149.5 ... 1762.0 MHz (PUPPI's 12.5 MHz channels)
   channel_width_hz: 1.25e+7
   n_chan: 50
