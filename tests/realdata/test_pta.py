@@ -135,7 +135,8 @@ def test_two_pulsars_two_backends_combined_limits_and_summary(tmp_path, capsys, 
         # the amplitude is the shared (1/f_a)^2: each pulsar's own-distance error combines by inverse variance
         ref = [float(a["persistent_a_sigma"]) for a in alone]
         assert float(row["persistent_a_sigma"]) < min(ref)
-        assert float(row["persistent_a_sigma"]) == pytest.approx(sum(s**-2 for s in ref) ** -0.5, rel=1e-4)   # CSV: 6 digits
+        combined_sigma = sum(s**-2 for s in ref) ** -0.5
+        assert float(row["persistent_a_sigma"]) == pytest.approx(combined_sigma, rel=1e-4)   # CSV: 6 digits
 
 
 def test_a_failure_while_writing_leaves_no_partial_set(tmp_path, capsys, pta_folder, monkeypatch):
