@@ -35,3 +35,4 @@ target_fpr: 0.05              # every detector's threshold is set on simulated n
 prior_snr: [3.0, 8.0]         # optimal detector: matched SNR prior per epoch
 bank_offsets_per_channel: 4
 seed: ${seed}
+skip_bad_pairs: false         # folder of pairs: true lists unreadable pairs as skipped instead of stopping

@@ -105,16 +105,30 @@ def test_combined_limits_and_summary_of_two_pulsars_on_two_backends():
         assert row["persistent_a_sigma"] == pytest.approx(sum(s**-2 for s in sigmas) ** -0.5, rel=1e-9)
 
 
+def test_a_bad_pair_in_a_folder_stops_before_anything_unless_skipped_is_asked(tmp_path, capsys, pta_folder):
+    (pta_folder / "A0000+0000.par").write_text(PAR.replace("F0 100.0 1\n", ""))
+    (pta_folder / "A0000+0000.tim").write_text(tim_text())
+    out = tmp_path / "out"
+    assert main(["realdata", f"par={pta_folder}", f"output={out}", *FAST]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "A0000+0000.par" in err and "F0" in err and len(err.splitlines()) == 1 and not out.exists()
+    assert main(["realdata", f"par={pta_folder}", f"output={out}", "realdata.skip_bad_pairs=maybe"]) == 2
+    assert "realdata.skip_bad_pairs" in capsys.readouterr().err
+
+
 @pytest.mark.slow
 def test_two_pulsars_two_backends_combined_limits_and_summary(tmp_path, capsys, pta_folder):
+    (pta_folder / "A0000+0000.par").write_text(PAR.replace("F0 100.0 1\n", ""))   # PINT cannot build it
+    (pta_folder / "A0000+0000.tim").write_text(tim_text())
     out = tmp_path / "out"
-    status = main(["realdata", f"par={pta_folder}", f"output={out}", *FAST])
+    status = main(["realdata", f"par={pta_folder}", f"output={out}", "realdata.skip_bad_pairs=true", *FAST])
     assert status == 0, capsys.readouterr().err
     names = sorted(f.name for f in out.iterdir())
     assert {f"{p}_{b}.summary.json" for p in ("J1000+1000", "J1100+1100") for b in "LS"} <= set(names)
     assert not [n for n in names if n.startswith(".")]                   # no staging folder left
     summary = json.loads((out / "combined.summary.json").read_text())
     assert summary["n_pulsars"] == 2 and summary["n_analyses"] == 4 and summary["n_epochs_total"] == 22
+    assert [s["par"].endswith("A0000+0000.par") and "F0" in s["reason"] for s in summary["skipped"]] == [True]
     assert {(p["psr"], p["backend"], p["n_chan"]) for p in summary["pulsars"]} == {
         ("J1000+1000", "L", 6), ("J1000+1000", "S", 5), ("J1100+1100", "L", 6), ("J1100+1100", "S", 5)}
     distances = {p["psr"]: p["distance_kpc"] for p in summary["pulsars"]}

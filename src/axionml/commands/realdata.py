@@ -72,8 +72,19 @@ def run(cfg: DictConfig) -> list[Path]:
     if folder.suffix:
         raise ConfigError("output", f"got {str(folder)!r}", "a folder (the files are named after each pulsar)")
     pairs = settings.pairs()
-    datasets = [load_timing_data(par, tim) for par, tim in pairs]   # every file checked before any work
-    grids, skipped = backend_grids(datasets, settings.grid)
+    datasets, skipped = [], []
+    for par, tim in pairs:                      # every file checked before any work
+        try:
+            datasets.append(load_timing_data(par, tim))
+        except DataFileError as err:
+            if len(pairs) == 1 or not settings.skip_bad_pairs:
+                raise
+            skipped.append({"par": str(par), "tim": str(tim), "reason": str(err)})
+            log.warning("%s: skipped (%s)", par.name, err)
+    if not datasets:
+        raise DataFileError("par", f"no readable par/tim pair in {settings.par}", "a folder with usable pairs")
+    grids, no_grid = backend_grids(datasets, settings.grid)
+    skipped += no_grid
     jobs = [(data, replace(settings, grid=grid)) for data in datasets for value, grid in grids.items()
             if value in set(data.flag_values(settings.grid.flag).tolist())]
     if not jobs and len(datasets) == 1 and len(grids) == 1:

@@ -83,6 +83,11 @@ class RealDataSettings:
         ``[low, high]`` matched SNR of the optimal detector's amplitude prior (per epoch, projected).
     seed
         Random stream of every simulation.
+    skip_bad_pairs
+        With a folder of pairs: ``false`` (default) — any unreadable pair or par PINT cannot build is an
+        error before anything runs; ``true`` — such pairs are listed under ``skipped`` in
+        ``combined.summary.json`` and the others are analysed (NANOGrav 9-year: J1713+0747 ships only a
+        Tempo2 ``BINARY T2`` par, which PINT cannot build).
     """
 
     par: str | None = None
@@ -96,6 +101,7 @@ class RealDataSettings:
     prior_snr: tuple[float, float] = (3.0, 8.0)
     bank_offsets_per_channel: int = 4
     seed: int = 0
+    skip_bad_pairs: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "grid", _build(EpochGrid, self.grid, "realdata.grid"))
@@ -108,6 +114,8 @@ class RealDataSettings:
             raise ConfigError("realdata.bank_offsets_per_channel", f"got {self.bank_offsets_per_channel}",
                               "an even integer (2, 4, 8, ...)")
         _positive_int("realdata.seed", self.seed, 0)
+        if not isinstance(self.skip_bad_pairs, bool):
+            raise ConfigError("realdata.skip_bad_pairs", f"got {self.skip_bad_pairs!r}", "true | false")
         _fraction("realdata.target_fpr", self.target_fpr)
         prior = tuple(self.prior_snr) if isinstance(self.prior_snr, (list, tuple)) else ()
         if len(prior) != 2 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in prior) \
