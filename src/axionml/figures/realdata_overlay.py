@@ -30,12 +30,15 @@ PER_EPOCH = ("per_epoch_", "_inv_fa_95_gev")
 
 @dataclass(frozen=True)
 class RealLimit:
-    """One limit curve of one file: ``inv_fa_95_gev`` (GeV⁻¹) versus ``m_a_ev`` (eV), sorted in mass."""
+    """One limit curve of one file and backend grid: ``inv_fa_95_gev`` (GeV⁻¹) versus ``m_a_ev`` (eV),
+    sorted in mass; ``file`` the CSV it came from."""
 
     label: str
     kind: str
     m_a_ev: np.ndarray
     inv_fa_95_gev: np.ndarray
+    file: str = ""
+    backend: str = ""
 
 
 def _label(rows: list[dict[str, str]], path: Path) -> str:
@@ -43,7 +46,7 @@ def _label(rows: list[dict[str, str]], path: Path) -> str:
     if first.get("psr"):
         return f"{first['psr']} {first.get('backend', '')}".strip()
     if first.get("n_pulsars"):
-        return f"{first['n_pulsars']} pulsars combined"
+        return f"{max(int(float(r['n_pulsars'])) for r in rows)} pulsars combined"
     return path.stem
 
 
@@ -86,14 +89,16 @@ def read_realdata_limits(path: str | Path, convention: str) -> list[RealLimit]:
                             f"is drawn in the {convention!r} convention",
                             f"a CSV with {convention!r} rows, or physics.convention={found[0]}")
     kinds = [PERSISTENT] + [c for c in columns if c.startswith(PER_EPOCH[0]) and c.endswith(PER_EPOCH[1])]
-    masses = np.array([_number(path, line, "m_a_ev", r["m_a_ev"]) for line, r in mine])
-    order = np.argsort(masses)
-    label = _label([r for _, r in mine], path)
-    out = []
-    for column in kinds:
-        values = np.array([_number(path, line, column, r[column]) for line, r in mine])
-        kind = "persistent" if column == PERSISTENT else "per-epoch " + column[len(PER_EPOCH[0]):-len(PER_EPOCH[1])]
-        out.append(RealLimit(label, kind, masses[order], values[order]))
+    out, label = [], _label([r for _, r in mine], path)
+    for backend in dict.fromkeys(r.get("backend", "") for _, r in mine):   # one curve per backend grid
+        part = [(line, r) for line, r in mine if r.get("backend", "") == backend]
+        masses = np.array([_number(path, line, "m_a_ev", r["m_a_ev"]) for line, r in part])
+        order = np.argsort(masses)
+        for column in kinds:
+            values = np.array([_number(path, line, column, r[column]) for line, r in part])
+            kind = "persistent" if column == PERSISTENT else \
+                "per-epoch " + column[len(PER_EPOCH[0]):-len(PER_EPOCH[1])]
+            out.append(RealLimit(label, kind, masses[order], values[order], str(path), backend))
     return out
 
 
@@ -103,13 +108,19 @@ def read_overlays(paths, convention: str) -> list[RealLimit]:
 
 
 def draw_realdata_limits(ax, limits: list[RealLimit]) -> None:
-    """Draw each curve as a line with markers and a hatched excluded region above it (zorder above the bounds)."""
+    """Draw each curve as a line with markers and a hatched excluded region above it (above the bounds):
+    one colour per file, solid for the persistent and dashed for per-epoch limits, one legend entry per
+    file and kind (a combined file has one curve per backend grid)."""
     colours = ["black", "tab:blue", "tab:purple", "tab:brown", "tab:olive", "tab:orange"]
-    for i, lim in enumerate(limits):
-        colour = colours[i % len(colours)]
-        style = "-" if lim.kind == "persistent" else "--"
-        ax.plot(lim.m_a_ev, lim.inv_fa_95_gev, style, marker="o", ms=2.5, lw=1.2, color=colour, zorder=5,
-                label=f"{lim.label}: 95% {lim.kind}")
+    files = list(dict.fromkeys(lim.file for lim in limits))
+    labelled = set()
+    for lim in limits:
+        colour = colours[files.index(lim.file) % len(colours)]
+        key = (lim.file, lim.kind)
+        label = None if key in labelled else f"{lim.label}: 95% {lim.kind}"
+        labelled.add(key)
+        ax.plot(lim.m_a_ev, lim.inv_fa_95_gev, "-" if lim.kind == "persistent" else "--", marker="o", ms=2.5,
+                lw=1.2, color=colour, zorder=5, label=label)
         ax.fill_between(lim.m_a_ev, lim.inv_fa_95_gev, np.full(lim.m_a_ev.shape, 1e30), facecolor="none",
                         edgecolor=colour, hatch="//", lw=0, alpha=0.5, zorder=4)
 
