@@ -155,13 +155,13 @@ def test_two_pulsars_two_backends_combined_limits_and_summary(tmp_path, capsys, 
 
 def test_a_failure_while_writing_leaves_no_partial_set(tmp_path, capsys, pta_folder, monkeypatch):
     (pta_folder / "J1100+1100.par").unlink()          # one pulsar, two backends
-    import axionml.realdata.figure as figure
+    import axionml.realdata.outputs as outputs
     from axionml.exceptions import DataFileError
 
     out = tmp_path / "out"
     out.mkdir()
     (out / "keep.txt").write_text("earlier")
-    real, calls = figure.draw_curves, []
+    real, calls = outputs.draw_curves, []
 
     def fails_on_the_first(*args, **kwargs):
         calls.append(1)
@@ -169,7 +169,7 @@ def test_a_failure_while_writing_leaves_no_partial_set(tmp_path, capsys, pta_fol
             raise DataFileError("output", "disk full (simulated)", "space")
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(figure, "draw_curves", fails_on_the_first)
+    monkeypatch.setattr(outputs, "draw_curves", fails_on_the_first)
     assert main(["realdata", f"par={pta_folder}", f"output={out}", *FAST]) == 2
     assert "disk full" in capsys.readouterr().err and len(calls) == 1
     assert sorted(f.name for f in out.iterdir()) == ["keep.txt"]

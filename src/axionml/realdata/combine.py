@@ -17,6 +17,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from axionml.physics.delay import resonance_frequency_hz
 from axionml.realdata.limits import stacked_amplitude, upper_limit
 from axionml.realdata.pipeline import CONVENTIONS, bank_templates, clopper_pearson
 
@@ -57,8 +58,6 @@ def combined_limits(results, settings, physics) -> list[dict[str, object]]:
     each contributes its stacked amplitude scaled by ``D_p / D_ref`` and the estimates combine by inverse
     variance.  Different grids have different masses, so each grid gets its own rows.
     """
-    from axionml.physics.delay import resonance_frequency_hz
-
     rows = []
     for backend, group in backend_groups(results).items():
         freqs = group[0].curves.freqs_hz
