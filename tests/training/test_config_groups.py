@@ -53,17 +53,18 @@ def test_protocol_matches_the_paper():
         assert (specs[name].lr, specs[name].lr_end, specs[name].max_epochs) == (1e-4, None, 50)
 
 
-@pytest.mark.parametrize("option", ["cpu", "gpu", "ddp"])
+@pytest.mark.parametrize("option", ["cpu", "gpu", "ddp", "ddp_cpu"])
 def test_trainer_options_instantiate(option, tmp_path):
     cfg = compose_config([f"trainer={option}"])
     assert cfg.trainer._target_ == "axionml.training.trainer.build_trainer"
-    overrides = {} if option == "cpu" else {"accelerator": "cpu", "devices": 1}  # no GPU on the test machine
+    overrides = {} if option in ("cpu", "ddp_cpu") else {"accelerator": "cpu", "devices": 1}  # no GPU here
     trainer = instantiate(cfg.trainer, max_epochs=1, logger=False, default_root_dir=str(tmp_path), **overrides)
     assert isinstance(trainer, Trainer) and trainer.max_epochs == 1
     if option == "gpu":
         assert cfg.trainer.precision == "bf16-mixed" and cfg.trainer.accelerator == "gpu"
-    if option == "ddp":
-        assert cfg.trainer.strategy.startswith("ddp")
+    if option.startswith("ddp"):
+        assert cfg.trainer.strategy._target_ == "lightning.pytorch.strategies.DDPStrategy"
+        assert trainer.num_devices == (2 if option == "ddp_cpu" else 1)
 
 
 def test_logger_and_callbacks_instantiate(tmp_path):
