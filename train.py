@@ -21,9 +21,13 @@ from axionml.config import conf_dir  # the same tree as the axionml command line
 
 def train(cfg: DictConfig) -> float:
     """Run ``cfg.stage`` and return the optimised metric: the last stage's best monitored value."""
+    from lightning.pytorch.utilities import rank_zero_only
+
     from axionml.training.run import run_curriculum
 
     result = run_curriculum(cfg)
+    if rank_zero_only.rank != 0:  # DDP: the other ranks return the same metric, silently
+        return result.metric
     for name, stats in result.summary.items():
         print(f"stage {name:>13}: {stats['epochs']:3d} epochs ({stats.get('reason')}), best {stats['best']:.4f}, "
               f"last {stats['last']:.4f}")

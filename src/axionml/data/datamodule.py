@@ -105,7 +105,10 @@ class CurveDataModule(L.LightningDataModule):
     sets
         Names of the sets to load: ``"pretrain"`` and/or tier names of ``cfg.data.tiers``.
     batch_size, num_workers
-        Loader settings.
+        Loader settings (per rank under DDP; Lightning shards each loader with a ``DistributedSampler``).
+    pin_memory
+        Page-locked host batches for fast, asynchronous copies to a GPU; ``None`` = when CUDA is
+        available.  The whole set is held in memory as tensors either way.
     val_fraction
         Used only when a set has no train/validation ``split``.
     seed
@@ -120,8 +123,12 @@ class CurveDataModule(L.LightningDataModule):
 
     def __init__(self, cfg=None, sets: Sequence[str] = ("high",), batch_size: int = 64, num_workers: int = 0,
                  val_fraction: float = 0.2, seed: int = 0, expected_freqs_hz: np.ndarray | None = None,
-                 paths: Mapping[str, str | os.PathLike] | None = None, readout_max_curves: int = 2000):
+                 paths: Mapping[str, str | os.PathLike] | None = None, readout_max_curves: int = 2000,
+                 pin_memory: bool | None = None):
         super().__init__()
+        if pin_memory is not None and not isinstance(pin_memory, bool):
+            raise ConfigError("datamodule.pin_memory", f"got {pin_memory!r}", "true, false or null (auto)")
+        self.pin_memory = torch.cuda.is_available() if pin_memory is None else pin_memory
         require_int("datamodule.batch_size", batch_size, ge=1)
         require_int("datamodule.num_workers", num_workers, ge=0)
         require_number("datamodule.val_fraction", val_fraction, gt=0, lt=1)
@@ -228,11 +235,12 @@ class CurveDataModule(L.LightningDataModule):
         sampler = EpochShuffleSampler(len(dataset), self.seed, self._epoch(), num_samples=n_full)
         # drop_last avoids a trailing size-1 batch, which BatchNorm cannot normalise in training mode
         return DataLoader(dataset, batch_size=self.batch_size, sampler=sampler, num_workers=self.num_workers,
-                          drop_last=n_full > self.batch_size, generator=self._generator(self._epoch()))
+                          drop_last=n_full > self.batch_size, generator=self._generator(self._epoch()),
+                          pin_memory=self.pin_memory)
 
     def val_dataloader(self) -> DataLoader:
         return DataLoader(TensorDataset(*self._val_tensors()), batch_size=self.batch_size, shuffle=False,
-                          num_workers=self.num_workers, generator=self._generator(0))
+                          num_workers=self.num_workers, generator=self._generator(0), pin_memory=self.pin_memory)
 
     def _generator(self, epoch: int) -> torch.Generator:
         # a loader draws its workers' base seed when it is iterated: from its own generator, never from the

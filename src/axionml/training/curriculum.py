@@ -149,7 +149,9 @@ class Curriculum(Callback):
             self._switch_to(trainer, pl_module)
             log.info("stage %s (%s) from epoch %d on %s", self.current.name, self.current.mode, epoch,
                      "+".join(self.current.data))
-        L.seed_everything(epoch_seed(self.seed, epoch, DROPOUT_STREAM), workers=True, verbose=False)
+        # each rank its own dropout stream (its own shard of the data), all of them functions of (seed, epoch)
+        stream = DROPOUT_STREAM + 16 * int(trainer.global_rank)
+        L.seed_everything(epoch_seed(self.seed, epoch, stream), workers=True, verbose=False)
         lr = self.current.lr_at(epoch - self.stage_start_epoch)
         for optimizer in trainer.optimizers:
             for group in optimizer.param_groups:
@@ -169,8 +171,10 @@ class Curriculum(Callback):
                                     "epoch": int(trainer.current_epoch)}
             self._save(trainer, "best.ckpt")
         reason = spec.stop_reason(history)
-        if reason is not None:
-            self._end_stage(trainer, pl_module, reason)
+        # the history is of rank-synced values, so every rank decides the same; reducing the decision
+        # anyway guarantees it (a rank that switched alone would hang the others under DDP)
+        if trainer.strategy.reduce_boolean_decision(reason is not None, all=False):
+            self._end_stage(trainer, pl_module, reason or "another rank's stop rule")
 
     def _end_stage(self, trainer: L.Trainer, pl_module: L.LightningModule, reason: str) -> None:
         from axionml.training.checkpoint import read_checkpoint
