@@ -149,9 +149,8 @@ class Curriculum(Callback):
             self._switch_to(trainer, pl_module)
             log.info("stage %s (%s) from epoch %d on %s", self.current.name, self.current.mode, epoch,
                      "+".join(self.current.data))
-        # each rank its own dropout stream (its own shard of the data), all of them functions of (seed, epoch)
-        stream = DROPOUT_STREAM + 16 * int(trainer.global_rank)
-        L.seed_everything(epoch_seed(self.seed, epoch, stream), workers=True, verbose=False)
+        # the same stream on every rank, as Lightning's seed_everything gives (each rank has its own shard)
+        L.seed_everything(epoch_seed(self.seed, epoch, DROPOUT_STREAM), workers=True, verbose=False)
         lr = self.current.lr_at(epoch - self.stage_start_epoch)
         for optimizer in trainer.optimizers:
             for group in optimizer.param_groups:
