@@ -233,12 +233,17 @@ class Curriculum(Callback):
 
     def load_state_dict(self, state_dict: dict[str, Any]) -> None:
         check_resumable(state_dict, self.protocol.names)
-        self.seed = int(state_dict["seed"])
-        self.position, self.stage_start_epoch = int(state_dict["position"]), int(state_dict["stage_start_epoch"])
-        self.pending, self.finished = bool(state_dict["pending"]), bool(state_dict["finished"])
-        self.history = {str(k): [float(x) for x in v] for k, v in state_dict["history"].items()}
-        self.best = {str(k): dict(v) for k, v in state_dict["best"].items()}
-        self.ended = {str(k): dict(v) for k, v in state_dict["ended"].items()}
+        try:
+            self.seed = int(state_dict["seed"])
+            self.position, self.stage_start_epoch = int(state_dict["position"]), int(state_dict["stage_start_epoch"])
+            self.pending, self.finished = bool(state_dict["pending"]), bool(state_dict["finished"])
+            self.history = {str(k): [float(x) for x in v] for k, v in state_dict["history"].items()}
+            self.best = {str(k): {"value": float(v["value"]), "stage_epoch": int(v["stage_epoch"]),
+                                  "epoch": int(v["epoch"])} for k, v in state_dict["best"].items()}
+            self.ended = {str(k): dict(v) for k, v in state_dict["ended"].items()}
+        except (TypeError, ValueError, KeyError, AttributeError) as err:
+            raise DataFileError("ckpt_path", f"malformed curriculum state ({type(err).__name__})",
+                                "a last.ckpt or stage_end.ckpt written by train.py") from err
 
 
 def check_resumable(state: Any, names: list[str], field: str = "ckpt_path") -> None:
