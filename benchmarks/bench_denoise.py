@@ -32,7 +32,7 @@ AMP, GAM, N_HARM = -13.0, 3.0, 30
 
 
 def make_block(n_epochs: int, seed: int, realisations: int = 1):
-    from axionml.denoise.theory import pint_dispersion_constant_s_hz2
+    from axionml.physics import PINT_DISPERSION_CONSTANT_S_HZ2
     from axionml.simulate.base import TimingBlock
     from axionml.simulate.observation import Observation
     from axionml.simulate.pulsar import Pulsar
@@ -45,7 +45,7 @@ def make_block(n_epochs: int, seed: int, realisations: int = 1):
     sigma = np.broadcast_to(np.asarray(toa_sigma_s(obs, psr), dtype=float), (n_epochs, freqs.size)).copy()
     rng = np.random.default_rng(seed)
     noise = PowerLawRedNoise(AMP, GAM, N_HARM)
-    dispersion = pint_dispersion_constant_s_hz2() * psr.dm_pc_cm3 / freqs**2
+    dispersion = PINT_DISPERSION_CONSTANT_S_HZ2 * psr.dm_pc_cm3 / freqs**2
     delays = np.stack([dispersion + noise.sample(epochs, rng)[:, None] + sigma * rng.standard_normal(sigma.shape)
                        for _ in range(realisations)])
     return TimingBlock(freqs, epochs, delays[0], sigma, psr.dm_pc_cm3), delays, psr

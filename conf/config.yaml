@@ -10,6 +10,7 @@ defaults:
   - simulator: analytic       # waterfall | toa | analytic
   # denoise: chosen by the simulator's own defaults list (analytic -> theory, toa/waterfall ->
   # pint_gls); override with denoise=<option> as usual.
+  - injection: default        # injection.per=pulsar (one signal per pulsar block) | epoch (the paper's)
   - data: paper               # SNR tier set: paper (peak SNR) | matched (matched-filter SNR)
   - model: attention_inception
   - stage: curriculum         # pretrain | high | medium | low | extremely_low | curriculum

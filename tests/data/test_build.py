@@ -30,8 +30,9 @@ def paper_sets(tmp_path_factory):
                  for which in ("pretrain", "high", "extremely_low", "test")}
 
 
-def test_defaults_pair_analytic_with_theory_and_toa_with_pint():
-    assert compose_config([]).denoise._target_.endswith("TheorySubtraction")
+def test_defaults_pair_analytic_with_the_linear_fit_and_toa_with_pint():
+    assert compose_config([]).denoise._target_.endswith("LinearFitDenoiser")
+    assert compose_config(["denoise=theory"]).denoise._target_.endswith("TheorySubtraction")
     assert compose_config(["simulator=toa"]).denoise._target_.endswith("PintGlsDenoiser")
     assert compose_config(["simulator=waterfall"]).denoise._target_.endswith("PintGlsDenoiser")
     assert compose_config(["simulator=toa", "denoise.fast_path=true"]).denoise.fast_path is True
@@ -43,14 +44,15 @@ def test_tier_set_snrs_labels_and_split(paper_sets):
         cs = sets[which]
         assert len(cs) == 40 and cs.n_chan == 160
         sig = cs.label == 1
-        assert sig.sum() == 20                                   # 50/50 labels
+        assert sig.sum() == 20                                   # 4 blocks of 10 epochs, 2 with a signal
+        np.testing.assert_array_equal(np.bincount(cs.block), [10, 10, 10, 10])
         assert np.all((cs.snr_peak[sig] >= low) & (cs.snr_peak[sig] < high))
         assert np.all(cs.snr_matched[sig] >= cs.snr_peak[sig] - 1e-6)
         assert np.all(cs.snr_peak[~sig] == 0) and np.all(np.isnan(cs.m_a_ev[~sig]))
         assert np.all(cs.inv_fa_gev[sig] > 0)
         assert np.all(cs.tier == cs.tier_names.index(which))
-        for value in (0, 1):                                     # 20% of each label in validation
-            assert np.sum((cs.split == SPLIT_VAL) & (cs.label == value)) == 4
+        for value in (0, 1):                                     # one block of each label in validation
+            assert np.sum((cs.split == SPLIT_VAL) & (cs.label == value)) == 10
         assert set(np.unique(cs.split)) == {SPLIT_TRAIN, SPLIT_VAL}
         assert cs.attrs["simulator"] == "analytic" and cs.attrs["snr_definition"] == "peak"
         assert cs.attrs["convention"] == "physical" and cs.attrs["which"] == which
@@ -62,9 +64,10 @@ def test_x_is_the_whitened_y_k_minus_y(paper_sets):
     cs = sets["high"]
     noise = cs.x[cs.label == 0]
     assert abs(noise.mean()) < 0.05 and abs(noise.std() - 1) < 0.05
-    # a label-1 curve is noise + template; its peak channel sits at the resonance
+    # a label-1 curve is noise + what the timing fit leaves of the template (offset and ν⁻² removed)
+    assert cs.nuisance_basis.shape == (2, cs.n_chan)
     sig = np.flatnonzero(cs.label == 1)
-    resid = cs.x[sig] - cs.template[sig]
+    resid = cs.x[sig] - cs.project(cs.template[sig])
     assert abs(resid.std() - 1) < 0.05
     np.testing.assert_allclose(np.max(np.abs(cs.template[sig]), axis=1), cs.snr_peak[sig], rtol=1e-5)
 
@@ -76,11 +79,13 @@ def test_pretrain_pairs_noise_and_noiseless_signal(paper_sets):
     np.testing.assert_array_equal(cs.label, np.tile([0, 1], 25))
     assert np.all(cs.tier == -1)
     sig = cs.label == 1
-    np.testing.assert_array_equal(cs.x[sig], cs.template[sig])          # x = s/σ exactly
+    np.testing.assert_allclose(cs.x[sig], cs.project(cs.template[sig]), atol=1e-6)   # x = P_⊥ s/σ exactly
     assert np.all((cs.snr_peak[sig] >= 0.1) & (cs.snr_peak[sig] < 2.0))  # span of the tiers
     assert abs(cs.x[~sig].std() - 1) < 0.1
     np.testing.assert_array_equal(cs.split[0::2], cs.split[1::2])       # a pair stays together
-    assert np.sum(cs.split == SPLIT_VAL) == 10
+    np.testing.assert_array_equal(cs.block[0::2], cs.block[1::2])
+    val_blocks = np.unique(cs.block[cs.split == SPLIT_VAL])
+    assert val_blocks.size == 1 and np.all(cs.split[np.isin(cs.block, val_blocks)] == SPLIT_VAL)
 
 
 def test_test_set_has_equal_shares_of_every_tier(paper_sets):
@@ -176,17 +181,16 @@ def test_non_integer_seed_names_the_field(tmp_path, seed):
         ensure_curve_set(small_cfg(f"paths.data_dir={tmp_path}", f"seed={seed}"), "high")
 
 
-@pytest.mark.parametrize("block", ["39", "1"])
-def test_one_epoch_block_at_a_red_noise_level_names_epochs_per_block(tmp_path, block):
-    cfg = small_cfg(f"paths.data_dir={tmp_path}", "simulator=toa", "denoise.fast_path=true",
-                    f"data.epochs_per_block={block}")
+@pytest.mark.parametrize("override", ["data.epochs_per_block=1", "data.n_per_tier=2"])
+def test_one_epoch_block_at_a_red_noise_level_names_epochs_per_block(tmp_path, override):
+    cfg = small_cfg(f"paths.data_dir={tmp_path}", "simulator=toa", "denoise.fast_path=true", override)
     with pytest.raises(ConfigError, match=r"^data\.epochs_per_block"):
         ensure_curve_set(cfg, "high")
 
 
 def test_config_error_in_a_worker_process_names_the_field(tmp_path):
     """A ConfigError raised inside a joblib worker reaches the caller as itself, not BrokenProcessPool."""
-    cfg = small_cfg(f"paths.data_dir={tmp_path}", "simulator=toa", "denoise.fast_path=true",
+    cfg = small_cfg(f"paths.data_dir={tmp_path}", "simulator=toa",            # the full PINT fit, in the workers
                     "data.epochs_per_block=20", "data.n_workers=2", "pulsar.ra=abc")
     with pytest.raises(ConfigError, match="par_text"):
         ensure_curve_set(cfg, "high")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from axionml.denoise.theory import pint_dispersion_constant_s_hz2
+from axionml.physics import PINT_DISPERSION_CONSTANT_S_HZ2
 from axionml.simulate.base import TimingBlock
 from axionml.simulate.pulsar import Pulsar
 from axionml.simulate.rednoise import PowerLawRedNoise
@@ -25,7 +25,7 @@ def make_block(n_epochs: int = 16, n_chan: int = 32, *, log10_amplitude: float =
     epochs = pulsar.pepoch_mjd + 14.0 * np.arange(n_epochs)
     red = PowerLawRedNoise(log10_amplitude, spectral_index, 30).sample(epochs, rng)
     sigma = np.full((n_epochs, n_chan), sigma_s)
-    delay = (pint_dispersion_constant_s_hz2() * pulsar.dm_pc_cm3 / freqs**2 + red[:, None]
+    delay = (PINT_DISPERSION_CONSTANT_S_HZ2 * pulsar.dm_pc_cm3 / freqs**2 + red[:, None]
              + sigma * rng.standard_normal((n_epochs, n_chan)))
     if extra_delay_s is not None:
         delay = delay + extra_delay_s

@@ -157,9 +157,13 @@ def test_users_par_file_gives_the_same_result_as_the_generated_one(tmp_path):
     par = tmp_path / "user.par"
     par.write_text(text)
     settings = dict(fit_noise=False, fast_path=True, red_noise_log10_amplitude=-12.5, red_noise_spectral_index=4.0)
-    generated = PintGlsDenoiser(**settings).denoise(block, PULSAR)
-    from_file = PintGlsDenoiser(par_file=str(par), **settings).denoise(block, PULSAR)
+    generated = PintGlsDenoiser(fast_path_operator="pint", **settings).denoise(block, PULSAR)
+    from_file = PintGlsDenoiser(par_file=str(par), fast_path_operator="pint", **settings).denoise(block, PULSAR)
     np.testing.assert_allclose(from_file.residual_s, generated.residual_s, rtol=0, atol=1e-15)
+    structured = PintGlsDenoiser(**settings).denoise(block, PULSAR)      # numpy columns, no PINT
+    np.testing.assert_allclose(structured.residual_s, generated.residual_s, rtol=0, atol=1e-9)
+    with pytest.raises(ConfigError, match="denoise.fast_path_operator"):
+        PintGlsDenoiser(par_file=str(par), **settings)
     with pytest.raises(DataFileError, match="denoise.clock_dir"):
         PintGlsDenoiser(clock_dir=str(tmp_path / "no_clocks")).denoise(block, PULSAR)
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from axionml.denoise.pint_gls import PintGlsDenoiser
-from axionml.denoise.theory import pint_dispersion_constant_s_hz2
+from axionml.physics import PINT_DISPERSION_CONSTANT_S_HZ2
 from axionml.simulate.base import TimingBlock
 from axionml.simulate.observation import Observation
 from axionml.simulate.pulsar import Pulsar
@@ -28,7 +28,7 @@ def _default_block(seed: int = 0) -> tuple[TimingBlock, Pulsar]:
     sigma = np.broadcast_to(toa_sigma_s(obs, psr), (64, freqs.size)).astype(float)
     rng = np.random.default_rng(seed)
     red = PowerLawRedNoise(-13.0, 3.0, 30).sample(epochs, rng)
-    delay = (pint_dispersion_constant_s_hz2() * psr.dm_pc_cm3 / freqs**2 + red[:, None]
+    delay = (PINT_DISPERSION_CONSTANT_S_HZ2 * psr.dm_pc_cm3 / freqs**2 + red[:, None]
              + sigma * rng.standard_normal(sigma.shape))
     return TimingBlock(freqs, epochs, delay, sigma, psr.dm_pc_cm3, truth={"red_noise_s": red}), psr
 

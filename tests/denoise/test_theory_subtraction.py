@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from axionml.denoise.theory import TheorySubtraction, pint_dispersion_constant_s_hz2
+from axionml.denoise.theory import TheorySubtraction
 from axionml.exceptions import ConfigError
-from axionml.physics import DISPERSION_CONSTANT_S_HZ2
+from axionml.physics import DISPERSION_CONSTANT_S_HZ2, PINT_DISPERSION_CONSTANT_S_HZ2
 from axionml.simulate.base import TimingBlock
 
 
@@ -21,7 +21,7 @@ def _block(constant_s_hz2: float, truth: dict, n_epochs: int = 3, n_chan: int = 
 
 
 @pytest.mark.parametrize("constant, k", [("physical", DISPERSION_CONSTANT_S_HZ2),
-                                         ("pint", pint_dispersion_constant_s_hz2())])
+                                         ("pint", PINT_DISPERSION_CONSTANT_S_HZ2)])
 def test_residual_is_the_injected_delay(constant, k):
     block, injected = _block(k, {"dispersion_constant": constant})
     for denoiser in (TheorySubtraction(), TheorySubtraction(dispersion_constant=constant)):
@@ -34,7 +34,7 @@ def test_the_two_constants_differ_by_far_more_than_sigma():
     block, injected = _block(DISPERSION_CONSTANT_S_HZ2, {})
     wrong = TheorySubtraction(dispersion_constant="pint").denoise(block, None)
     assert np.max(np.abs(wrong.residual_s - injected)) > 5e-6  # 6.6 µs at 1 GHz for DM 11.52
-    assert abs(pint_dispersion_constant_s_hz2() / DISPERSION_CONSTANT_S_HZ2 - 1) == pytest.approx(1.4e-4, rel=0.05)
+    assert abs(PINT_DISPERSION_CONSTANT_S_HZ2 / DISPERSION_CONSTANT_S_HZ2 - 1) == pytest.approx(1.4e-4, rel=0.05)
 
 
 def test_analytic_simulator_blocks_come_back_to_the_injection():
@@ -54,8 +54,8 @@ def test_analytic_simulator_blocks_come_back_to_the_injection():
 def test_bad_input_names_the_field():
     with pytest.raises(ConfigError, match="denoise.dispersion_constant"):
         TheorySubtraction(dispersion_constant="tempo")
-    with pytest.raises(ConfigError, match="denoise.ref_freq_hz"):
-        TheorySubtraction(ref_freq_hz=-1.0)
+    with pytest.raises(ConfigError, match="denoise.use_block_dm"):
+        TheorySubtraction(use_block_dm="yes")
     block, _ = _block(DISPERSION_CONSTANT_S_HZ2, {})
     block.delay_s[0, 0] = np.nan
     with pytest.raises(ConfigError, match="block.delay_s"):

@@ -20,9 +20,12 @@ def test_examples_use_the_paper_convention_and_differ_only_by_the_signal():
     # paper convention: 1.3e-6 eV resonates at 0.988 GHz (below the band), 1.7e-6 eV at 1.291 GHz
     np.testing.assert_allclose(left["resonance_hz"], 0.9875e9, rtol=1e-3)
     np.testing.assert_allclose(right["resonance_hz"], 1.2914e9, rtol=1e-3)
+    sigma = ctx.signal.sigma_s
     for ex in (left, right):
-        # same noise realisation: y1 − y0 is exactly the injected delay (analytic + theory)
-        np.testing.assert_allclose(ex["y1_minus_y_s"] - ex["y0_minus_y_s"], ex["signal_s"],
+        # same noise realisation: y1 − y0 is what the timing fit leaves of the injected delay, P_⊥ s
+        # (the same signal in every epoch: its offset and ν⁻² parts go into the offset and DM)
+        left_over = ctx.project(ex["signal_s"][None] / sigma)[0] * sigma
+        np.testing.assert_allclose(ex["y1_minus_y_s"] - ex["y0_minus_y_s"], left_over,
                                    rtol=0, atol=1e-4 * np.abs(ex["signal_s"]).max())
         assert ex["snr_matched"] >= ex["snr_peak"] > 0
     assert np.argmax(np.abs(right["signal_s"])) == np.argmin(np.abs(ctx.signal.freqs_hz - right["resonance_hz"]))

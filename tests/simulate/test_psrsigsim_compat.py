@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from astropy import units as u
 
+from axionml.physics import PINT_DISPERSION_CONSTANT_S_HZ2, dispersion_delay_s
 from axionml.simulate import psrsigsim_compat as compat
 from axionml.simulate.observation import Observation
 from axionml.simulate.pulsar import PSRSIGSIM_J1713_PROFILE, Pulsar
@@ -96,7 +97,7 @@ def test_dispersing_ism_delays_odd_rows_by_dm_and_extra():
     compat.dispersing_ism().disperse(signal, 11.52, extra_delay_s=extra)
     assert signal.data.shape == (4, N_ODD)
     freqs = signal.dat_freq.to_value(u.Hz)
-    expected_s = compat.dispersion_delay_s(freqs, 11.52) + extra
+    expected_s = dispersion_delay_s(freqs, 11.52, constant="pint") + extra
     assert np.allclose(signal.delay.to_value(u.s), expected_s, rtol=1e-12)
     for row, delay in zip(signal.data, expected_s):
         want = _gaussian(N_ODD, 500.0 + delay * obs.sample_rate_hz, 30.0)
@@ -105,12 +106,14 @@ def test_dispersing_ism_delays_odd_rows_by_dm_and_extra():
         compat.dispersing_ism().disperse(signal, 11.52)
 
 
-def test_dispersion_constant_is_pints():
+def test_pint_dispersion_constant_is_pints_and_psrsigsims():
     from pint import DMconst
+    from psrsigsim.utils.constants import DM_K
 
-    assert compat.DISPERSION_CONSTANT.to_value(u.s * u.MHz**2 * u.cm**3 / u.pc) == pytest.approx(
-        DMconst.to_value(u.s * u.MHz**2 * u.cm**3 / u.pc), rel=1e-12)
-    assert compat.dispersion_delay_s(np.array([1e9]), 11.52)[0] == pytest.approx(11.52 / 2.41e-4 / 1e6)
+    unit = u.s * u.MHz**2 * u.cm**3 / u.pc
+    assert PINT_DISPERSION_CONSTANT_S_HZ2 / 1e12 == pytest.approx(DMconst.to_value(unit), rel=1e-12)
+    assert PINT_DISPERSION_CONSTANT_S_HZ2 / 1e12 == pytest.approx(DM_K.to_value(unit), rel=1e-12)
+    assert dispersion_delay_s(np.array([1e9]), 11.52, constant="pint")[0] == pytest.approx(11.52 / 2.41e-4 / 1e6)
 
 
 def test_numpy_trapz_alias_is_temporary_and_idempotent():

@@ -10,7 +10,8 @@ from axionml.simulate.observation import Observation
 from axionml.simulate.pulsar import Pulsar
 from axionml.simulate.radiometer import toa_sigma_s
 from axionml.simulate.rednoise import NoiseModel
-from axionml.simulate.surrogate import AnalyticSimulator, ToaSimulator, dispersion_delay_s
+from axionml.physics import dispersion_delay_s
+from axionml.simulate.surrogate import AnalyticSimulator, ToaSimulator
 
 OBS = Observation(channels_per_tile=8)   # 160 channels: small and fast
 PSR = Pulsar()
@@ -25,14 +26,14 @@ def test_analytic_block_is_dispersion_plus_injection_plus_radiometer_white_noise
     assert block.delay_s.shape == block.sigma_s.shape == (2000, OBS.n_chan)
     sigma = toa_sigma_s(OBS, PSR)
     np.testing.assert_allclose(block.sigma_s[0], sigma)
-    residual = block.delay_s - dispersion_delay_s(OBS.freqs_hz, PSR.dm_pc_cm3) - injected
+    residual = block.delay_s - dispersion_delay_s(OBS.freqs_hz, PSR.dm_pc_cm3, constant="physical") - injected
     # per-channel σ within 5% (2000 samples: the std of the std is 1.6%)
     np.testing.assert_allclose(residual.std(axis=0) / sigma, 1.0, atol=0.05)
     assert abs(residual.mean(axis=0) / sigma).max() < 0.1
     np.testing.assert_array_equal(block.truth["injected_delay_s"], injected)
     np.testing.assert_array_equal(block.truth["red_noise_s"], 0.0)
     # k_DM·DM/ν² at 1 GHz is 4.148808 ms × DM
-    np.testing.assert_allclose(dispersion_delay_s(np.array([1e9]), 1.0), 4.148808e-3, rtol=1e-6)
+    np.testing.assert_allclose(dispersion_delay_s(np.array([1e9]), 1.0, constant="physical"), 4.148808e-3, rtol=1e-6)
 
 
 def test_same_rng_seed_gives_the_same_block_and_radiometer_switch_works():

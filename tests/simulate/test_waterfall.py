@@ -67,9 +67,9 @@ def test_block_recovers_injected_delays_and_red_noise(simulator, block):
 
 def test_block_recovers_dm(block):
     """Weighted fit of K·DM/ν² + per-epoch offset to the measured delays returns the DM."""
-    from axionml.simulate.psrsigsim_compat import dispersion_delay_s
+    from axionml.physics import dispersion_delay_s
 
-    unit = dispersion_delay_s(block.freqs_hz, 1.0)
+    unit = dispersion_delay_s(block.freqs_hz, 1.0, constant="pint")
     y = block.delay_s - block.truth["injected_delay_s"]
     w = 1.0 / block.sigma_s**2
     dms, errs = [], []

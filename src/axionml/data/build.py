@@ -1,26 +1,24 @@
 """Build (or reuse) the SNR-tiered curve sets: ``axionml build-data`` and the datamodules' ``prepare_data``.
 
 The paper's three kinds of curve (§3): ``y0`` = the denoised curve without a signal, ``y1`` = the
-denoised curve with an axion signal injected *before* the denoise fit (so the network sees what a
+denoised curve with an axion signal injected *before* the timing fit (so the network sees what a
 real pipeline leaves of it), ``y`` = the noise-free theory.  A curve set stores
 ``x = (y_k − y)/σ`` (whitened residual, :class:`~axionml.data.curves.CurveSet`), label 0 for
 ``y0``, label 1 for ``y1``.  The pre-training set pairs each pure-noise curve (label 0) with a
-noiseless theoretical signal (label 1, ``x = s/σ``, no simulation or fit).
+noiseless theoretical signal (label 1, ``x = P_⊥ s/σ``: what the fit leaves of it, no simulation).
 
-Pipeline per *block* (``data.epochs_per_block`` epochs of one pulsar, the unit the red-noise fit
-works on): draw which curves carry a signal (fixed per set in a plan) → draw SNR targets, masses
-(:class:`~axionml.data.injection.SignalModel`) → ``simulator.simulate_block`` → ``denoiser.denoise``
-→ whiten.  Blocks run in parallel (joblib, ``data.n_workers``) with a progress bar; each block's
-random stream is ``SeedSequence(seed, spawn_key=(set key, 1, block index))``, so the arrays do not
-depend on the number of workers.
+Pipeline: the plan (:mod:`axionml.data.plan`: blocks = simulated pulsars, labels — one per block with
+``injection.per=pulsar`` — tiers, splits by block) → per block (:mod:`axionml.data.blocks`) draw the
+signal → ``simulator.simulate_block`` → ``denoiser.denoise`` → whiten.  Blocks run in parallel
+(joblib, ``data.n_workers``) with a progress bar; each block's random stream is
+``SeedSequence(seed, spawn_key=(set key, 1, block index))``, so the arrays do not depend on the number
+of workers.  A denoiser with an ``operator_dir`` attribute (PINT's cached GLS operator) gets
+``<paths.data_dir>/operators``: built once, reused by every worker and every later build.
 
 Caching: a set lives at ``<paths.data_dir>/curves/<which>-<hash>.h5`` where the hash (SHA-256,
 12 hex digits) covers the resolved ``physics``, ``pulsar``, ``observation``, ``noise``,
-``simulator``, ``denoise`` and ``data`` groups (without ``data.n_workers`` and ``data.which``),
-``seed``, ``which`` and :data:`FORMAT_VERSION`.  A file whose name matches is reused.
-
-Splits: tier and pre-training sets carry ``split`` (0 train / 1 validation), a ``data.val_fraction``
-share of each label (of each pair for pre-training) drawn at random; the test set is all 2.
+``simulator``, ``denoise``, ``injection`` and ``data`` groups (without ``data.n_workers`` and
+``data.which``), ``seed``, ``which`` and :data:`FORMAT_VERSION`.  A file whose name matches is reused.
 """
 
 from __future__ import annotations
@@ -30,7 +28,6 @@ import json
 import logging
 import os
 import sys
-from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -38,21 +35,20 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from axionml.data.curves import SPLIT_TEST, SPLIT_TRAIN, SPLIT_VAL, CurveSet
-from axionml.data.injection import SignalModel
-from axionml.data.tiers import ALL, PRETRAIN, TEST, CurveSetSpec
-from axionml.exceptions import ConfigError, DataFileError
+from axionml.data.blocks import BuildContext, build_context, simulate_rows
+from axionml.data.curves import CurveSet
+from axionml.data.plan import make_plan, which_key
+from axionml.data.tiers import ALL, CurveSetSpec
+from axionml.exceptions import ConfigError
 
 log = logging.getLogger(__name__)
 
 #: Bumped when the meaning of stored arrays changes (invalidates every cached set).
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 #: Config groups a curve set depends on.
-RELEVANT_GROUPS = ("physics", "pulsar", "observation", "noise", "simulator", "denoise", "data")
+RELEVANT_GROUPS = ("physics", "pulsar", "observation", "noise", "simulator", "denoise", "injection", "data")
 #: Keys of ``cfg.data`` that never change the arrays.
 HASH_EXCLUDED_DATA_KEYS = ("n_workers", "which")
-#: Denoisers that only subtract the noise-free theory (they leave red noise in).
-THEORY_ONLY_DENOISERS = ("TheorySubtraction",)
 
 
 # ---------------------------------------------------------------------------- config
@@ -61,8 +57,9 @@ def relevant_config(cfg: DictConfig) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for group in RELEVANT_GROUPS:
         if group not in cfg or cfg[group] is None:
-            hint = {"denoise": "+denoise=pint_gls or +denoise=theory (the simulator's config normally picks it "
-                               "with `defaults: [/denoise@_global_.denoise: <option>]`)"}
+            hint = {"denoise": "+denoise=pint_gls, +denoise=linear_fit or +denoise=theory (the simulator's config "
+                               "normally picks it with `defaults: [/denoise@_global_.denoise: <option>]`)",
+                    "injection": "injection=default (conf/injection/)"}
             raise ConfigError(group, "missing from the config", hint.get(group, f"a {group}= option under conf/"))
         try:
             out[group] = OmegaConf.to_container(cfg[group], resolve=True)
@@ -88,10 +85,6 @@ def load_spec(data_cfg: Any) -> CurveSetSpec:
     return spec
 
 
-def _which_key(which: str) -> int:
-    return int.from_bytes(hashlib.sha256(which.encode()).digest()[:4], "little")
-
-
 def config_hash(cfg: DictConfig, which: str) -> str:
     """12-hex-digit SHA-256 of everything that determines the arrays of set ``which``."""
     relevant = relevant_config(cfg)
@@ -111,156 +104,23 @@ def curve_set_path(cfg: DictConfig, which: str) -> Path:
     return Path(str(data_dir)) / "curves" / f"{which}-{config_hash(cfg, which)}.h5"
 
 
-# ---------------------------------------------------------------------------- context
-@dataclass
-class _Context:
-    """What one worker needs to simulate blocks (built once per process and config)."""
-
-    spec: CurveSetSpec
-    simulator: Any
-    denoiser: Any
-    pulsar: Any
-    signal: SignalModel
-
-
-def _instantiate(group: str, node: Any) -> Any:
-    from axionml.config import instantiate_checked
-
-    return instantiate_checked(node, group)
-
-
-def build_context(relevant: dict[str, Any]) -> _Context:
-    """Instantiate physics, pulsar, observation, simulator, denoiser and the signal model."""
-    from axionml.simulate.radiometer import toa_sigma_s
-
-    spec = load_spec(relevant["data"])
-    physics = _instantiate("physics", OmegaConf.create(relevant["physics"]))
-    pulsar = _instantiate("pulsar", OmegaConf.create(relevant["pulsar"]))
-    observation = _instantiate("observation", OmegaConf.create(relevant["observation"]))
-    simulator = _instantiate("simulator", OmegaConf.create(relevant["simulator"]))
-    denoiser = _instantiate("denoise", OmegaConf.create(relevant["denoise"]))
-    for attr in ("simulate_block", "name", "needs_denoise"):
-        if not hasattr(simulator, attr):
-            raise ConfigError("simulator._target_", f"{type(simulator).__name__} has no {attr!r}",
-                              "a simulator with simulate_block(injected_delay_s, rng), name, needs_denoise")
-    if not hasattr(denoiser, "denoise"):
-        raise ConfigError("denoise._target_", f"{type(denoiser).__name__} has no 'denoise'",
-                          "a denoiser with denoise(block, pulsar) -> DenoisedBlock")
-    if simulator.needs_denoise and type(denoiser).__name__ in THEORY_ONLY_DENOISERS:
-        raise ConfigError("denoise", f"{type(denoiser).__name__} with simulator {simulator.name!r}, whose red "
-                          "noise it would leave in the curves", "denoise=pint_gls for the toa/waterfall levels")
-    sigma = np.asarray(toa_sigma_s(observation, pulsar), dtype=float)
-    if hasattr(simulator, "sigma_s"):
-        sigma = np.asarray(simulator.sigma_s, dtype=float)
-    signal = SignalModel(physics, observation.freqs_hz, sigma, edge_margin_channels=spec.edge_margin_channels)
-    return _Context(spec=spec, simulator=simulator, denoiser=denoiser, pulsar=pulsar, signal=signal)
-
-
-@lru_cache(maxsize=4)
-def _cached_context(relevant_json: str) -> _Context:
-    return build_context(json.loads(relevant_json))
-
-
-# ---------------------------------------------------------------------------- plan
-@dataclass
-class _Plan:
-    """Per-curve decisions made before any simulation (from the plan's own random stream)."""
-
-    label: np.ndarray       # (n,) int8
-    tier: np.ndarray        # (n,) int8
-    snr_low: np.ndarray     # (n,) target SNR range of label-1 curves
-    snr_high: np.ndarray
-    noiseless: np.ndarray   # (n,) bool: pre-training signal, x = s/σ without simulation
-    split: np.ndarray       # (n,) int8
-
-
-def _val_mask(n: int, fraction: float, rng: np.random.Generator) -> np.ndarray:
-    mask = np.zeros(n, dtype=bool)
-    mask[rng.permutation(n)[: int(round(fraction * n))]] = True
-    return mask
-
-
-def make_plan(spec: CurveSetSpec, which: str, seed: int) -> _Plan:
-    """Labels, tiers, SNR ranges and splits of every curve of set ``which``."""
-    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(_which_key(which), 0)))
-    names = spec.tier_names
-    if which == PRETRAIN:
-        n_pairs = spec.n_pretrain_pairs
-        label = np.tile(np.array([0, 1], dtype=np.int8), n_pairs)     # pair i = curves 2i (noise), 2i+1
-        tier = np.full(2 * n_pairs, -1, dtype=np.int8)
-        low, high = spec.pretrain_range()
-        snr_low, snr_high = np.full(2 * n_pairs, low), np.full(2 * n_pairs, high)
-        noiseless = label == 1
-        split = np.repeat(np.where(_val_mask(n_pairs, spec.val_fraction, rng), SPLIT_VAL, SPLIT_TRAIN), 2)
-    else:
-        tiers = names if which == TEST else [which]
-        per_tier = spec.n_test_per_tier if which == TEST else spec.n_per_tier
-        labels, tier_idx, split_parts = [], [], []
-        for name in tiers:
-            lab = rng.permutation(np.repeat(np.array([0, 1], dtype=np.int8), per_tier // 2))
-            labels.append(lab)
-            tier_idx.append(np.full(per_tier, names.index(name), dtype=np.int8))
-            if which == TEST:
-                split_parts.append(np.full(per_tier, SPLIT_TEST, dtype=np.int8))
-            else:
-                part = np.full(per_tier, SPLIT_TRAIN, dtype=np.int8)
-                for value in (0, 1):
-                    rows = np.flatnonzero(lab == value)
-                    part[rows[_val_mask(rows.size, spec.val_fraction, rng)]] = SPLIT_VAL
-                split_parts.append(part)
-        label, tier, split = np.concatenate(labels), np.concatenate(tier_idx), np.concatenate(split_parts)
-        bounds = np.array([spec.tiers[n] for n in names])
-        snr_low, snr_high = bounds[tier, 0], bounds[tier, 1]
-        noiseless = np.zeros(label.size, dtype=bool)
-    return _Plan(label=label, tier=tier, snr_low=snr_low, snr_high=snr_high, noiseless=noiseless,
-                 split=split.astype(np.int8))
-
-
 # ---------------------------------------------------------------------------- blocks
-def simulate_rows(ctx: _Context, plan_rows: dict[str, np.ndarray], seed_seq: np.random.SeedSequence,
-                  ) -> dict[str, np.ndarray]:
-    """Simulate, denoise and whiten one block of curves (rows of the plan)."""
-    rng = np.random.default_rng(seed_seq)
-    label, noiseless = plan_rows["label"], plan_rows["noiseless"]
-    n, n_chan = label.size, ctx.signal.n_chan
-    sig_rows = np.flatnonzero(label == 1)
-    signal = np.zeros((n, n_chan))
-    out = {"snr_peak": np.zeros(n), "snr_matched": np.zeros(n), "m_a_ev": np.full(n, np.nan),
-           "inv_fa_gev": np.full(n, np.nan)}
-    if sig_rows.size:
-        target = rng.uniform(plan_rows["snr_low"][sig_rows], plan_rows["snr_high"][sig_rows])
-        inj = ctx.signal.inject(sig_rows.size, target, ctx.spec.snr_definition, rng)
-        signal[sig_rows] = inj["signal_s"]
-        for key in out:
-            out[key][sig_rows] = inj[key]
-    injected = np.where(noiseless[:, None], 0.0, signal)
-    block = ctx.simulator.simulate_block(injected, rng)
-    denoised = ctx.denoiser.denoise(block, ctx.pulsar)
-    residual = np.asarray(denoised.residual_s, dtype=float)
-    sigma = np.array(np.broadcast_to(np.asarray(denoised.sigma_s, dtype=float), residual.shape))
-    if residual.shape != (n, n_chan):
-        raise DataFileError("denoise", f"returned residuals of shape {residual.shape}", f"({n}, {n_chan})")
-    x = residual / sigma
-    if np.any(noiseless):
-        x[noiseless] = signal[noiseless] / ctx.signal.sigma_s
-        sigma[noiseless] = ctx.signal.sigma_s
-    if not np.all(np.isfinite(x)):
-        raise DataFileError("x", f"the {ctx.simulator.name} simulation + denoise produced NaN/inf",
-                            "finite residuals (check the noise and denoise settings)")
-    out["x"] = x.astype(np.float32)
-    out["sigma_s"] = sigma[:1] if np.all(sigma == sigma[0]) else sigma   # (1, n_chan) when shared
-    out["template"] = (signal / ctx.signal.sigma_s).astype(np.float32)
-    return out
+@lru_cache(maxsize=4)
+def _cached_context(relevant_json: str, operator_dir: str | None = None) -> BuildContext:
+    ctx = build_context(json.loads(relevant_json))
+    if operator_dir is not None and hasattr(ctx.denoiser, "operator_dir"):
+        ctx.denoiser.operator_dir = operator_dir
+    return ctx
 
 
 def _block_seed(seed: int, which: str, index: int) -> np.random.SeedSequence:
-    return np.random.SeedSequence(seed, spawn_key=(_which_key(which), 1, index))
+    return np.random.SeedSequence(seed, spawn_key=(which_key(which), 1, index))
 
 
 def _run_blocks(relevant_json: str, which: str, blocks: list[tuple[int, dict[str, np.ndarray]]],
-                ) -> list[dict[str, np.ndarray]]:
+                operator_dir: str | None = None) -> list[dict[str, np.ndarray]]:
     """Worker entry point: simulate the given ``(block index, plan rows)`` pairs."""
-    ctx = _cached_context(relevant_json)
+    ctx = _cached_context(relevant_json, operator_dir)
     seed = json.loads(relevant_json)["seed"]
     return [simulate_rows(ctx, rows, _block_seed(seed, which, index)) for index, rows in blocks]
 
@@ -273,6 +133,46 @@ def _progress():
                     TimeRemainingColumn(), disable=not sys.stderr.isatty(), transient=False)
 
 
+def _operator_dir(cfg: DictConfig) -> str | None:
+    """``<paths.data_dir>/operators``, where cached timing-fit operators live (``None`` without a data dir)."""
+    try:
+        return str(Path(str(cfg.paths.data_dir)) / "operators")
+    except Exception:  # noqa: BLE001 - omegaconf raises several types; no data dir = memory only
+        return None
+
+
+def _prepare_operators(ctx: BuildContext, sizes: set[int]) -> None:
+    """Let a denoiser with a costly per-grid operator build it once, here, for every block size."""
+    from axionml.simulate.base import TimingBlock
+
+    prepare = getattr(ctx.denoiser, "prepare_operator", None)
+    if prepare is None:
+        return
+    freqs = ctx.signal.freqs_hz
+    for size in sorted(sizes):
+        epochs = ctx.simulator.epochs_mjd(size)
+        prepare(TimingBlock(freqs_hz=freqs, epochs_mjd=epochs, delay_s=np.zeros((size, freqs.size)),
+                            sigma_s=np.broadcast_to(ctx.signal.sigma_s, (size, freqs.size)).copy(),
+                            dm_pc_cm3=float(ctx.pulsar.dm_pc_cm3),
+                            truth={"dispersion_constant": getattr(ctx.simulator, "dispersion_constant", "physical")}),
+                ctx.pulsar)
+
+
+def _likelihood(ctx: BuildContext) -> str:
+    """Whether the optimal detector's likelihood on the projected templates is exact for this set.
+
+    Exact when the residuals orthogonal to the fit's persistent directions are white Gaussian with
+    the whitening σ and a signal is exactly ``P_⊥ s/σ``: Gaussian simulators (``analytic``, ``toa``;
+    the red noise and every per-epoch absorption lie along the removed directions) with persistent
+    signals, or any per-epoch signal with a plain theory subtraction (no fit couples the epochs).
+    """
+    gaussian = bool(getattr(ctx.simulator, "gaussian_noise", False))
+    no_fit = ctx.nuisance_basis().shape[0] == 0 and not ctx.denoiser.removes_red_noise
+    if gaussian and (ctx.injection.persistent or no_fit):
+        return "exact"
+    return "white-noise approximation"
+
+
 def build_curve_set(cfg: DictConfig, which: str) -> CurveSet:
     """Simulate set ``which`` (``pretrain``, ``test`` or a tier name) in memory."""
     from joblib import Parallel, delayed
@@ -281,18 +181,18 @@ def build_curve_set(cfg: DictConfig, which: str) -> CurveSet:
     spec = load_spec(cfg.data)
     spec.check_which(which)
     relevant_json = json.dumps(relevant, sort_keys=True, default=str)
-    ctx = _cached_context(relevant_json)        # fail fast (bad config) before any worker starts
-    plan = make_plan(spec, which, relevant["seed"])
+    operator_dir = _operator_dir(cfg)
+    ctx = _cached_context(relevant_json, operator_dir)   # fail fast (bad config) before any worker starts
+    plan = make_plan(spec, ctx.injection, which, relevant["seed"])
     n = plan.label.size
-    size = spec.epochs_per_block
-    if ctx.simulator.needs_denoise and (size == 1 or n % size == 1):
-        raise ConfigError("data.epochs_per_block", f"{size} leaves a last block of 1 epoch for the {n} curves "
-                          f"of set {which!r}, which the {ctx.simulator.name} level's red-noise fit cannot use",
-                          "a block size that does not leave one curve over (e.g. one that divides the set size)")
-    blocks = []
-    for index, start in enumerate(range(0, n, size)):
-        rows = slice(start, min(start + size, n))
-        blocks.append((index, {key: getattr(plan, key)[rows] for key in ("label", "snr_low", "snr_high", "noiseless")}))
+    blocks = [(index, plan.rows(index)) for index in range(plan.n_blocks)]
+    sizes = {int((~rows["noiseless"]).sum()) for _, rows in blocks}
+    min_epochs = 2 if ctx.denoiser.removes_red_noise else 1
+    if min(sizes) < min_epochs:
+        raise ConfigError("data.epochs_per_block", f"{spec.epochs_per_block} gives blocks of {min(sizes)} epoch(s) "
+                          f"in set {which!r}, which the {type(ctx.denoiser).__name__} timing fit cannot use",
+                          f">= {min_epochs} epochs per block (and set sizes of at least twice that)")
+    _prepare_operators(ctx, sizes)
     n_workers = spec.n_workers or os.cpu_count() or 1
     n_workers = max(1, min(n_workers, len(blocks)))
     n_tasks = len(blocks) if ctx.simulator.needs_denoise else min(len(blocks), 8 * n_workers)
@@ -303,10 +203,10 @@ def build_curve_set(cfg: DictConfig, which: str) -> CurveSet:
     with _progress() as progress:
         task = progress.add_task(f"{which} ({ctx.simulator.name})", total=n)
         if n_workers == 1:
-            outputs = (_run_blocks(relevant_json, which, chunk) for chunk in chunks)
+            outputs = (_run_blocks(relevant_json, which, chunk, operator_dir) for chunk in chunks)
         else:
             outputs = Parallel(n_jobs=n_workers, return_as="generator")(
-                delayed(_run_blocks)(relevant_json, which, chunk) for chunk in chunks)
+                delayed(_run_blocks)(relevant_json, which, chunk, operator_dir) for chunk in chunks)
         done, next_log = 0, 0.1
         for chunk, out in zip(chunks, outputs):
             for (index, rows), res in zip(chunk, out):
@@ -317,12 +217,7 @@ def build_curve_set(cfg: DictConfig, which: str) -> CurveSet:
                 log.info("%s: %d / %d curves", which, done, n)
                 next_log = np.floor(done / n * 10) / 10 + 0.1
     ordered = [results[i] for i in range(len(blocks))]
-    sigmas = [res.pop("sigma_s") for res in ordered]
     merged = {key: np.concatenate([res[key] for res in ordered]) for key in ordered[0]}
-    if all(sg.shape[0] == 1 and np.array_equal(sg, sigmas[0]) for sg in sigmas):
-        sigma = sigmas[0][0]
-    else:
-        sigma = np.concatenate([np.broadcast_to(sg, (res["x"].shape[0], sg.shape[1])) for sg, res in zip(sigmas, ordered)])
     attrs = {
         "config_yaml": OmegaConf.to_yaml(OmegaConf.create(relevant)),
         "config_hash": config_hash(cfg, which),
@@ -333,11 +228,14 @@ def build_curve_set(cfg: DictConfig, which: str) -> CurveSet:
         "tier_names": spec.tier_names,
         "tier_ranges": json.dumps(spec.tiers),
         "snr_definition": spec.snr_definition,
+        "injection_per": ctx.injection.per,
+        "tier_snr": ctx.injection.tier_snr,
+        "optimal_likelihood": _likelihood(ctx),
         "which": which,
         "format_version": FORMAT_VERSION,
     }
-    return CurveSet(freqs_hz=ctx.signal.freqs_hz, sigma_s=sigma, label=plan.label, tier=plan.tier,
-                    split=plan.split, attrs=attrs, **merged)
+    return CurveSet(freqs_hz=ctx.signal.freqs_hz, sigma_s=ctx.signal.sigma_s, label=plan.label, tier=plan.tier,
+                    split=plan.split, block=plan.block, nuisance_basis=ctx.nuisance_basis(), attrs=attrs, **merged)
 
 
 def _cached_file_ok(path: Path, expected_hash: str) -> bool:

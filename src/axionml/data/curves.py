@@ -25,7 +25,16 @@ Fields
 ``split`` (n,) int8
     0 = train, 1 = validation, 2 = test (see :mod:`axionml.data.build` for how it is drawn).
 ``template`` (n, n_chan) float32, optional
-    The noise-free injected signal, whitened (``s/σ``); zeros for label 0.
+    The noise-free injected signal, whitened (``s/σ``, before the timing fit); zeros for label 0.
+``block`` (n,) int32, optional
+    Which simulated pulsar (block of epochs sharing one timing fit) a curve belongs to
+    (:mod:`axionml.data.plan`); curves of one block are consecutive.
+``snr_block`` (n,) float32, optional
+    The whole-block SNR of the curve's signal (:mod:`axionml.data.plan`); 0 for label 0.
+``nuisance_basis`` (q, n_chan) float64, optional
+    Orthonormal rows, in whitened channel space, of the directions the timing fit removes from a signal
+    that is the same in every epoch (offset, ν⁻², FD terms): such a signal enters ``x`` as
+    ``P_⊥ template``, ``P_⊥ = I − basisᵀ basis``.  ``q = 0`` (or absent) when nothing is fitted.
 """
 
 from __future__ import annotations
@@ -54,6 +63,9 @@ PER_CURVE_DTYPES: dict[str, type] = {
     "tier": np.int8,
     "split": np.int8,
 }
+
+#: Optional per-curve fields and their dtypes (absent in sets written before they existed).
+OPTIONAL_PER_CURVE_DTYPES: dict[str, type] = {"block": np.int32, "snr_block": np.float32}
 
 #: Root attributes every file carries (values are str/int/list of str).
 REQUIRED_ATTRS = ("config_yaml", "seed", "version", "simulator", "convention", "tier_names",
@@ -89,6 +101,9 @@ class CurveSet:
     split: np.ndarray | None = None
     template: np.ndarray | None = None
     attrs: dict[str, Any] = field(default_factory=dict)
+    block: np.ndarray | None = None
+    snr_block: np.ndarray | None = None
+    nuisance_basis: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.freqs_hz = np.asarray(self.freqs_hz, dtype=np.float64)
@@ -99,6 +114,11 @@ class CurveSet:
             setattr(self, name, np.asarray(getattr(self, name), dtype=dtype))
         if self.template is not None:
             self.template = np.asarray(self.template, dtype=np.float32)
+        for name, dtype in OPTIONAL_PER_CURVE_DTYPES.items():
+            if getattr(self, name) is not None:
+                setattr(self, name, np.asarray(getattr(self, name), dtype=dtype))
+        if self.nuisance_basis is not None:
+            self.nuisance_basis = np.asarray(self.nuisance_basis, dtype=np.float64)
         self.attrs = dict(self.attrs)
         self.attrs.setdefault("version", _package_version())
         self.attrs["tier_names"] = [str(t) for t in self.attrs.get("tier_names", [])]
@@ -173,6 +193,28 @@ class CurveSet:
                 raise DataFileError("template", f"shape {self.template.shape}", f"{self.x.shape} like x")
             if not np.all(np.isfinite(self.template)):
                 raise DataFileError("template", "contains NaN or inf", "finite values")
+        for name in OPTIONAL_PER_CURVE_DTYPES:
+            arr = getattr(self, name)
+            if arr is not None and (arr.shape != (n,) or not np.all(np.isfinite(arr))):
+                raise DataFileError(name, f"shape {arr.shape} or non-finite values", f"({n},) finite values")
+        if self.block is not None and np.any(self.block < 0):
+            raise DataFileError("block", "negative block indices", "indices >= 0")
+        if self.snr_block is not None and np.any(self.snr_block < 0):
+            raise DataFileError("snr_block", "negative values", "SNRs >= 0")
+        basis = self.nuisance_basis
+        if basis is not None:
+            if basis.ndim != 2 or basis.shape[1] != n_chan or not np.all(np.isfinite(basis)):
+                raise DataFileError("nuisance_basis", f"shape {basis.shape} or non-finite values",
+                                    f"(q, {n_chan}) finite orthonormal rows")
+            if not np.allclose(basis @ basis.T, np.eye(basis.shape[0]), atol=1e-6):
+                raise DataFileError("nuisance_basis", "rows are not orthonormal", "orthonormal rows (q, n_chan)")
+
+    def project(self, white: np.ndarray) -> np.ndarray:
+        """``P_⊥ white``: whitened curves ``(..., n_chan)`` without the :attr:`nuisance_basis` directions."""
+        white = np.asarray(white, dtype=np.float64)
+        if self.nuisance_basis is None or self.nuisance_basis.shape[0] == 0:
+            return white
+        return white - (white @ self.nuisance_basis.T) @ self.nuisance_basis
 
     # ------------------------------------------------------------------ selection
     def subset(self, idx: Sequence[int] | np.ndarray) -> CurveSet:
@@ -187,7 +229,9 @@ class CurveSet:
         per_curve = {name: getattr(self, name)[idx] for name in PER_CURVE_DTYPES}
         sigma = self.sigma_s[idx] if self.sigma_s.ndim == 2 else self.sigma_s
         template = None if self.template is None else self.template[idx]
-        return replace(self, sigma_s=sigma, template=template, attrs=dict(self.attrs), **per_curve)
+        optional = {name: None if getattr(self, name) is None else getattr(self, name)[idx]
+                    for name in OPTIONAL_PER_CURVE_DTYPES}
+        return replace(self, sigma_s=sigma, template=template, attrs=dict(self.attrs), **optional, **per_curve)
 
     def split_part(self, part: int) -> CurveSet:
         """The curves whose ``split`` is ``part`` (:data:`SPLIT_TRAIN`, ``SPLIT_VAL`` or ``SPLIT_TEST``)."""
@@ -216,8 +260,18 @@ class CurveSet:
                                        for s in sets])
         else:
             template = None
+        optional = {}
+        for name in OPTIONAL_PER_CURVE_DTYPES:
+            if all(getattr(s, name) is not None for s in sets):
+                parts = [getattr(s, name) for s in sets]
+                if name == "block":   # keep the blocks of different sets apart
+                    offsets = np.cumsum([0] + [int(p.max()) + 1 if p.size else 0 for p in parts[:-1]])
+                    parts = [p + o for p, o in zip(parts, offsets)]
+                optional[name] = np.concatenate(parts)
+        bases = [s.nuisance_basis for s in sets]
+        same_basis = all(b is not None and b.shape == bases[0].shape and np.allclose(b, bases[0]) for b in bases)
         return cls(freqs_hz=first.freqs_hz, sigma_s=sigma, template=template, attrs=dict(first.attrs),
-                   **per_curve)
+                   nuisance_basis=bases[0] if same_basis else None, **optional, **per_curve)
 
     # ------------------------------------------------------------------ I/O
     def save(self, path: str | os.PathLike) -> Path:
@@ -241,6 +295,9 @@ class CurveSet:
                     h5.create_dataset(name, data=arr, **opts)
                 if self.template is not None:
                     h5.create_dataset("template", data=self.template, chunks=True, compression="lzf")
+                for name in (*OPTIONAL_PER_CURVE_DTYPES, "nuisance_basis"):
+                    if getattr(self, name) is not None:
+                        h5.create_dataset(name, data=getattr(self, name))
                 for key, value in self.attrs.items():
                     h5.attrs[key] = _to_attr(value)
             os.replace(tmp, target)
@@ -266,13 +323,16 @@ class CurveSet:
                 arrays = {name: h5[name][()] for name in required}
                 arrays["split"] = h5["split"][()] if "split" in h5 else None
                 arrays["template"] = h5["template"][()] if "template" in h5 else None
+                for name in (*OPTIONAL_PER_CURVE_DTYPES, "nuisance_basis"):
+                    arrays[name] = h5[name][()] if name in h5 else None
                 attrs = {key: _from_attr(value) for key, value in h5.attrs.items()}
         except DataFileError:
             raise
         except (OSError, KeyError, ValueError) as err:
             raise DataFileError(str(source), f"not a readable HDF5 curve set ({err})", "a file written by "
                                 "CurveSet.save") from err
-        for name, dtype in {**PER_CURVE_DTYPES, "freqs_hz": np.float64, "sigma_s": np.float64}.items():
+        for name, dtype in {**PER_CURVE_DTYPES, **OPTIONAL_PER_CURVE_DTYPES, "freqs_hz": np.float64,
+                            "sigma_s": np.float64, "nuisance_basis": np.float64}.items():
             arr = arrays.get(name)
             if arr is not None and np.dtype(arr.dtype) != np.dtype(dtype):
                 raise DataFileError(name, f"dtype {arr.dtype}", np.dtype(dtype).name)

@@ -1,17 +1,37 @@
 """Denoising: from measured per-channel delays to the paper's residual curves ``y_k − y``.
 
+- :class:`~axionml.denoise.linear_fit.LinearFitDenoiser` (``denoise=linear_fit``, the ``analytic``
+  default): the timing fit's offset, spin, DM/DMX/FD and red-noise terms removed by a linear GLS in
+  numpy (:mod:`axionml.denoise.nuisance`), the same projection the PINT fit makes.
 - :class:`~axionml.denoise.pint_gls.PintGlsDenoiser` (``denoise=pint_gls``): PINT timing model with
   power-law red noise, downhill GLS fit (red-noise hyperparameters free), fitted red noise
-  subtracted; ``fast_path`` uses :class:`~axionml.denoise.linear_gls.LinearGlsOperator`.
+  subtracted; ``fast_path`` applies the same fit as a linear operator.
 - :class:`~axionml.denoise.theory.TheorySubtraction` (``denoise=theory``): subtract the noise-free
-  dispersion delay (``analytic`` level).
+  dispersion delay, no fit.
 
-PINT is imported lazily inside the functions that use it.
+Every denoiser returns a :class:`~axionml.denoise.base.DenoisedBlock`.  The classes are imported on
+first use (PINT, scipy.optimize and astropy stay out of a cheap command's start-up).
 """
 
-from axionml.denoise.linear_gls import LinearGlsOperator
-from axionml.denoise.pint_gls import PintFit, PintGlsDenoiser
-from axionml.denoise.pint_setup import PintSite
-from axionml.denoise.theory import TheorySubtraction
+from __future__ import annotations
 
-__all__ = ["LinearGlsOperator", "PintFit", "PintGlsDenoiser", "PintSite", "TheorySubtraction"]
+import importlib
+
+_EXPORTS = {
+    "DenoisedBlock": "axionml.denoise.base",
+    "LinearFitDenoiser": "axionml.denoise.linear_fit",
+    "LinearGlsOperator": "axionml.denoise.linear_gls",
+    "NuisanceTerms": "axionml.denoise.nuisance",
+    "PintFit": "axionml.denoise.pint_gls",
+    "PintGlsDenoiser": "axionml.denoise.pint_gls",
+    "PintSite": "axionml.denoise.pint_setup",
+    "TheorySubtraction": "axionml.denoise.theory",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(_EXPORTS[name]), name)
+    raise AttributeError(f"module 'axionml.denoise' has no attribute {name!r}")

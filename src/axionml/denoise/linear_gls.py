@@ -1,4 +1,4 @@
-r"""The GLS red-noise subtraction as a linear operator (the fast path of the PINT denoiser).
+r"""PINT's GLS timing fit as a dense linear operator (``denoise.fast_path_operator=pint``, and the reference).
 
 With the noise hyperparameters fixed, PINT's GLS fit of a model that is linear in its free
 parameters (offset, F0, DM) is a linear map of the data.  With the joint basis
@@ -13,7 +13,11 @@ where ``r = delay − d_model`` is the pre-fit residual against the reference mo
 residual minus its fitted red-noise realisation.  :class:`LinearGlsOperator` precomputes
 ``MᵀN⁻¹M`` once per (grid, epoch set, σ); applying it to many realisations costs two thin matrix
 products, and changing the hyperparameters costs one k×k Cholesky factorisation (k = free timing
-parameters + 2·TNREDC).
+parameters + 2·TNREDC).  Nothing in it depends on σ except ``MᵀN⁻¹M``: :meth:`LinearGlsOperator.with_sigma`
+re-weights a cached operator for a block's own σ, and :meth:`~LinearGlsOperator.save` /
+:meth:`~LinearGlsOperator.load` keep PINT's part (bases and reference delays, minutes to build for
+40,960 TOAs) on disk.  For the terms that :mod:`axionml.denoise.nuisance` can write down (offset, F0,
+F1, DM, DMX, FD at the barycentre) its structured operator gives the same residuals without PINT.
 
 :meth:`LinearGlsOperator.fit_hyperparameters` refits ``(TNREDAMP, TNREDGAM)`` per data block by
 maximising the Gaussian likelihood with the timing parameters marginalised (flat prior):
@@ -24,16 +28,19 @@ maximising the Gaussian likelihood with the timing parameters marginalised (flat
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import scipy.linalg
 import scipy.optimize
 
-from axionml.exceptions import ConfigError
+from axionml.denoise.nuisance import HYPERPARAMETER_BOUNDS
+from axionml.exceptions import ConfigError, DataFileError
 
-#: Bounds of the fast-path hyperparameter search: (TNREDAMP = log10 A, TNREDGAM = γ).
-HYPERPARAMETER_BOUNDS = ((-20.0, -8.0), (0.0, 8.0))
+#: Arrays of an operator kept on disk (everything but σ-dependent products).
+_SAVED_FIELDS = ("timing_basis", "noise_basis", "noise_freqs_hz", "noise_df_hz", "sigma_s", "model_delay_s")
 
 
 def powerlaw_weights_s2(freqs_hz: np.ndarray, df_hz: np.ndarray, log10_amplitude: float,
@@ -89,6 +96,7 @@ class LinearGlsOperator:
                 or self.noise_basis.shape[0] != n_toa:
             raise ConfigError("LinearGlsOperator", "bases, sigma_s and model_delay_s disagree in length",
                               "arrays built from one set of TOAs")
+        self.sigma_s = np.ascontiguousarray(self.sigma_s, dtype=float).ravel()
         basis = np.hstack([self.timing_basis, self.noise_basis]).astype(float)
         self._col_norm = np.sqrt(np.sum(basis**2, axis=0))
         self._col_norm[self._col_norm == 0] = 1.0
@@ -193,14 +201,45 @@ class LinearGlsOperator:
         noise = (self._basis[:, self.n_timing:] @ x).T.reshape(-1, *self.model_delay_s.shape)
         return noise[..., 0].reshape(*lead, self.model_delay_s.shape[0])
 
-    # ------------------------------------------------------------------ hyperparameters
-    def neg2_log_likelihood(self, delay_s: np.ndarray, log10_amplitude: float, spectral_index: float) -> float:
-        """−2 ln L (up to a constant) of one block, timing parameters marginalised (module docstring)."""
-        r, _ = self._prefit(delay_s)
-        r = r[0]
-        d = (r * self._ninv) @ self._basis
-        return self._neg2_loglike(float(r @ (r * self._ninv)), d, log10_amplitude, spectral_index)
+    # ------------------------------------------------------------------ σ and storage
+    def with_sigma(self, sigma_s: np.ndarray) -> "LinearGlsOperator":
+        """This operator for TOAs with 1σ ``sigma_s`` (s, any shape of ``n_toa`` values); ``self`` if unchanged."""
+        sigma = np.ascontiguousarray(sigma_s, dtype=float).ravel()
+        if np.array_equal(sigma, self.sigma_s):
+            return self
+        return LinearGlsOperator(**{name: getattr(self, name) for name in _SAVED_FIELDS if name != "sigma_s"},
+                                 sigma_s=sigma, log10_amplitude=self.log10_amplitude,
+                                 spectral_index=self.spectral_index, timing_params=self.timing_params)
 
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write PINT's part of the operator to ``path`` (``.npz``, atomically: a temporary name, then rename)."""
+        target = Path(path)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        tmp = target.with_name(f"{target.stem}.{os.getpid()}.tmp.npz")
+        try:
+            np.savez(tmp, **{name: getattr(self, name) for name in _SAVED_FIELDS},
+                     hyperparameters=np.array([self.log10_amplitude, self.spectral_index]),
+                     timing_params=np.array(self.timing_params, dtype=str))
+            os.replace(tmp, target)
+        finally:
+            if tmp.exists():
+                tmp.unlink()
+        return target
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "LinearGlsOperator":
+        """Read an operator written by :meth:`save` (:class:`DataFileError` if the file is not one)."""
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                arrays = {name: data[name] for name in _SAVED_FIELDS}
+                amp, gam = (float(v) for v in data["hyperparameters"])
+                params = tuple(str(p) for p in data["timing_params"])
+        except (OSError, KeyError, ValueError) as err:
+            raise DataFileError(str(path), f"not a saved GLS operator ({err})", "a file written by "
+                                "LinearGlsOperator.save") from err
+        return cls(**arrays, log10_amplitude=amp, spectral_index=gam, timing_params=params)
+
+    # ------------------------------------------------------------------ hyperparameters
     def _neg2_loglike(self, rnr: float, d: np.ndarray, log10_amplitude: float, spectral_index: float) -> float:
         phi = self.noise_weights_s2(log10_amplitude, spectral_index)
         a = self._mtnm + np.diag(self._phiinv_normalised(log10_amplitude, spectral_index))
@@ -212,7 +251,7 @@ class LinearGlsOperator:
         return float(rnr - d @ scipy.linalg.cho_solve(chol, d) + logdet_a + np.sum(np.log(phi)))
 
     def fit_hyperparameters(self, delay_s: np.ndarray, start: tuple[float, float] | None = None) -> tuple[float, float]:
-        """Maximum-likelihood ``(TNREDAMP, TNREDGAM)`` for one block (bounded Nelder–Mead)."""
+        """Maximum-likelihood ``(TNREDAMP, TNREDGAM)`` for one block (Nelder–Mead inside :data:`HYPERPARAMETER_BOUNDS`)."""
         r, _ = self._prefit(delay_s)
         if r.shape[0] != 1:
             raise ConfigError("delay_s", f"got {r.shape[0]} blocks", "one block (n_epochs, n_chan)")
@@ -220,9 +259,10 @@ class LinearGlsOperator:
         d = (r * self._ninv) @ self._basis
         rnr = float(r @ (r * self._ninv))
         x0 = np.array(start if start is not None else (self.log10_amplitude, self.spectral_index), dtype=float)
-        lo, hi = np.array(HYPERPARAMETER_BOUNDS).T
+        bounds = [HYPERPARAMETER_BOUNDS["TNREDAMP"], HYPERPARAMETER_BOUNDS["TNREDGAM"]]
+        lo, hi = np.array(bounds).T
         x0 = np.clip(x0, lo + 1e-6, hi - 1e-6)
         result = scipy.optimize.minimize(lambda x: self._neg2_loglike(rnr, d, x[0], x[1]), x0,
-                                         method="Nelder-Mead", bounds=HYPERPARAMETER_BOUNDS,
+                                         method="Nelder-Mead", bounds=bounds,
                                          options={"xatol": 1e-4, "fatol": 1e-6, "maxiter": 2000})
         return float(result.x[0]), float(result.x[1])

@@ -119,7 +119,8 @@ class PintSite:
 
 
 def par_text(pulsar, *, dm_pc_cm3: float, tzr_mjd: float, site: PintSite, fit_params: tuple[str, ...],
-             red_noise: tuple[float, float, int] | None) -> str:
+             red_noise: tuple[float, float, int] | None, dmx_epochs_mjd: np.ndarray | None = None,
+             fd_terms: int = 0) -> str:
     """A tempo2-style par file for ``pulsar`` (H2's :class:`axionml.simulate.pulsar.Pulsar`).
 
     Parameters
@@ -135,6 +136,11 @@ def par_text(pulsar, *, dm_pc_cm3: float, tzr_mjd: float, site: PintSite, fit_pa
         Parameters whose fit flag is set (``F0``, ``F1``, ``DM``, ``RAJ``, ``DECJ``).
     red_noise
         ``(TNREDAMP, TNREDGAM, TNREDC)``, or ``None`` for a white-noise model.
+    dmx_epochs_mjd
+        Epochs that get their own fitted DM offset ``DMX_i`` (range ±half the shortest epoch gap
+        around each), or ``None`` for no DMX.
+    fd_terms
+        Number of fitted profile-evolution terms ``FD1…FDn`` (PINT's FD delay ``Σ FD_j ln(ν/1 GHz)^j``).
     """
     for attr in ("name", "period_s", "ra", "dec", "pepoch_mjd"):
         if not hasattr(pulsar, attr):
@@ -159,6 +165,12 @@ def par_text(pulsar, *, dm_pc_cm3: float, tzr_mjd: float, site: PintSite, fit_pa
         f"TZRSITE {site.observatory}",
         "TZRFRQ inf",
     ]
+    if dmx_epochs_mjd is not None:
+        epochs = np.asarray(dmx_epochs_mjd, dtype=float)
+        half = 0.5 * (float(np.min(np.diff(epochs))) if epochs.size > 1 else 1.0)
+        for i, epoch in enumerate(epochs, start=1):
+            lines += [f"DMX_{i:04d} 0.0 1", f"DMXR1_{i:04d} {float(epoch - half)!r}", f"DMXR2_{i:04d} {float(epoch + half)!r}"]
+    lines += [f"FD{j} 0.0 1" for j in range(1, int(fd_terms) + 1)]
     if red_noise is not None:
         amp, gam, n_harm = red_noise
         lines += [f"TNREDAMP {float(amp)!r}", f"TNREDGAM {float(gam)!r}", f"TNREDC {int(n_harm)}"]
@@ -177,28 +189,6 @@ def load_model(text: str | None = None, *, par_file: str | None = None):
     except Exception as err:  # noqa: BLE001 - PINT raises many types for bad par input
         raise DataFileError(field, f"PINT could not read the timing model: {err}",
                             "a valid tempo2-style par file") from err
-
-
-def check_block(block) -> None:
-    """Validate a :class:`~axionml.simulate.base.TimingBlock`'s arrays (shapes, finiteness, σ > 0)."""
-    freqs = np.asarray(block.freqs_hz, dtype=float)
-    epochs = np.asarray(block.epochs_mjd, dtype=float)
-    delay = np.asarray(block.delay_s, dtype=float)
-    sigma = np.asarray(block.sigma_s, dtype=float)
-    if freqs.ndim != 1 or freqs.size < 2 or not np.all(np.isfinite(freqs)) or np.any(freqs <= 0):
-        raise ConfigError("block.freqs_hz", f"got shape {freqs.shape}", "a finite 1-D array of >= 2 frequencies > 0")
-    if epochs.ndim != 1 or epochs.size < 2 or not np.all(np.isfinite(epochs)):
-        raise ConfigError("block.epochs_mjd", f"got shape {epochs.shape}", "a finite 1-D array of >= 2 epochs")
-    if np.any(np.diff(epochs) <= 0):
-        raise ConfigError("block.epochs_mjd", "epochs are not strictly increasing", "ascending epochs")
-    shape = (epochs.size, freqs.size)
-    for name, arr in (("block.delay_s", delay), ("block.sigma_s", sigma)):
-        if arr.shape != shape:
-            raise ConfigError(name, f"got shape {arr.shape}", f"shape (n_epochs, n_chan) = {shape}")
-        if not np.all(np.isfinite(arr)):
-            raise ConfigError(name, "contains NaN or inf", "finite values")
-    if np.any(sigma <= 0):
-        raise ConfigError("block.sigma_s", "has values <= 0", "uncertainties > 0 s")
 
 
 def _toas_from_parts(model, site: PintSite, mjd_int: np.ndarray, day_frac: np.ndarray,

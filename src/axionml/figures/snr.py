@@ -39,7 +39,7 @@ def simulate_example(ctx, inv_fa_gev: float, m_a_ev: float, seed: int) -> dict[s
     freqs = ctx.signal.freqs_hz
     signal = np.asarray(ctx.signal.physics.delay(freqs, m_a_ev, inv_fa_gev,
                                                  channel_width_hz=ctx.signal.channel_width_hz), dtype=float)
-    n_epochs = 2 if not ctx.simulator.needs_denoise else max(2, int(ctx.spec.epochs_per_block))
+    n_epochs = max(2, int(ctx.spec.epochs_per_block)) if ctx.denoiser.removes_red_noise else 2  # one timing fit
     curves = {}
     for name, injected in (("y1", np.tile(signal, (n_epochs, 1))), ("y0", np.zeros((n_epochs, freqs.size)))):
         rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(FIGURE_SEED_KEY,)))

@@ -1,7 +1,7 @@
 """Axion and plasma dispersive delays, the sensitivity ("time delay matrix") and published bounds.
 
-Public API (DESIGN §2): :func:`axion_delay`, :func:`plasma_delay`, :func:`resonance_frequency_hz`,
-:func:`mass_for_resonance_ev`, :class:`PhysicsSettings`; plus unit conversions
+Public API (DESIGN §2): :func:`axion_delay`, :func:`plasma_delay`, :func:`dispersion_delay_s`,
+:func:`resonance_frequency_hz`, :func:`mass_for_resonance_ev`, :class:`PhysicsSettings`; plus unit conversions
 (:mod:`axionml.physics.units`), the sensitivity computation (:mod:`axionml.physics.sensitivity`)
 and AxionLimits file reading (:mod:`axionml.physics.limits`).
 """
@@ -9,11 +9,15 @@ and AxionLimits file reading (:mod:`axionml.physics.limits`).
 from axionml.physics.delay import (
     CHANNEL_RESPONSES,
     DISPERSION_CONSTANT_S_HZ2,
+    DISPERSION_CONSTANTS,
+    PINT_DISPERSION_CONSTANT_S_HZ2,
     SHAPES,
     PhysicsSettings,
     axion_coupling_inv_ev,
     axion_delay,
     axion_plasma_frequency_sq_ev2,
+    dispersion_constant_s_hz2,
+    dispersion_delay_s,
     mass_for_resonance_ev,
     plasma_delay,
     resonance_frequency_hz,
@@ -34,7 +38,9 @@ from axionml.physics.units import CONVENTIONS, ev_to_hz, gev_cm3_to_ev4, hz_to_e
 __all__ = [
     "CHANNEL_RESPONSES",
     "CONVENTIONS",
+    "DISPERSION_CONSTANTS",
     "DISPERSION_CONSTANT_S_HZ2",
+    "PINT_DISPERSION_CONSTANT_S_HZ2",
     "SHAPES",
     "ChannelGrid",
     "LimitCurve",
@@ -48,6 +54,8 @@ __all__ = [
     "axion_plasma_frequency_sq_ev2",
     "boundary_inv_fa_gev",
     "delay_matrix",
+    "dispersion_constant_s_hz2",
+    "dispersion_delay_s",
     "ev_to_hz",
     "gev_cm3_to_ev4",
     "hz_to_ev",

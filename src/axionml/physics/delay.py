@@ -31,7 +31,17 @@ equivalent to the antiderivative (1/4m_a)·ln|(2E − m_a)/(2E + m_a)| of 1/(4E�
 
 Electron plasma
 ---------------
-Δt(ν) = k_DM · DM · (1/ν² − 1/ν1²), k_DM = e² / (8π² ε0 m_e c) ≈ 4.148808 ms GHz² (pc cm⁻³)⁻¹.
+The cold-plasma delay relative to infinite frequency is k_DM · DM / ν² (:func:`dispersion_delay_s`,
+the one place it is written out); relative to ν1 it is k_DM · DM · (1/ν² − 1/ν1²)
+(:func:`plasma_delay`).  Two values of k_DM are in use and they differ by 1.4e−4 (6.6 µs at 1 GHz
+for DM = 11.52, far above a channel's timing σ), so every caller names its choice
+(:data:`DISPERSION_CONSTANTS`):
+
+``physical``
+    k_DM = e² / (8π² ε0 m_e c) ≈ 4.148808 ms GHz² (pc cm⁻³)⁻¹ (the ``analytic``/``toa`` levels);
+``pint``
+    k_DM = 1/2.41e−4 s MHz² cm³ pc⁻¹ ≈ 4.149378 ms GHz² (pc cm⁻³)⁻¹, the conventional value that
+    tempo, PINT (``DMconst``) and PsrSigSim (``DM_K``) share (the ``waterfall`` level, PINT fits).
 
 Every function broadcasts its array arguments with NumPy rules, e.g. ``freqs_hz`` (n_chan,) and
 ``m_a_ev`` (n_m, 1) give (n_m, n_chan).
@@ -65,6 +75,11 @@ CHANNEL_RESPONSES: tuple[str, ...] = ("sample", "average")
 DISPERSION_CONSTANT_S_HZ2: float = (
     const.e.si**2 / (8 * np.pi**2 * const.eps0 * const.m_e * const.c)
 ).to_value(u.s * u.Hz**2 / (u.pc / u.cm**3))
+#: The tempo/PINT/PsrSigSim convention k_DM = 1/2.41e−4 s MHz² cm³ pc⁻¹, in s Hz² (pc cm⁻³)⁻¹.
+PINT_DISPERSION_CONSTANT_S_HZ2: float = ((1.0 / 2.41e-4) * u.s * u.MHz**2).to_value(u.s * u.Hz**2)
+#: Named values of k_DM (module docstring): ``physical`` and ``pint``, in s Hz² (pc cm⁻³)⁻¹.
+DISPERSION_CONSTANTS: dict[str, float] = {"physical": DISPERSION_CONSTANT_S_HZ2,
+                                          "pint": PINT_DISPERSION_CONSTANT_S_HZ2}
 
 #: Paper defaults (§4): local dark-matter density, distance, reference frequency.
 DEFAULT_RHO_GEV_CM3 = 0.38
@@ -264,7 +279,31 @@ def axion_delay(freqs_hz, m_a_ev, inv_fa_gev, *, rho_gev_cm3=DEFAULT_RHO_GEV_CM3
                                  channel_width_hz=width, prefactor_s_ev2=prefactor)
 
 
-def plasma_delay(freqs_hz, dm_pc_cm3, *, ref_freq_hz=DEFAULT_REF_FREQ_HZ):
+def dispersion_constant_s_hz2(constant: str = "physical") -> float:
+    """k_DM in s Hz² (pc cm⁻³)⁻¹ for ``constant`` = ``"physical"`` or ``"pint"`` (module docstring)."""
+    return DISPERSION_CONSTANTS[require_choice("dispersion constant", constant, tuple(DISPERSION_CONSTANTS))]
+
+
+def dispersion_delay_s(freqs_hz, dm_pc_cm3, *, constant: str = "physical"):
+    """Cold-plasma delay relative to infinite frequency, Δt = k_DM · DM / ν², in seconds.
+
+    Parameters
+    ----------
+    freqs_hz
+        Frequencies in Hz, > 0.
+    dm_pc_cm3
+        Dispersion measure in pc cm⁻³, ≥ 0 (broadcasts against ``freqs_hz``).
+    constant
+        Which k_DM: ``"physical"`` (e²/(8π²ε0 m_e c)) or ``"pint"`` (1/2.41e−4 s MHz² cm³ pc⁻¹, what
+        PINT and PsrSigSim use).
+    """
+    k = dispersion_constant_s_hz2(constant)
+    freqs = require_positive_finite("freqs_hz", freqs_hz)
+    dm = require_positive_finite("dm_pc_cm3", dm_pc_cm3, allow_zero=True)
+    return k * dm / freqs**2
+
+
+def plasma_delay(freqs_hz, dm_pc_cm3, *, ref_freq_hz=DEFAULT_REF_FREQ_HZ, constant: str = "physical"):
     """Cold-plasma (electron) dispersion delay Δt = k_DM · DM · (1/ν² − 1/ν1²) in seconds.
 
     Parameters
@@ -275,11 +314,12 @@ def plasma_delay(freqs_hz, dm_pc_cm3, *, ref_freq_hz=DEFAULT_REF_FREQ_HZ):
         Dispersion measure in pc cm⁻³, ≥ 0.
     ref_freq_hz
         Reference frequency ν1 in Hz.
+    constant
+        ``"physical"`` or ``"pint"`` k_DM (see :func:`dispersion_delay_s`).
     """
-    freqs = require_positive_finite("freqs_hz", freqs_hz)
-    dm = require_positive_finite("dm_pc_cm3", dm_pc_cm3, allow_zero=True)
     ref = require_positive_finite("ref_freq_hz", ref_freq_hz)
-    return DISPERSION_CONSTANT_S_HZ2 * dm * (1.0 / freqs**2 - 1.0 / ref**2)
+    return (dispersion_delay_s(freqs_hz, dm_pc_cm3, constant=constant)
+            - dispersion_delay_s(ref, dm_pc_cm3, constant=constant))
 
 
 @dataclass(frozen=True)

@@ -48,23 +48,3 @@ class TimingBlock:
     @property
     def n_chan(self) -> int:
         return int(self.delay_s.shape[1])
-
-
-@dataclass
-class DenoisedBlock:
-    """Residual delay curves after the deterministic model (and red noise) is removed.
-
-    Attributes
-    ----------
-    residual_s
-        ``y_k − y`` of the paper: per-epoch residual delay versus frequency in seconds,
-        shape ``(n_epochs, n_chan)``.
-    sigma_s
-        1σ uncertainty of each residual in seconds, shape ``(n_epochs, n_chan)``.
-    fitted
-        What the fit estimated (e.g. ``TNREDAMP``, ``TNREDGAM``, fitted DM), for reports.
-    """
-
-    residual_s: np.ndarray
-    sigma_s: np.ndarray
-    fitted: dict = field(default_factory=dict)

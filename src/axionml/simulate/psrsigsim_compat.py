@@ -34,17 +34,8 @@ from collections.abc import Iterator
 import numpy as np
 from astropy import units as u
 
+from axionml.physics.delay import dispersion_delay_s
 from axionml.simulate.pulsar import Pulsar
-
-#: Dispersion constant shared by PsrSigSim (``DM_K``) and PINT (``DMconst``): 1/2.41e-4 s MHz² cm³/pc.
-DISPERSION_CONSTANT = (1.0 / 2.41e-4) * u.s * u.MHz**2 * u.cm**3 / u.pc
-
-
-def dispersion_delay_s(freqs_hz: np.ndarray, dm_pc_cm3: float) -> np.ndarray:
-    """Dispersion delay relative to infinite frequency, ``K·DM/ν²`` with PINT/PsrSigSim's ``K`` (s)."""
-    freqs = np.asarray(freqs_hz, dtype=float) * u.Hz
-    return (DISPERSION_CONSTANT * dm_pc_cm3 * u.pc / u.cm**3 / freqs**2).to_value(u.s)
-
 
 def fourier_shift(rows: np.ndarray, shift_samples: np.ndarray | float) -> np.ndarray:
     """Delay each row of a periodic series by ``shift_samples`` (fractional samples allowed).
@@ -153,7 +144,9 @@ def _dispersing_ism_class() -> type:
                 self._extra_delay_s = None
 
         def _disperse_filterbank(self, signal, dm):
-            delays_s = (DISPERSION_CONSTANT * dm / signal.dat_freq**2).to_value(u.s)
+            # PsrSigSim's own K (DM_K = 1/2.41e-4 s MHz² cm³/pc) is the "pint" k_DM
+            dm_value = dm.to_value(u.pc / u.cm**3) if hasattr(dm, "unit") else float(dm)
+            delays_s = dispersion_delay_s(signal.dat_freq.to_value(u.Hz), dm_value, constant="pint")
             if self._extra_delay_s is not None:
                 if self._extra_delay_s.shape not in ((), (signal.Nchan,)):
                     raise ValueError(f"extra_delay_s has shape {self._extra_delay_s.shape}, "

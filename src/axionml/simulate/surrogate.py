@@ -16,7 +16,8 @@ Both emit the same :class:`~axionml.simulate.base.TimingBlock` as the ``waterfal
     ``denoise=pint_gls``.
 
 Delays are measured from each epoch's nominal (infinite-frequency, noise-free) pulse arrival, as
-:class:`TimingBlock` defines: the dispersion term is k_DM·DM/ν² (:func:`dispersion_delay_s`).
+:class:`TimingBlock` defines: the dispersion term is k_DM·DM/ν² with the ``physical`` k_DM
+(:func:`axionml.physics.dispersion_delay_s`).
 ``noise.radiometer = false`` (or ``radiometer_scale = 0``) leaves the white noise out while
 ``sigma_s`` stays the radiometer σ, so whitened curves remain defined.
 """
@@ -28,21 +29,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from axionml.exceptions import ConfigError
+from axionml.physics.delay import dispersion_delay_s
 from axionml.simulate.base import TimingBlock
 from axionml.simulate.observation import Observation
 from axionml.simulate.pulsar import Pulsar
 from axionml.simulate.rednoise import NoiseModel
-
-
-def dispersion_delay_s(freqs_hz: np.ndarray, dm_pc_cm3: float) -> np.ndarray:
-    """Cold-plasma delay relative to infinite frequency, k_DM·DM/ν² in seconds.
-
-    Uses :data:`axionml.physics.delay.DISPERSION_CONSTANT_S_HZ2` (k_DM = e²/(8π²ε₀m_e c)).
-    """
-    from axionml.physics.delay import DISPERSION_CONSTANT_S_HZ2
-
-    freqs = np.asarray(freqs_hz, dtype=float)
-    return DISPERSION_CONSTANT_S_HZ2 * float(dm_pc_cm3) / freqs**2
 
 
 def _check_injected(injected_delay_s: np.ndarray, n_chan: int) -> np.ndarray:
@@ -74,8 +65,12 @@ class AnalyticSimulator:
 
     #: Fidelity level name recorded in curve sets.
     name = "analytic"
-    #: No red noise to fit: the noise-free theory subtraction (``denoise=theory``) is exact.
+    #: No red noise to fit (any denoiser works; the default is the linear timing fit).
     needs_denoise = False
+    #: The noise is exactly Gaussian (white, plus Gaussian red noise at the toa level).
+    gaussian_noise = True
+    #: k_DM of the dispersion term (:data:`axionml.physics.DISPERSION_CONSTANTS`).
+    dispersion_constant = "physical"
 
     def __post_init__(self) -> None:
         from axionml.simulate.radiometer import toa_sigma_s
@@ -89,7 +84,7 @@ class AnalyticSimulator:
         self.noise_scale = scale
         #: Per-channel 1σ in seconds reported with every block (the radiometer σ, times the scale).
         self.sigma_s = nominal * (scale if scale > 0 else 1.0)
-        self.dispersion_s = dispersion_delay_s(self.freqs_hz, self.pulsar.dm_pc_cm3)
+        self.dispersion_s = dispersion_delay_s(self.freqs_hz, float(self.pulsar.dm_pc_cm3), constant="physical")
 
     @property
     def n_chan(self) -> int:
@@ -136,7 +131,7 @@ class AnalyticSimulator:
         delay = self.dispersion_s[None, :] + injected + red[:, None] + white
         sigma = np.broadcast_to(self.sigma_s, delay.shape).copy()
         truth = {"injected_delay_s": injected, "dispersion_delay_s": self.dispersion_s.copy(),
-                 "dispersion_constant": "physical", "radiometer_sigma_s": self.sigma_s.copy(),
+                 "dispersion_constant": self.dispersion_constant, "radiometer_sigma_s": self.sigma_s.copy(),
                  "red_noise_s": red, "white_noise_s": white}
         return TimingBlock(freqs_hz=self.freqs_hz.copy(), epochs_mjd=epochs, delay_s=delay, sigma_s=sigma,
                            dm_pc_cm3=float(self.pulsar.dm_pc_cm3), truth=truth)

@@ -20,7 +20,7 @@ sub-bin precision without interpolation.
 
 Arrival times from a fold are known only modulo the fold period.  :func:`unwrap_delays` resolves
 the ambiguity with a prediction, normally the dispersion delay ``K·DM/ν²`` with the constant PINT
-and PsrSigSim share (:data:`axionml.simulate.psrsigsim_compat.DISPERSION_CONSTANT`).
+and PsrSigSim share (:func:`axionml.physics.dispersion_delay_s` with ``constant="pint"``).
 """
 
 from __future__ import annotations

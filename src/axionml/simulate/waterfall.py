@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from axionml.exceptions import ConfigError
+from axionml.physics.delay import dispersion_delay_s
 from axionml.simulate.base import TimingBlock
 from axionml.simulate.observation import Observation
 from axionml.simulate.pulsar import Pulsar
@@ -82,6 +83,10 @@ class WaterfallSimulator:
 
     name = "waterfall"
     needs_denoise = True
+    #: Template-fit TOAs of PsrSigSim folds: not exactly Gaussian, measured σ varies per epoch.
+    gaussian_noise = False
+    #: k_DM of PsrSigSim's dispersion (its ``DM_K``, PINT's ``DMconst``).
+    dispersion_constant = "pint"
 
     def __init__(self, observation: Observation, pulsar: Pulsar, noise: NoiseModel):
         for field_name, value, kind in (("simulator.observation", observation, Observation),
@@ -101,7 +106,7 @@ class WaterfallSimulator:
         #: Fold period actually simulated: PsrSigSim folds into floor(P·f_s) bins of 1/f_s.
         self.fold_period_s = self.n_bins * self.bin_time_s
         self.freqs_hz = observation.freqs_hz
-        self.dispersion_delay_s = compat.dispersion_delay_s(self.freqs_hz, pulsar.dm_pc_cm3)
+        self.dispersion_delay_s = dispersion_delay_s(self.freqs_hz, float(pulsar.dm_pc_cm3), constant="pint")
         self._template: np.ndarray | None = None
         #: Per tile: its PsrSigSim pulsar after the first render (profiles resampled once).
         self._tile_pulsars: dict[int, object] = {}
@@ -271,7 +276,7 @@ class WaterfallSimulator:
                  "radiometer_sigma_s": self.sigma_s,
                  "noise_calibration": calibration,
                  # the dispersion term uses PINT's/PsrSigSim's K = 1/2.41e-4 s MHz² cm³/pc
-                 "dispersion_constant": "pint"}
+                 "dispersion_constant": self.dispersion_constant}
         truth.update(self.noise.red_noise_process().par_parameters() if self.noise.red_noise else {})
         return TimingBlock(freqs_hz=self.freqs_hz.copy(), epochs_mjd=epochs, delay_s=delay, sigma_s=sigma,
                            dm_pc_cm3=float(self.pulsar.dm_pc_cm3), truth=truth)

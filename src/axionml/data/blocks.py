@@ -1,0 +1,163 @@
+"""One block of a curve set: inject → simulate → timing fit → whiten (the builder's unit of work).
+
+A block is one simulated pulsar (:mod:`axionml.data.plan`).  :func:`simulate_rows` draws its
+signal — one (m_a, 1/f_a) for the whole block with ``injection.per=pulsar``, one per curve with
+``per=epoch`` — injects it *before* the fit (DESIGN §4), simulates the block's epochs at the
+configured fidelity level, denoises them with the configured timing fit, and whitens:
+
+    x = (y_k − y) / σ,        template = s / σ,
+
+with the *same* σ for both (the simulator's per-channel σ: the radiometer-equation σ times
+``noise.radiometer_scale``; the waterfall level's measured σ weights its timing fit but does not
+whiten, so the stored template is exactly the signal as it enters ``x``).
+
+What the fit leaves of a persistent signal is ``P_⊥ s/σ``: the projection orthogonal to the fit's
+chromatic directions (:meth:`BuildContext.nuisance_basis`, stored with the set for the optimal
+detector).  A pre-training "noiseless signal" is exactly that, ``x = P_⊥ s/σ`` (no simulation).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from omegaconf import OmegaConf
+
+from axionml.data.injection import SignalModel
+from axionml.data.plan import InjectionSettings
+from axionml.data.tiers import CurveSetSpec
+from axionml.exceptions import ConfigError, DataFileError
+
+
+@dataclass
+class BuildContext:
+    """What one worker needs to simulate blocks (built once per process and config)."""
+
+    spec: CurveSetSpec
+    injection: InjectionSettings
+    simulator: Any
+    denoiser: Any
+    pulsar: Any
+    signal: SignalModel
+
+    def nuisance_basis(self) -> np.ndarray:
+        """Orthonormal rows ``(q, n_chan)``, in whitened channel space, of what the fit removes from a
+        persistent signal (the denoiser's ``channel_basis`` divided by σ); ``(0, n_chan)`` for none."""
+        raw = np.asarray(self.denoiser.channel_basis(self.signal.freqs_hz), dtype=float)
+        if raw.shape[0] == 0:
+            return np.zeros((0, self.signal.n_chan))
+        q, _ = np.linalg.qr((raw / self.signal.sigma_s[None, :]).T)
+        return q.T
+
+    def project(self, white: np.ndarray) -> np.ndarray:
+        """``P_⊥ white`` for whitened curves ``(n, n_chan)``: remove the :meth:`nuisance_basis` directions."""
+        basis = self.nuisance_basis()
+        return white - (white @ basis.T) @ basis
+
+
+def _instantiate(group: str, node: Any) -> Any:
+    from axionml.config import instantiate_checked
+
+    return instantiate_checked(node, group)
+
+
+def build_context(relevant: dict[str, Any]) -> BuildContext:
+    """Instantiate physics, pulsar, observation, simulator, denoiser, injection and the signal model."""
+    from axionml.data.build import load_spec
+
+    spec = load_spec(relevant["data"])
+    physics = _instantiate("physics", OmegaConf.create(relevant["physics"]))
+    pulsar = _instantiate("pulsar", OmegaConf.create(relevant["pulsar"]))
+    observation = _instantiate("observation", OmegaConf.create(relevant["observation"]))
+    simulator = _instantiate("simulator", OmegaConf.create(relevant["simulator"]))
+    denoiser = _instantiate("denoise", OmegaConf.create(relevant["denoise"]))
+    injection = _instantiate("injection", OmegaConf.create(relevant["injection"]))
+    if not isinstance(injection, InjectionSettings):
+        raise ConfigError("injection._target_", f"built {type(injection).__name__}",
+                          "axionml.data.plan.InjectionSettings")
+    for attr in ("simulate_block", "name", "needs_denoise", "sigma_s"):
+        if not hasattr(simulator, attr):
+            raise ConfigError("simulator._target_", f"{type(simulator).__name__} has no {attr!r}",
+                              "a simulator with simulate_block(injected_delay_s, rng), name, needs_denoise, sigma_s")
+    for attr in ("denoise", "removes_red_noise", "channel_basis"):
+        if not hasattr(denoiser, attr):
+            raise ConfigError("denoise._target_", f"{type(denoiser).__name__} has no {attr!r}",
+                              "a denoiser with denoise(block, pulsar), removes_red_noise, channel_basis(freqs)")
+    if simulator.needs_denoise and not denoiser.removes_red_noise:
+        raise ConfigError("denoise", f"{type(denoiser).__name__} with simulator {simulator.name!r}, whose red "
+                          "noise it would leave in the curves",
+                          "denoise=pint_gls or denoise=linear_fit for the toa/waterfall levels")
+    sigma = np.asarray(simulator.sigma_s, dtype=float)
+    signal = SignalModel(physics, observation.freqs_hz, sigma, edge_margin_channels=spec.edge_margin_channels)
+    return BuildContext(spec=spec, injection=injection, simulator=simulator, denoiser=denoiser, pulsar=pulsar,
+                        signal=signal)
+
+
+def _block_snr(snr_epoch: np.ndarray, n_epochs: int) -> np.ndarray:
+    """Whole-block SNR of a persistent signal over ``n_epochs`` epochs of equal σ: ``sqrt(K)·ρ_e``."""
+    return np.sqrt(float(n_epochs)) * snr_epoch
+
+
+def simulate_rows(ctx: BuildContext, plan_rows: dict[str, np.ndarray], seed_seq: np.random.SeedSequence,
+                  ) -> dict[str, np.ndarray]:
+    """Simulate, denoise and whiten one block (the plan's rows of it); every per-curve output field.
+
+    The signal draws and the simulation use two streams spawned from ``seed_seq``, so the noise of a
+    block does not depend on what was injected into it (:func:`leakage` relies on that).
+    """
+    rng, noise_rng = np.random.default_rng(seed_seq).spawn(2)
+    label, noiseless = plan_rows["label"], plan_rows["noiseless"]
+    n, n_chan = label.size, ctx.signal.n_chan
+    simulated = ~noiseless
+    n_sim = int(simulated.sum())
+    definition = ctx.spec.snr_definition
+    sig_rows = np.flatnonzero(label == 1)
+    signal = np.zeros((n, n_chan))
+    out = {"snr_peak": np.zeros(n), "snr_matched": np.zeros(n), "snr_block": np.zeros(n),
+           "m_a_ev": np.full(n, np.nan), "inv_fa_gev": np.full(n, np.nan)}
+    if sig_rows.size:
+        persistent = ctx.injection.persistent and not noiseless.any()
+        draws = 1 if persistent else sig_rows.size
+        target = rng.uniform(plan_rows["snr_low"][sig_rows[:draws]], plan_rows["snr_high"][sig_rows[:draws]])
+        if persistent and ctx.injection.tier_snr == "block":
+            target = target / np.sqrt(n_sim)          # ρ_e = ρ_B / sqrt(K)
+        inj = ctx.signal.inject(draws, target, definition, rng)
+        take = np.zeros(sig_rows.size, dtype=int) if persistent else np.arange(sig_rows.size)
+        signal[sig_rows] = inj["signal_s"][take]
+        for key in ("snr_peak", "snr_matched", "m_a_ev", "inv_fa_gev"):
+            out[key][sig_rows] = inj[key][take]
+        epoch_snr = out["snr_peak" if definition == "peak" else "snr_matched"][sig_rows]
+        out["snr_block"][sig_rows] = _block_snr(epoch_snr, n_sim) if persistent else epoch_snr
+    sigma = ctx.signal.sigma_s
+    x = np.empty((n, n_chan))
+    if n_sim:
+        block = ctx.simulator.simulate_block(signal[simulated], noise_rng)
+        denoised = ctx.denoiser.denoise(block, ctx.pulsar)
+        residual = np.asarray(denoised.residual_s, dtype=float)
+        if residual.shape != (n_sim, n_chan):
+            raise DataFileError("denoise", f"returned residuals of shape {residual.shape}", f"({n_sim}, {n_chan})")
+        x[simulated] = residual / sigma[None, :]
+    if noiseless.any():
+        x[noiseless] = ctx.project(signal[noiseless] / sigma[None, :])
+    if not np.all(np.isfinite(x)):
+        raise DataFileError("x", f"the {ctx.simulator.name} simulation + denoise produced NaN/inf",
+                            "finite residuals (check the noise and denoise settings)")
+    out["x"] = x.astype(np.float32)
+    out["template"] = (signal / sigma[None, :]).astype(np.float32)
+    return out
+
+
+def leakage(ctx: BuildContext, plan_rows: dict[str, np.ndarray], seed_seq: np.random.SeedSequence) -> np.ndarray:
+    """Signal that reaches the *noise* curves of a block through the shared timing fit, in units of σ.
+
+    The block is simulated twice with the same noise — as planned and with every label set to 0 — and
+    the label-0 curves' ``x`` are differenced: ``(n_label0, n_chan)``, exactly 0 when no signal shares
+    their fit (``injection.per=pulsar``), non-zero when signal and noise epochs share one
+    (``per=epoch``).
+    """
+    noise_rows = np.flatnonzero((plan_rows["label"] == 0) & ~plan_rows["noiseless"])
+    planned = simulate_rows(ctx, plan_rows, seed_seq)["x"][noise_rows]
+    silent = dict(plan_rows, label=np.zeros_like(plan_rows["label"]))
+    return planned.astype(np.float64) - simulate_rows(ctx, silent, seed_seq)["x"][noise_rows]
+
