@@ -28,7 +28,6 @@ over K independent channels is ``t = Φ⁻¹((1 + (1 − α)^{1/K}) / 2)``.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -108,15 +107,6 @@ class TemplateBank:
             raise ConfigError("shapes", f"shape {self.shapes.shape} for {self.masses_ev.shape[0]} masses",
                               "(M, n_chan) with one row per mass")
         self.norms2 = np.einsum("mk,mk->m", self.shapes, self.shapes)
-
-    @classmethod
-    def from_template_fn(cls, template_fn: Callable[[float], np.ndarray], masses_ev: np.ndarray,
-                         sigma_s: np.ndarray, snr_definition: str) -> TemplateBank:
-        """Build from ``template_fn(m_a_ev) -> delay (n_chan,) in s`` whitened by ``sigma_s`` (n_chan,)."""
-        masses_ev = np.asarray(masses_ev, dtype=np.float64)
-        raw = np.stack([np.asarray(template_fn(float(m)), dtype=np.float64) for m in masses_ev])
-        return cls(unit_snr_shapes(raw / np.asarray(sigma_s, dtype=np.float64), snr_definition), masses_ev,
-                   snr_definition)
 
     @property
     def n_templates(self) -> int:
