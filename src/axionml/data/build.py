@@ -38,7 +38,7 @@ from omegaconf import DictConfig, OmegaConf
 from axionml.data.blocks import BuildContext, build_context, simulate_rows
 from axionml.data.curves import CurveSet
 from axionml.data.plan import make_plan, which_key
-from axionml.data.tiers import ALL, CurveSetSpec
+from axionml.data.tiers import CurveSetSpec
 from axionml.exceptions import ConfigError
 
 log = logging.getLogger(__name__)
@@ -274,11 +274,3 @@ def ensure_curve_set(cfg: DictConfig, which: str) -> Path:
     build_curve_set(cfg, which).save(path)
     log.info("wrote curve set %s", path)
     return path
-
-
-def run(cfg: DictConfig) -> Path | list[Path]:
-    """``axionml build-data``: build/reuse ``cfg.data.which`` (``all`` = pretrain, every tier, test)."""
-    spec = load_spec(cfg.data)
-    names = spec.set_names() if spec.which == ALL else (spec.which,)
-    paths = [ensure_curve_set(cfg, name) for name in names]
-    return paths if spec.which == ALL else paths[0]
