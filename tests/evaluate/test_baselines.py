@@ -130,8 +130,8 @@ def test_axion_bank_covers_prior_and_beats_peak_search():
     x, labels = np.vstack([x0, x1]), np.r_[np.zeros(n), np.ones(n)]
     opt = OptimalDetector(bank).score(x, lo, hi)
     assert roc_auc(labels, opt) >= roc_auc(labels, peak_statistic(x)) - 0.01
-    assert likelihood_kind("analytic", "TheorySubtraction") == "exact"
-    assert likelihood_kind("toa", "PintGlsDenoiser") == "white-noise approximation"
+    assert likelihood_kind({"optimal_likelihood": "exact"}) == "exact"
+    assert likelihood_kind({"simulator": "analytic"}) == "white-noise approximation"   # not recorded
 
 
 def test_negative_control_rule_and_rewhitening():

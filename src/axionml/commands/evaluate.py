@@ -50,6 +50,7 @@ from axionml.evaluate.scoring import (
     null_whiteness,
     optimal_detector,
     signal_model_for,
+    tier_optimal_scores,
 )
 from axionml.exceptions import ConfigError
 from axionml.figures.efficiency import plot_efficiency
@@ -93,7 +94,7 @@ def tier_table(curves, net: np.ndarray | None, detector, definition: str, tiers:
             log.warning("test set has no curves of tier %s", tier)
             continue
         labels = curves.label[mask]
-        opt = detector.score(None, float(low), float(high), corr=corr[mask])
+        opt = tier_optimal_scores(detector, curves, mask, low, high, corr)
         optimal_all[mask] = opt
         scored = {"network": (net[mask], float(ev.threshold))} if net is not None else {}
         scored.update({"optimal": (opt, float(ev.optimal.threshold)), "peak search": (peak[mask], peak_thr)})

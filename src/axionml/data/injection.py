@@ -71,12 +71,17 @@ class SignalModel:
         Per-channel 1σ timing noise in seconds, shape ``(n_chan,)`` (the radiometer σ).
     edge_margin_channels
         The resonance is kept at least this many channel widths inside either band edge.
+    nuisance_basis
+        Orthonormal rows ``(q, n_chan)`` in whitened channel space that the timing fit removes from a
+        persistent signal (:attr:`axionml.data.curves.CurveSet.nuisance_basis`), or ``None``:
+        :meth:`project` gives what a curve set's ``x`` carries of a whitened signal.
     """
 
     physics: object
     freqs_hz: np.ndarray
     sigma_s: np.ndarray
     edge_margin_channels: float = 2.0
+    nuisance_basis: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.freqs_hz = np.asarray(self.freqs_hz, dtype=np.float64)
@@ -99,6 +104,18 @@ class SignalModel:
             if not hasattr(self.physics, attr):
                 raise ConfigError("physics", f"{type(self.physics).__name__} has no {attr!r}",
                                   "axionml.physics.PhysicsSettings")
+        if self.nuisance_basis is not None:
+            self.nuisance_basis = np.asarray(self.nuisance_basis, dtype=np.float64)
+            if self.nuisance_basis.ndim != 2 or self.nuisance_basis.shape[1] != f.size:
+                raise ConfigError("nuisance_basis", f"shape {self.nuisance_basis.shape}", f"(q, {f.size})")
+
+    def project(self, white: np.ndarray) -> np.ndarray:
+        """Whitened signals ``(..., n_chan)`` as the timing fit leaves them: ``P_⊥ white`` (unchanged without a basis)."""
+        white = np.asarray(white, dtype=np.float64)
+        basis = self.nuisance_basis
+        if basis is None or basis.shape[0] == 0:
+            return white
+        return white - (white @ basis.T) @ basis
 
     # ------------------------------------------------------------------ grid
     @property

@@ -17,10 +17,12 @@ A uniform on the tier's range [a, b] — the Bayes-optimal statistic is
 with ``c = ⟨x, u_m⟩`` and ``N = ‖u_m‖²`` (closed form, no amplitude grid; Φ via ``log_ndtr``), over a
 fine mass grid of ``M`` templates (a midpoint grid, ``offsets_per_channel`` per channel).  The
 correlations ``c`` are one matrix product of the curves with the template bank.  The likelihood is
-exact for the ``analytic`` simulation level (white Gaussian residuals, theory subtraction); for the
-``toa``/``waterfall`` levels with a GLS red-noise fit it is the white-noise approximation (the fit's
-partial absorption of the signal and any residual correlation are ignored) — :func:`likelihood_kind`
-says which, and every output carries that label.
+exact when the templates are what the timing fit leaves of a signal (``P_⊥ u_m``, projected out of
+the fit's persistent directions; :func:`axionml.evaluate.scoring.build_bank`) and the residuals in
+the remaining directions are white Gaussian: persistent signals at the Gaussian levels (``analytic``,
+``toa``), or a plain theory subtraction.  Otherwise (per-epoch signals that leak into a shared fit,
+the ``waterfall`` level's template-fit TOAs) it is the white-noise approximation —
+:func:`likelihood_kind` reads which from the curve set, and every output carries that label.
 
 **Peak search.**  The statistic ``max_k |x_k|``; its white-noise threshold at false-positive rate α
 over K independent channels is ``t = Φ⁻¹((1 + (1 − α)^{1/K}) / 2)``.
@@ -37,22 +39,19 @@ from axionml.exceptions import ConfigError
 #: Largest number of floats held at once while scoring (chunks over curves).
 _CHUNK_FLOATS = 8_000_000
 
-#: Simulation levels whose residuals are exactly white Gaussian after theory subtraction.
-EXACT_LEVELS = ("analytic",)
+#: The two kinds of optimal-detector likelihood a curve set can carry.
+LIKELIHOOD_KINDS = ("exact", "white-noise approximation")
 
 
-#: Denoisers that only subtract the noise-free theory (leave white analytic residuals white).
-THEORY_DENOISERS = ("theory", "TheorySubtraction")
+def likelihood_kind(attrs: dict) -> str:
+    """The optimal detector's likelihood kind recorded by the builder (``attrs["optimal_likelihood"]``).
 
-
-def likelihood_kind(simulator: str, denoise: str | None = None) -> str:
-    """``"exact"`` for the analytic level with theory subtraction, else ``"white-noise approximation"``.
-
-    ``denoise`` ``None`` (not recorded) counts as theory subtraction for the analytic level, its default.
+    ``"exact"`` where the residuals orthogonal to the timing fit's persistent directions are white
+    Gaussian and a signal enters ``x`` as its projected template (see :mod:`axionml.data.build`);
+    anything else, or a set that does not record it, is the ``"white-noise approximation"``.
     """
-    if simulator in EXACT_LEVELS and (denoise is None or denoise in THEORY_DENOISERS):
-        return "exact"
-    return "white-noise approximation"
+    kind = attrs.get("optimal_likelihood")
+    return "exact" if kind == "exact" else LIKELIHOOD_KINDS[1]
 
 
 def unit_snr_shapes(templates: np.ndarray, snr_definition: str) -> np.ndarray:

@@ -1,10 +1,13 @@
 """Shared pieces of the evaluation: the signal model of a curve set, its template bank, fresh
 white-noise draws from the analytic simulation level, and the three detectors' scores.
 
-Fresh draws (efficiency curve, ensembles) follow the ``analytic`` level exactly: ``x = s/σ + n``,
-``n ~ N(0, I)``, with the signal ``s`` from :class:`axionml.data.injection.SignalModel` (mass uniform
-in channel position, scaled to the requested SNR).  For sets simulated at the ``toa``/``waterfall``
-levels these draws are the white-noise approximation of those levels; outputs say so.
+Fresh draws (efficiency curve, ensembles) follow the ``analytic`` level with persistent signals:
+``x = P_⊥ s/σ + n``, ``n ~ N(0, I)``, with the signal ``s`` from :class:`axionml.data.injection.SignalModel`
+(mass uniform in channel position, scaled to the requested SNR) and ``P_⊥`` the projection of the
+test set's timing fit (:attr:`axionml.data.curves.CurveSet.nuisance_basis`: what the fit removes
+from a persistent signal).  The optimal detector's templates are projected the same way, so its
+likelihood is exact for the sets marked so (``attrs["optimal_likelihood"]``) and the bound stays a
+bound; for other sets these are the white-noise approximation, and outputs say so.
 """
 
 from __future__ import annotations
@@ -55,7 +58,8 @@ def signal_model_for(cfg: DictConfig, curves: CurveSet) -> SignalModel:
                           f"physics.convention={set_convention}")
     margin = float(cfg.data.get("edge_margin_channels", 2.0))
     sigma, _ = shared_sigma_s(curves)
-    return SignalModel(physics=physics, freqs_hz=curves.freqs_hz, sigma_s=sigma, edge_margin_channels=margin)
+    return SignalModel(physics=physics, freqs_hz=curves.freqs_hz, sigma_s=sigma, edge_margin_channels=margin,
+                       nuisance_basis=curves.nuisance_basis)
 
 
 def n_bank_positions(model: SignalModel, offsets_per_channel: int) -> int:
@@ -72,14 +76,15 @@ def build_bank(model: SignalModel, snr_definition: str, offsets_per_channel: int
     whitened by the model's σ and scaled to unit SNR on ``snr_definition``."""
     masses = model.mass_grid_ev(n_bank_positions(model, offsets_per_channel))
     white = model.template_s(masses) / model.sigma_s[None, :]
-    return TemplateBank(unit_snr_shapes(white, snr_definition), masses, snr_definition)
+    # unit SNR on the injected signal (the prior's amplitude), then what the timing fit leaves of it
+    return TemplateBank(model.project(unit_snr_shapes(white, snr_definition)), masses, snr_definition)
 
 
 def fitting_factor(bank: TemplateBank, model: SignalModel, n: int, rng: np.random.Generator) -> dict[str, float]:
     """How well the discrete bank covers the continuous prior: for ``n`` masses drawn from the prior,
     the best normalised overlap ``max_m ⟨u, u_m⟩ / (‖u‖‖u_m‖)`` (1 = a bank template matches exactly)."""
     masses = model.sample_mass_ev(n, rng)
-    white = model.template_s(masses) / model.sigma_s[None, :]
+    white = model.project(model.template_s(masses) / model.sigma_s[None, :])
     white /= np.linalg.norm(white, axis=1, keepdims=True)
     unit = bank.shapes / np.sqrt(bank.norms2)[:, None]
     best = np.max(white @ unit.T, axis=1)
@@ -88,7 +93,7 @@ def fitting_factor(bank: TemplateBank, model: SignalModel, n: int, rng: np.rando
 
 def draw_white_curves(model: SignalModel, n: int, snr: float, snr_definition: str, rng: np.random.Generator,
                       m_a_ev: float | None = None) -> np.ndarray:
-    """``n`` analytic-level curves ``x = s/σ + n`` (float32), ``s`` at SNR ``snr`` (0 = pure noise).
+    """``n`` analytic-level curves ``x = P_⊥ s/σ + n`` (float32), ``s`` at SNR ``snr`` (0 = pure noise).
 
     The mass is drawn from the prior per curve, or fixed at ``m_a_ev`` (one pulsar's epochs).
     """
@@ -96,7 +101,7 @@ def draw_white_curves(model: SignalModel, n: int, snr: float, snr_definition: st
     if snr > 0:
         masses = model.sample_mass_ev(n, rng) if m_a_ev is None else np.full(int(n), float(m_a_ev))
         signal, _ = model.scale_to_snr(model.template_s(masses), snr, snr_definition)
-        noise += signal / model.sigma_s[None, :]
+        noise += model.project(signal / model.sigma_s[None, :])
     elif snr < 0:
         raise ConfigError("snr", f"got {snr!r}", ">= 0")
     return noise.astype(np.float32)
@@ -111,7 +116,7 @@ def optimal_detector(cfg: DictConfig, model: SignalModel, snr_definition: str,
     """
     kind = "exact"
     if curves is not None:
-        kind = likelihood_kind(str(curves.attrs.get("simulator", "")), curves.attrs.get("denoise"))
+        kind = likelihood_kind(curves.attrs)
         if not shared_sigma_s(curves)[1]:
             kind = "white-noise approximation"
     offsets = int(cfg.evaluate.optimal.offsets_per_channel)
@@ -151,3 +156,23 @@ def check_grid(model_freqs_hz: np.ndarray, file_freqs_hz: np.ndarray, source: st
     """Raise ``DataFileError`` unless the file's channel grid equals the model's (both listed briefly)."""
     check_same_grid(f"{source}: freqs_hz", file_freqs_hz, model_freqs_hz, error=DataFileError,
                     allowed="curves on the channel grid the model was trained on")
+
+
+def tier_optimal_scores(detector: OptimalDetector, curves: CurveSet, mask: np.ndarray, low: float, high: float,
+                        corr: np.ndarray) -> np.ndarray:
+    """``log Λ`` of a tier's curves with the amplitude prior of *one epoch's* curve.
+
+    The tier range ``[low, high)`` bounds the per-epoch SNR (``attrs["tier_snr"] == "epoch"``) or,
+    for persistent signals with ``tier_snr == "block"``, the whole-block SNR, so a curve of a block of
+    ``K`` epochs has per-epoch SNR in ``[low, high)/sqrt(K)`` (:mod:`axionml.data.plan`).
+    """
+    idx = np.flatnonzero(mask)
+    if not (curves.attrs.get("tier_snr") == "block" and curves.attrs.get("injection_per") == "pulsar"
+            and curves.block is not None):
+        return detector.score(None, float(low), float(high), corr=corr[idx])
+    epochs = np.bincount(curves.block)[curves.block[idx]]
+    out = np.empty(idx.size)
+    for k in np.unique(epochs):
+        sel = epochs == k
+        out[sel] = detector.score(None, float(low) / np.sqrt(k), float(high) / np.sqrt(k), corr=corr[idx[sel]])
+    return out
