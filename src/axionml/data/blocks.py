@@ -106,7 +106,9 @@ def simulate_rows(ctx: BuildContext, plan_rows: dict[str, np.ndarray], seed_seq:
     The signal draws and the simulation use two streams spawned from ``seed_seq``, so the noise of a
     block does not depend on what was injected into it (:func:`leakage` relies on that).
     """
-    rng, noise_rng = np.random.default_rng(seed_seq).spawn(2)
+    rng, noise_rng = (np.random.default_rng(np.random.SeedSequence(seed_seq.entropy,
+                                                                   spawn_key=(*seed_seq.spawn_key, k)))
+                      for k in (0, 1))   # not seed_seq.spawn(): that depends on how often it was called
     label, noiseless = plan_rows["label"], plan_rows["noiseless"]
     n, n_chan = label.size, ctx.signal.n_chan
     simulated = ~noiseless
