@@ -13,3 +13,4 @@ system_temp_k: 35.0        # L-band receiver + sky
 n_pol: 2
 epoch_spacing_days: 14.0
 epochs_per_block: 64       # epochs per red-noise realisation / PINT fit
+intra_channel_smearing: true   # pulse smeared by 2 k_DM DM Δν/ν³ in each channel (enters the TOA σ)

@@ -8,3 +8,5 @@ _target_: axionml.simulate.waterfall.WaterfallSimulator
 observation: ${observation}
 pulsar: ${pulsar}
 noise: ${noise}
+fft_friendly_bins: true    # fold into the largest 7-smooth bin count <= P·f_s (8x faster FFTs); false: floor(P·f_s)
+radiometer_draw: gaussian  # gaussian (one vectorised draw per epoch) | psrsigsim (its per-tile χ² draw, rescaled)

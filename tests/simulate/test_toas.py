@@ -44,8 +44,8 @@ def test_noise_free_shift_is_exact(template):
 
 
 def test_sigma_equals_radiometer_bound(template):
-    # profiles in mJy with the radiometer noise per bin: fitted σ matches toa_sigma_s
-    obs, psr = Observation(), Pulsar(spectral_index=0.0)
+    # profiles in mJy with the radiometer noise per bin: fitted σ matches toa_sigma_s (no smearing here)
+    obs, psr = Observation(intra_channel_smearing=False), Pulsar(spectral_index=0.0)
     flux = psr.flux_mjy  # phase-averaged
     profile_mjy = flux * template / template.mean()
     rng = np.random.default_rng(5)

@@ -35,7 +35,7 @@ def test_per_channel_snr_follows_radiometer_equation(simulator):
     snr, noise = [], []
     for _ in range(4):
         wf = simulator.epoch_waterfall(rng)
-        fit = fit_template_shift(wf.data_mjy, simulator.template())
+        fit = fit_template_shift(wf.data_mjy, simulator.channel_templates())
         snr.append(fit.snr)
         noise.append(fit.noise_rms)
     ratio = np.mean(snr, axis=0) / profile_snr(SMALL, simulator.pulsar)
@@ -207,3 +207,23 @@ def test_signal_sigma_includes_the_radiometer_scale():
     ctx = build_context(relevant_config(cfg))
     nominal = toa_sigma_s(ctx.simulator.observation, ctx.simulator.pulsar)
     np.testing.assert_allclose(ctx.signal.sigma_s, 2.0 * nominal, rtol=1e-12)
+
+
+def test_fft_friendly_fold_and_both_radiometer_draws_add_the_calibrated_noise():
+    """3,543 bins (3 × 1181) become 3,528 = 2³3²7²; the vectorised Gaussian draw and PsrSigSim's
+    standardised χ² draw both add the radiometer-equation rms per bin."""
+    from axionml.simulate.waterfall import smooth_bins
+
+    assert smooth_bins(3543) == 3528 and smooth_bins(4096) == 4096
+    plain = WaterfallSimulator(SMALL, Pulsar(), NoiseModel(), fft_friendly_bins=False)
+    assert plain.n_bins == 3543 and plain.sample_rate_hz == SMALL.sample_rate_hz
+    spreads, one_tile = {}, Observation(band_low_hz=1.0e9, band_high_hz=1.05e9)
+    for draw in ("gaussian", "psrsigsim"):
+        sim = WaterfallSimulator(one_tile, Pulsar(), NoiseModel(), radiometer_draw=draw)
+        assert sim.n_bins == 3528 and int(sim.pulsar.period_s * sim.sample_rate_hz) == 3528
+        noisy = sim.epoch_waterfall(np.random.default_rng(4))
+        clean = sim.epoch_waterfall(np.random.default_rng(4), radiometer=False)
+        spreads[draw] = np.std(noisy.data_mjy - clean.data_mjy, axis=1) / bin_noise_mjy(one_tile, sim.n_bins)
+        assert np.all(np.isfinite(noisy.noise_calibration)) and np.all(noisy.noise_calibration > 1)
+    for draw, spread in spreads.items():
+        assert np.all(np.abs(spread - 1) < 0.05), (draw, spread.min(), spread.max())

@@ -42,6 +42,10 @@ class Observation:
         Cadence between consecutive epochs of one pulsar, in days.
     epochs_per_block
         Epochs of one pulsar simulated and fitted together (one red-noise realisation, one PINT fit).
+    intra_channel_smearing
+        Incoherently dedispersed channels: the pulse is smeared by the dispersion delay across each
+        channel, which enters the radiometer TOA σ (:mod:`axionml.simulate.radiometer`) and the
+        waterfall level's pulses.
     """
 
     band_low_hz: float = 1.0e9
@@ -57,6 +61,7 @@ class Observation:
     n_pol: int = 2
     epoch_spacing_days: float = 14.0
     epochs_per_block: int = 64
+    intra_channel_smearing: bool = True
 
     def __post_init__(self) -> None:
         for name in ("band_low_hz", "band_high_hz", "tile_width_hz", "sample_rate_hz", "t_obs_s",
@@ -72,6 +77,9 @@ class Observation:
             value = getattr(self, name)
             if isinstance(value, bool) or not (isinstance(value, int) and value >= 1):
                 raise ConfigError(f"observation.{name}", f"got {value!r}", "an integer >= 1")
+        if not isinstance(self.intra_channel_smearing, bool):
+            raise ConfigError("observation.intra_channel_smearing", f"got {self.intra_channel_smearing!r}",
+                              "true | false")
         n_tiles = (self.band_high_hz - self.band_low_hz) / self.tile_width_hz
         if abs(n_tiles - round(n_tiles)) > 1e-9 * max(1.0, n_tiles) or round(n_tiles) < 1:
             raise ConfigError("observation.tile_width_hz",

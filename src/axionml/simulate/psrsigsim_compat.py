@@ -37,22 +37,42 @@ from astropy import units as u
 from axionml.physics.delay import dispersion_delay_s
 from axionml.simulate.pulsar import Pulsar
 
-def fourier_shift(rows: np.ndarray, shift_samples: np.ndarray | float) -> np.ndarray:
+def fourier_shift(rows: np.ndarray, shift_samples: np.ndarray | float,
+                  smear_samples: np.ndarray | float | None = None) -> np.ndarray:
     """Delay each row of a periodic series by ``shift_samples`` (fractional samples allowed).
 
     Fourier shift theorem, ``X_k → X_k e^{−2πi k s / N}``, with ``irfft(..., n=N)`` so odd ``N``
     keeps its length (the ``shift_t`` bug).  ``rows`` has shape ``(..., N)``; ``shift_samples``
     broadcasts against ``rows.shape[:-1]``.  Positive shifts move features to later samples.
+    ``smear_samples`` (same broadcasting) also convolves each row with a boxcar of that width,
+    ``X_k → X_k sinc(k w / N)``: the intra-channel dispersion smearing
+    (:func:`axionml.simulate.radiometer.smearing_time_s`).
     """
     data = np.asarray(rows, dtype=float)
     n = data.shape[-1]
     shift = np.asarray(shift_samples, dtype=float)[..., None]
     k = np.fft.rfftfreq(n) * n  # integer harmonics 0..N//2
     spectrum = np.fft.rfft(data, axis=-1) * np.exp(-2j * np.pi * k * shift / n)
+    if smear_samples is not None:
+        spectrum *= _boxcar_transfer(n, np.asarray(smear_samples, dtype=float))
     if n % 2 == 0:
         # the Nyquist term of a real series must stay real: keep its real-symmetric part only
         spectrum[..., -1] = np.real(spectrum[..., -1])
     return np.fft.irfft(spectrum, n=n, axis=-1)
+
+
+_TRANSFERS: dict[bytes, np.ndarray] = {}
+
+
+def _boxcar_transfer(n: int, smear_samples: np.ndarray) -> np.ndarray:
+    """``sinc(k w / N)`` per harmonic ``k`` (``(..., N//2 + 1)``), kept for the widths of the last few tiles."""
+    key = np.int64(n).tobytes() + np.ascontiguousarray(smear_samples).tobytes() + str(smear_samples.shape).encode()
+    if key not in _TRANSFERS:
+        if len(_TRANSFERS) > 64:
+            _TRANSFERS.clear()
+        k = np.fft.rfftfreq(n) * n
+        _TRANSFERS[key] = np.sinc(k * smear_samples[..., None] / n)
+    return _TRANSFERS[key]
 
 
 def filterbank_signal(fcent_hz: float, bandwidth_hz: float, n_chan: int, sample_rate_hz: float,
@@ -135,13 +155,15 @@ def _dispersing_ism_class() -> type:
         """
 
         _extra_delay_s = None
+        _smear_s = None
 
-        def disperse(self, signal, dm, extra_delay_s=None):  # noqa: D102
+        def disperse(self, signal, dm, extra_delay_s=None, smear_s=None):  # noqa: D102
             self._extra_delay_s = None if extra_delay_s is None else np.asarray(extra_delay_s, dtype=float)
+            self._smear_s = None if smear_s is None else np.asarray(smear_s, dtype=float)
             try:
                 super().disperse(signal, dm)
             finally:
-                self._extra_delay_s = None
+                self._extra_delay_s = self._smear_s = None
 
         def _disperse_filterbank(self, signal, dm):
             # PsrSigSim's own K (DM_K = 1/2.41e-4 s MHz² cm³/pc) is the "pint" k_DM
@@ -154,8 +176,9 @@ def _dispersing_ism_class() -> type:
                 delays_s = delays_s + self._extra_delay_s
             added = (delays_s * u.s).to(u.ms)
             signal._delay = added if signal.delay is None else signal._delay + added
-            shift_samples = delays_s * signal.samprate.to_value(u.Hz)
-            signal._data = fourier_shift(signal.data, shift_samples).astype(signal.data.dtype)
+            rate_hz = signal.samprate.to_value(u.Hz)
+            smear = None if self._smear_s is None else self._smear_s * rate_hz
+            signal._data = fourier_shift(signal.data, delays_s * rate_hz, smear).astype(signal.data.dtype)
 
     return DispersingISM
 
@@ -163,8 +186,9 @@ def _dispersing_ism_class() -> type:
 def dispersing_ism():
     """A PsrSigSim ``ISM`` subclass instance with :func:`fourier_shift` dispersion.
 
-    ``.disperse(signal, dm, extra_delay_s=None)`` delays every channel by ``K·DM/ν²`` plus
-    ``extra_delay_s`` (s, shape ``(Nchan,)`` or scalar) without shortening odd-length rows.
+    ``.disperse(signal, dm, extra_delay_s=None, smear_s=None)`` delays every channel by ``K·DM/ν²``
+    plus ``extra_delay_s`` (s, shape ``(Nchan,)`` or scalar) without shortening odd-length rows, and
+    smears it by a boxcar of ``smear_s`` (s, the intra-channel dispersion smearing) when given.
     """
     return _dispersing_ism_class()()
 

@@ -17,8 +17,25 @@ shift, which is orthogonal to amplitude and baseline for a periodic profile) is
             \frac{P\,ū}{S_ν\sqrt{\int_0^1 u'(φ)^2\,dφ}},
 
 independent of the number of bins.  ``∫u'²dφ`` is computed exactly from the profile's Fourier series
-(Parseval).  Intra-channel dispersion smearing is not included (PsrSigSim's fold mode does not
-simulate it either).  The matched-filter S/N of the same folded, baseline-subtracted profile is
+(Parseval).
+
+**Intra-channel dispersion smearing** (``observation.intra_channel_smearing``, default on).  An
+incoherently dedispersed filterbank channel of width Δν centred on ν spreads the pulse over the
+dispersion delay across the channel,
+
+.. math:: t_\mathrm{DM}(ν) = k_\mathrm{DM}\,\mathrm{DM}\,\Big[\big(ν - \tfrac{Δν}{2}\big)^{-2}
+          - \big(ν + \tfrac{Δν}{2}\big)^{-2}\Big] \approx \frac{2 k_\mathrm{DM}\,\mathrm{DM}\,Δν}{ν^3}
+
+(149 µs at 1 GHz, 19 µs at 2 GHz for J1933−6211's DM 11.52 and 1.5625 MHz channels, against a
+177 µs pulse FWHM).  With a flat channel response the recorded profile is ``u`` convolved with a
+boxcar of width ``w = t_DM/P`` in phase, whose Fourier transform multiplies harmonic ``k`` by
+``sinc(k w)``; the mean ``ū`` is unchanged, so the bound above holds with
+
+.. math:: \int_0^1 u'(φ)^2\,dφ \;\to\; \sum_k (2πk)^2 |c_k|^2\,\mathrm{sinc}^2(k w)\quad(\times 2\ \text{for}\ ±k),
+
+which raises σ_TOA most at the bottom of the band.  The waterfall level smears its pulses and its
+timing templates by the same boxcar (:func:`axionml.simulate.psrsigsim_compat.fourier_shift`), so
+its measured σ follows this σ.  The matched-filter S/N of the same folded, baseline-subtracted profile is
 
 .. math:: (S/N)^2 = \sum_j (S_j - \bar S)^2 / σ_{S,\mathrm{bin}}^2 .
 """
@@ -29,6 +46,7 @@ import numpy as np
 from astropy import constants as const
 from astropy import units as u
 
+from axionml.physics.delay import dispersion_delay_s
 from axionml.simulate.observation import Observation
 from axionml.simulate.pulsar import Pulsar
 
@@ -54,8 +72,21 @@ def bin_noise_mjy(observation: Observation, n_bins: int) -> float:
     return sample_noise_mjy(observation, observation.t_obs_s / n_bins)
 
 
-def _profile_moments(pulsar: Pulsar) -> tuple[float, float]:
-    """(ū, ∫₀¹ u'(φ)² dφ) of the peak-normalised profile shape."""
+def smearing_time_s(observation: Observation, pulsar: Pulsar) -> np.ndarray:
+    """Intra-channel dispersion smearing ``t_DM`` (s) of every channel, ``(n_chan,)`` (module docstring).
+
+    Zero when ``observation.intra_channel_smearing`` is off.
+    """
+    freqs = observation.freqs_hz
+    if not getattr(observation, "intra_channel_smearing", False):
+        return np.zeros_like(freqs)
+    half = 0.5 * observation.channel_width_hz
+    dm = float(pulsar.dm_pc_cm3)
+    return dispersion_delay_s(freqs - half, dm) - dispersion_delay_s(freqs + half, dm)
+
+
+def _profile_moments(pulsar: Pulsar, smear_phase: np.ndarray | float = 0.0) -> tuple[float, np.ndarray]:
+    """(ū, ∫₀¹ (u∗b)'(φ)² dφ) of the peak-normalised profile shape, the second per smearing width (phase)."""
     shape = pulsar.profile_shape(_PROFILE_BINS)
     coeffs = np.fft.rfft(shape) / _PROFILE_BINS
     k = np.arange(coeffs.size)
@@ -63,7 +94,9 @@ def _profile_moments(pulsar: Pulsar) -> tuple[float, float]:
     weights[0] = 0.0
     if _PROFILE_BINS % 2 == 0:
         weights[-1] = 1.0
-    deriv_power = float(np.sum(weights * (2.0 * np.pi * k) ** 2 * np.abs(coeffs) ** 2))
+    smear = np.atleast_1d(np.asarray(smear_phase, dtype=float))
+    response = np.sinc(k[None, :] * smear[:, None]) ** 2        # boxcar of width w: sinc(k w) per harmonic
+    deriv_power = np.sum(weights * (2.0 * np.pi * k) ** 2 * np.abs(coeffs) ** 2 * response, axis=1)
     return float(shape.mean()), deriv_power
 
 
@@ -71,9 +104,10 @@ def toa_sigma_s(observation: Observation, pulsar: Pulsar) -> np.ndarray:
     """Per-channel 1σ TOA uncertainty (s) from the radiometer equation and the template bound.
 
     Returns an array of shape ``(observation.n_chan,)`` for the channel centres
-    ``observation.freqs_hz``; see the module docstring for the formula.
+    ``observation.freqs_hz``, with the intra-channel dispersion smearing of
+    :func:`smearing_time_s`; see the module docstring for the formula.
     """
-    mean_shape, deriv_power = _profile_moments(pulsar)
+    mean_shape, deriv_power = _profile_moments(pulsar, smearing_time_s(observation, pulsar) / pulsar.period_s)
     sigma_s_mjy = sample_noise_mjy(observation, observation.t_obs_s)
     flux = pulsar.flux_mjy_at(observation.freqs_hz)
     return sigma_s_mjy * pulsar.period_s * mean_shape / (flux * np.sqrt(deriv_power))
@@ -86,10 +120,19 @@ def profile_snr(observation: Observation, pulsar: Pulsar) -> np.ndarray:
 
     .. math:: S/N = \\frac{S_ν}{σ_S(t_\\mathrm{obs})}\\,\\frac{\\mathrm{std}(u)}{ū},
 
-    independent of the bin count.  For a top-hat pulse of duty cycle δ this is Lorimer & Kramer's
-    eq. (A1.22), ``S/N = S_ν G sqrt(n_pol Δν t_obs)/T_sys · sqrt((1−δ)/δ)``.
+    independent of the bin count, with ``u`` the profile as the channel records it (smeared by
+    :func:`smearing_time_s`: harmonic ``k`` times ``sinc(k w)``).  For a top-hat pulse of duty cycle δ
+    without smearing this is Lorimer & Kramer's eq. (A1.22), ``S/N = S_ν G sqrt(n_pol Δν t_obs)/T_sys ·
+    sqrt((1−δ)/δ)``.
     """
     shape = pulsar.profile_shape(_PROFILE_BINS)
-    std_over_mean = shape.std() / shape.mean()
+    coeffs = np.fft.rfft(shape) / _PROFILE_BINS
+    k = np.arange(coeffs.size)
+    weights = np.full(coeffs.size, 2.0)
+    weights[0] = 0.0
+    if _PROFILE_BINS % 2 == 0:
+        weights[-1] = 1.0
+    smear = smearing_time_s(observation, pulsar) / pulsar.period_s
+    variance = np.sum(weights * np.abs(coeffs) ** 2 * np.sinc(k[None, :] * smear[:, None]) ** 2, axis=1)
     sigma_s_mjy = sample_noise_mjy(observation, observation.t_obs_s)
-    return pulsar.flux_mjy_at(observation.freqs_hz) * std_over_mean / sigma_s_mjy
+    return pulsar.flux_mjy_at(observation.freqs_hz) * np.sqrt(variance) / shape.mean() / sigma_s_mjy

@@ -11,11 +11,19 @@ against the noise-free template (:mod:`axionml.simulate.toas`).
 pulse its rms shrinks like ``1/t_obs`` instead of ``1/sqrt(t_obs)`` (so S/N grows like ``t_obs``),
 and it is tied to each tile's pulse normalisation, so in flux units it scales with the tile's flux.
 For a 600 s epoch of J1933−6211 it is too small by a factor 9.0 (1 GHz tile) to 26.3 (2 GHz tile).
-We keep PsrSigSim's draw, standardise it with its own analytic mean and rms
-(:func:`~axionml.simulate.psrsigsim_compat.fold_noise_parameters`) and scale it to the
-radiometer-equation rms per phase bin, ``σ_bin = T_sys/(G sqrt(n_pol Δν t_obs/N))``
-(:mod:`axionml.simulate.radiometer`), times ``noise.radiometer_scale``.  The factor applied is
-recorded per channel (``EpochWaterfall.noise_calibration``, ``truth["noise_calibration"]``).
+The noise added is therefore the radiometer-equation rms per phase bin,
+``σ_bin = T_sys/(G sqrt(n_pol Δν t_obs/N))`` (:mod:`axionml.simulate.radiometer`), times
+``noise.radiometer_scale``: with ``radiometer_draw=psrsigsim`` PsrSigSim's own draw standardised with
+its analytic mean and rms (:func:`~axionml.simulate.psrsigsim_compat.fold_noise_parameters`) and
+rescaled; with ``radiometer_draw=gaussian`` (default) one vectorised Gaussian draw for the whole epoch
+— the standardised χ²(N_fold ≈ 1.7×10⁵) is Gaussian to skewness sqrt(8/N_fold) ≈ 0.007, and
+PsrSigSim's per-tile χ² draw through numpy's legacy global RNG was a third of the epoch's cost.  The
+factor that maps PsrSigSim's noise to the radiometer equation is recorded per channel either way
+(``EpochWaterfall.noise_calibration``, ``truth["noise_calibration"]``).
+
+**Smearing and bins.**  Each channel's pulse (and its timing template) is smeared by the
+intra-channel dispersion delay (:func:`~axionml.simulate.radiometer.smearing_time_s`), as the
+radiometer σ assumes.  The fold has ``fft_friendly_bins`` phase bins (see :class:`WaterfallSimulator`).
 
 PsrSigSim normalises each tile's profiles to the tile's brightest channel but computes its flux
 scale from the phase-averaged flux at the reference frequency; we convert every channel to mJy with
@@ -31,12 +39,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from axionml.exceptions import ConfigError
+from axionml.exceptions import ConfigError, require_choice
 from axionml.physics.delay import dispersion_delay_s
 from axionml.simulate.base import TimingBlock
 from axionml.simulate.observation import Observation
 from axionml.simulate.pulsar import Pulsar
-from axionml.simulate.radiometer import bin_noise_mjy, gain_k_per_jy, toa_sigma_s
+from axionml.simulate.radiometer import bin_noise_mjy, gain_k_per_jy, smearing_time_s, toa_sigma_s
 from axionml.simulate.rednoise import NoiseModel
 from axionml.simulate.toas import channel_delays
 from axionml.simulate import psrsigsim_compat as compat
@@ -68,6 +76,22 @@ class EpochWaterfall:
     noise_calibration: np.ndarray
 
 
+#: ``radiometer_draw`` options: our vectorised Gaussian draw, or PsrSigSim's per-tile χ² draw.
+RADIOMETER_DRAWS = ("gaussian", "psrsigsim")
+
+
+def smooth_bins(n_max: int) -> int:
+    """The largest ``n <= n_max`` whose prime factors are all <= 7 (fast in numpy's pocketfft)."""
+    for n in range(int(n_max), 1, -1):
+        m = n
+        for p in (2, 3, 5, 7):
+            while m % p == 0:
+                m //= p
+        if m == 1:
+            return n
+    return int(n_max)
+
+
 class WaterfallSimulator:
     """PsrSigSim waterfalls timed channel by channel (``simulator=waterfall``).
 
@@ -79,6 +103,15 @@ class WaterfallSimulator:
         The pulsar (period, DM, flux spectrum, profile).
     noise
         Which noise to add (radiometer with its scale, red noise with its PLRedNoise parameters).
+    fft_friendly_bins
+        Fold into the largest 7-smooth number of phase bins ``N <= P·f_s`` (bin time ``P/(N + ½)``,
+        at most a few tenths of a per cent coarser than ``1/f_s``) instead of ``floor(P·f_s)``: every
+        FFT of the shift and the timing is then 8× cheaper (3,543 bins = 3 × 1181 for J1933−6211 at
+        1 MHz; 3,528 = 2³3²7²).  The TOA σ does not depend on the number of bins.
+    radiometer_draw
+        ``gaussian`` (default): the calibrated radiometer noise drawn for the whole epoch in one
+        vectorised call; ``psrsigsim``: PsrSigSim's per-tile χ²(N_fold) draw standardised and rescaled
+        (module docstring) — the same distribution to skewness sqrt(8/N_fold) ≈ 0.007.
     """
 
     name = "waterfall"
@@ -88,26 +121,38 @@ class WaterfallSimulator:
     #: k_DM of PsrSigSim's dispersion (its ``DM_K``, PINT's ``DMconst``).
     dispersion_constant = "pint"
 
-    def __init__(self, observation: Observation, pulsar: Pulsar, noise: NoiseModel):
+    def __init__(self, observation: Observation, pulsar: Pulsar, noise: NoiseModel, fft_friendly_bins: bool = True,
+                 radiometer_draw: str = "gaussian"):
         for field_name, value, kind in (("simulator.observation", observation, Observation),
                                         ("simulator.pulsar", pulsar, Pulsar),
                                         ("simulator.noise", noise, NoiseModel)):
             if not isinstance(value, kind):
                 raise ConfigError(field_name, f"got {type(value).__name__}", f"a {kind.__name__}")
+        if not isinstance(fft_friendly_bins, bool):
+            raise ConfigError("simulator.fft_friendly_bins", f"got {fft_friendly_bins!r}", "true | false")
+        self.radiometer_draw = require_choice("simulator.radiometer_draw", radiometer_draw, RADIOMETER_DRAWS)
         self.observation = observation
         self.pulsar = pulsar
         self.noise = noise
-        self.n_bins = int(math.floor(pulsar.period_s * observation.sample_rate_hz + 1e-9))
-        if self.n_bins < 64:
+        n_max = int(math.floor(pulsar.period_s * observation.sample_rate_hz + 1e-9))
+        if n_max < 64:
             raise ConfigError("observation.sample_rate_hz",
-                              f"{observation.sample_rate_hz!r} Hz gives {self.n_bins} bins per period",
+                              f"{observation.sample_rate_hz!r} Hz gives {n_max} bins per period",
                               ">= 64 phase bins per pulse period")
-        self.bin_time_s = 1.0 / observation.sample_rate_hz
-        #: Fold period actually simulated: PsrSigSim folds into floor(P·f_s) bins of 1/f_s.
+        self.n_bins = smooth_bins(n_max) if fft_friendly_bins else n_max
+        #: Sampling rate of the fold (Hz): PsrSigSim folds into int(P·rate) bins of 1/rate.
+        self.sample_rate_hz = ((self.n_bins + 0.5) / pulsar.period_s if fft_friendly_bins
+                               else float(observation.sample_rate_hz))
+        self.bin_time_s = 1.0 / self.sample_rate_hz
+        #: Fold period actually simulated: n_bins bins of 1/sample_rate_hz.
         self.fold_period_s = self.n_bins * self.bin_time_s
         self.freqs_hz = observation.freqs_hz
         self.dispersion_delay_s = dispersion_delay_s(self.freqs_hz, float(pulsar.dm_pc_cm3), constant="pint")
+        #: Intra-channel dispersion smearing per channel (s), as in the radiometer σ.
+        self.smear_s = smearing_time_s(observation, pulsar)
+        self._radiometer_sigma_s = toa_sigma_s(observation, pulsar)
         self._template: np.ndarray | None = None
+        self._channel_templates: np.ndarray | None = None
         #: Per tile: its PsrSigSim pulsar after the first render (profiles resampled once).
         self._tile_pulsars: dict[int, object] = {}
 
@@ -116,7 +161,7 @@ class WaterfallSimulator:
         """Per-channel 1σ (s) of the radiometer noise this simulator adds: the radiometer-equation σ
         times ``noise.radiometer_scale`` (unscaled when radiometer noise is off), as at the cheaper levels."""
         noisy = self.noise.radiometer and self.noise.radiometer_scale > 0
-        return toa_sigma_s(self.observation, self.pulsar) * (self.noise.radiometer_scale if noisy else 1.0)
+        return self._radiometer_sigma_s * (self.noise.radiometer_scale if noisy else 1.0)
 
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
@@ -135,45 +180,41 @@ class WaterfallSimulator:
         tel.add_system(name="tile",
                        receiver=Receiver(fcent=tile_centre_hz / 1e6, bandwidth=obs.tile_width_hz / 1e6,
                                          Trec=obs.system_temp_k, name="tile"),
-                       backend=Backend(samprate=obs.sample_rate_hz / 1e6, name="fold"))
+                       backend=Backend(samprate=self.sample_rate_hz / 1e6, name="fold"))
         return tel
 
-    def _tile(self, tile: int, extra_delay_s: np.ndarray, rng: np.random.Generator, radiometer: bool
-              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Simulate one tile; returns (data_mJy (cpt, n_bins), signal_delay_s, calibration)."""
+    def _render_tile(self, tile: int, extra_delay_s: np.ndarray):
+        """PsrSigSim pulses of one tile, dispersed (+ extra delay) and smeared; numpy's global RNG is the
+        caller's.  Returns (signal, its PsrSigSim pulsar, pulse in data units (cpt, n_bins), mJy per unit)."""
         obs = self.observation
         cpt = obs.channels_per_tile
         centre_hz = float(obs.tile_centres_hz()[tile])
-        signal = compat.filterbank_signal(centre_hz, obs.tile_width_hz, cpt, obs.sample_rate_hz,
-                                          dtype=np.float32)
+        signal = compat.filterbank_signal(centre_hz, obs.tile_width_hz, cpt, self.sample_rate_hz, dtype=np.float32)
         pss_pulsar = self._tile_pulsars.get(tile)
         if pss_pulsar is None:
             pss_pulsar = self._tile_pulsars[tile] = compat.fresh_psrsigsim_pulsar(self.pulsar, cpt)
-        pulse_rng, noise_rng = rng.spawn(2)
-        with compat.global_numpy_seed(pulse_rng):
-            compat.render_pulses(pss_pulsar, signal, obs.t_obs_s)
+        compat.render_pulses(pss_pulsar, signal, obs.t_obs_s)
         if signal.data.shape != (cpt, self.n_bins):
             raise RuntimeError(f"PsrSigSim made a fold of shape {signal.data.shape}, "
                                f"expected {(cpt, self.n_bins)}")
         freqs_hz = signal.dat_freq.to_value("Hz")
         # mJy per data unit: the channel's phase-averaged flux over its mean noise-free fold value
-        mjy_per_unit = self.pulsar.flux_mjy_at(freqs_hz) / (
-            pss_pulsar.Profiles.profiles.mean(axis=1) * signal.Nfold)
-        compat.dispersing_ism().disperse(signal, self.pulsar.dm_pc_cm3, extra_delay_s=extra_delay_s)
-        signal_delay_s = signal.delay.to_value("s")
-        pulse = np.array(signal.data, dtype=float)
-        calibration = np.full(cpt, np.nan)
-        if not radiometer:
-            return pulse * mjy_per_unit[:, None], signal_delay_s, calibration
-        with compat.global_numpy_seed(noise_rng), contextlib.redirect_stdout(io.StringIO()):
-            self._telescope(centre_hz).observe(signal, pss_pulsar, system="tile", noise=True)
-        raw_noise = np.asarray(signal.data, dtype=float) - pulse
-        norm, df = compat.fold_noise_parameters(signal, pss_pulsar, gain_k_per_jy(obs), obs.system_temp_k)
+        mjy_per_unit = self.pulsar.flux_mjy_at(freqs_hz) / (pss_pulsar.Profiles.profiles.mean(axis=1) * signal.Nfold)
+        rows = slice(tile * cpt, (tile + 1) * cpt)
+        compat.dispersing_ism().disperse(signal, self.pulsar.dm_pc_cm3, extra_delay_s=extra_delay_s,
+                                         smear_s=self.smear_s[rows])
+        return signal, pss_pulsar, np.array(signal.data, dtype=float), mjy_per_unit
+
+    def _calibration(self, signal, pss_pulsar, mjy_per_unit: np.ndarray) -> tuple[np.ndarray, float, float]:
+        """(factor that scales PsrSigSim's fold noise to the radiometer equation, its rms, its mean)."""
+        norm, df = compat.fold_noise_parameters(signal, pss_pulsar, gain_k_per_jy(self.observation),
+                                                self.observation.system_temp_k)
         pss_rms, pss_mean = norm * math.sqrt(2.0 * df), norm * df
-        target_mjy = bin_noise_mjy(obs, self.n_bins) * self.noise.radiometer_scale
-        calibration = target_mjy / (pss_rms * mjy_per_unit)
-        noise_mjy = (raw_noise - pss_mean) / pss_rms * target_mjy
-        return pulse * mjy_per_unit[:, None] + noise_mjy, signal_delay_s, calibration
+        return self._target_mjy() / (pss_rms * mjy_per_unit), pss_rms, pss_mean
+
+    def _target_mjy(self) -> float:
+        """Radiometer-equation rms per phase bin (mJy) times ``noise.radiometer_scale``."""
+        return bin_noise_mjy(self.observation, self.n_bins) * self.noise.radiometer_scale
 
     # ------------------------------------------------------------------ one epoch
     def epoch_waterfall(self, rng: np.random.Generator, extra_delay_s: np.ndarray | float = 0.0,
@@ -190,23 +231,40 @@ class WaterfallSimulator:
         radiometer
             Add radiometer noise (default: ``noise.radiometer``).
         """
-        n_chan, cpt = self.observation.n_chan, self.observation.channels_per_tile
+        obs = self.observation
+        n_chan, cpt = obs.n_chan, obs.channels_per_tile
         extra = np.broadcast_to(np.asarray(extra_delay_s, dtype=float), (n_chan,))
         if not np.all(np.isfinite(extra)):
             raise ConfigError("extra_delay_s", "contains NaN or inf", "finite delays in seconds")
         use_noise = self.noise.radiometer if radiometer is None else bool(radiometer)
-        tiles = [self._tile(t, extra[t * cpt:(t + 1) * cpt], tile_rng, use_noise)
-                 for t, tile_rng in enumerate(rng.spawn(self.observation.n_tiles))]
-        return EpochWaterfall(data_mjy=np.concatenate([t[0] for t in tiles]), freqs_hz=self.freqs_hz,
-                              bin_time_s=self.bin_time_s,
-                              signal_delay_s=np.concatenate([t[1] for t in tiles]),
-                              noise_calibration=np.concatenate([t[2] for t in tiles]))
+        pulse_rng, noise_rng = rng.spawn(2)
+        with compat.global_numpy_seed(pulse_rng):   # PsrSigSim's χ² pulse draws, one seeding per epoch
+            tiles = [self._render_tile(t, extra[t * cpt:(t + 1) * cpt]) for t in range(obs.n_tiles)]
+        units = np.concatenate([t[3] for t in tiles])
+        data = np.concatenate([t[2] for t in tiles]) * units[:, None]
+        calibration = np.full(n_chan, np.nan)
+        if use_noise:
+            parts = [self._calibration(signal, pss, unit) for signal, pss, _, unit in tiles]
+            calibration = np.concatenate([p[0] for p in parts])
+            if self.radiometer_draw == "gaussian":
+                data += noise_rng.standard_normal(data.shape) * self._target_mjy()
+            else:   # PsrSigSim's own χ²(N_fold) draw, standardised with its analytic mean and rms
+                for t, ((signal, pss, pulse, _), (_, rms, mean), tile_rng) in enumerate(
+                        zip(tiles, parts, noise_rng.spawn(len(tiles)))):
+                    with compat.global_numpy_seed(tile_rng), contextlib.redirect_stdout(io.StringIO()):
+                        self._telescope(float(obs.tile_centres_hz()[t])).observe(signal, pss, system="tile",
+                                                                               noise=True)
+                    raw = (np.asarray(signal.data, dtype=float) - pulse - mean) / rms
+                    data[t * cpt:(t + 1) * cpt] += raw * self._target_mjy()
+        return EpochWaterfall(data_mjy=data, freqs_hz=self.freqs_hz, bin_time_s=self.bin_time_s,
+                              signal_delay_s=np.concatenate([t[0].delay.to_value("s") for t in tiles]),
+                              noise_calibration=calibration)
 
     def template(self) -> np.ndarray:
-        """Noise-free, undelayed pulse shape exactly as PsrSigSim renders it (peak 1), ``(n_bins,)``."""
+        """Noise-free, undelayed, unsmeared pulse shape exactly as PsrSigSim renders it (peak 1), ``(n_bins,)``."""
         if self._template is None:
             signal = compat.filterbank_signal(float(self.observation.tile_centres_hz()[0]),
-                                              self.observation.tile_width_hz, 1, self.observation.sample_rate_hz,
+                                              self.observation.tile_width_hz, 1, self.sample_rate_hz,
                                               dtype=np.float32)
             pss_pulsar = compat.fresh_psrsigsim_pulsar(self.pulsar, 1)
             with compat.global_numpy_seed(np.random.default_rng(0)):
@@ -215,10 +273,17 @@ class WaterfallSimulator:
             self._template = shape / shape.max()
         return self._template
 
+    def channel_templates(self) -> np.ndarray:
+        """The timing template of every channel ``(n_chan, n_bins)``: :meth:`template` smeared like the pulse."""
+        if self._channel_templates is None:
+            rows = np.tile(self.template(), (self.observation.n_chan, 1))
+            self._channel_templates = compat.fourier_shift(rows, 0.0, self.smear_s * self.sample_rate_hz)
+        return self._channel_templates
+
     def time_epoch(self, waterfall: EpochWaterfall) -> tuple[np.ndarray, np.ndarray]:
         """Per-channel delay (s) and 1σ (s) of one epoch's waterfall, unwrapped with the DM sweep."""
-        delay_s, sigma_s, _ = channel_delays(waterfall.data_mjy, self.template(),
-                                             self.observation.sample_rate_hz, self.dispersion_delay_s)
+        delay_s, sigma_s, _ = channel_delays(waterfall.data_mjy, self.channel_templates(), self.sample_rate_hz,
+                                             self.dispersion_delay_s)
         return delay_s, sigma_s
 
     # ------------------------------------------------------------------ a block of epochs
@@ -264,7 +329,7 @@ class WaterfallSimulator:
         sigma = np.empty_like(injected)
         calibration = None
         noisy = self.noise.radiometer and self.noise.radiometer_scale > 0
-        radiometer_sigma = toa_sigma_s(self.observation, self.pulsar)
+        radiometer_sigma = self._radiometer_sigma_s
         for e in range(n_epochs):
             wf = self.epoch_waterfall(epoch_rngs[e], injected[e] + red[e], radiometer=noisy)
             delay[e], sigma[e] = self.time_epoch(wf)
