@@ -76,18 +76,19 @@ def test_noise_free_persistent_signal_loses_the_same_subspace_at_analytic_and_to
 
 
 @pytest.mark.slow
-def test_full_pint_fit_and_waterfall_remove_the_same_subspace_and_curve_mean():
-    """The full PINT fit (toa) and the waterfall level: same projection of a persistent signal, same
-    curve-mean statistic as the analytic level's linear fit (one block each, so a wider tolerance)."""
-    quiet = ("noise.radiometer=false", "noise.red_noise=false")
-    for level, tol in ((("simulator=toa",), 1e-3), (("simulator=waterfall",), 0.05)):
-        sim, den, pulsar = _parts(*level, *quiet)
-        signal = _signal(sim)
-        residual = _persistent(sim, den, pulsar, signal)
-        np.testing.assert_allclose(residual, np.tile(_projected(sim, den, signal), (N_EPOCHS, 1)),
-                                   rtol=0, atol=tol * float(np.min(sim.sigma_s)))
+@pytest.mark.parametrize(("level", "tol"), [(("simulator=toa",), 1e-3), (("simulator=waterfall",), 0.05)])
+def test_full_pint_fit_and_waterfall_remove_the_same_subspace_and_curve_mean(level, tol):
+    """The full PINT fit (toa) and the waterfall level, one block with and one without a persistent
+    signal (same noise): the difference is P_⊥ s, and the noise block's curve-mean statistic is the
+    analytic level's (one block of 64 epochs: the std of a std is ≈ 9%, so 3σ)."""
+    sim, den, pulsar = _parts(*level)
+    signal = _signal(sim)
+    sigma = np.asarray(sim.sigma_s, dtype=float)
+    loud = _persistent(sim, den, pulsar, signal)                       # noise of seed 5 + the signal
+    noise_only = den.denoise(sim.simulate_block(np.zeros((N_EPOCHS, sigma.size)), np.random.default_rng(5)), pulsar)
+    np.testing.assert_allclose(loud, noise_only.residual_s + np.tile(_projected(sim, den, signal), (N_EPOCHS, 1)),
+                               rtol=0, atol=tol * float(np.min(sigma)))
+    x = noise_only.residual_s / sigma
+    other = float(np.std((x / sigma).sum(axis=1) / np.sqrt(np.sum(sigma**-2.0))))
     analytic = curve_mean_std(*_parts(), n_blocks=8)
-    for level in (("simulator=toa",), ("simulator=waterfall",)):
-        other = curve_mean_std(*_parts(*level), n_blocks=1, seed=11)
-        # one block of 64 epochs: the std of a std is ≈ 9%, so 3σ
-        assert abs(other / analytic - 1) < 0.27, (level, other, analytic)
+    assert abs(other / analytic - 1) < 0.27, (level, other, analytic)

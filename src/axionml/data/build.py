@@ -125,12 +125,32 @@ def _run_blocks(relevant_json: str, which: str, blocks: list[tuple[int, dict[str
     return [simulate_rows(ctx, rows, _block_seed(seed, which, index)) for index, rows in blocks]
 
 
+class _NoProgress:
+    """What :func:`_progress` gives without a terminal (rich is not even imported then)."""
+
+    disable = True
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def add_task(self, *args, **kwargs) -> int:
+        return 0
+
+    def advance(self, *args) -> None:
+        return None
+
+
 def _progress():
-    """A rich progress bar on stderr (off when stderr is not a terminal)."""
+    """A rich progress bar on stderr, or a no-op when stderr is not a terminal."""
+    if not sys.stderr.isatty():
+        return _NoProgress()
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     return Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                    TimeRemainingColumn(), disable=not sys.stderr.isatty(), transient=False)
+                    TimeRemainingColumn(), transient=False)
 
 
 def _operator_dir(cfg: DictConfig) -> str | None:
@@ -175,8 +195,6 @@ def _likelihood(ctx: BuildContext) -> str:
 
 def build_curve_set(cfg: DictConfig, which: str) -> CurveSet:
     """Simulate set ``which`` (``pretrain``, ``test`` or a tier name) in memory."""
-    from joblib import Parallel, delayed
-
     relevant = relevant_config(cfg)
     spec = load_spec(cfg.data)
     spec.check_which(which)
@@ -205,6 +223,8 @@ def build_curve_set(cfg: DictConfig, which: str) -> CurveSet:
         if n_workers == 1:
             outputs = (_run_blocks(relevant_json, which, chunk, operator_dir) for chunk in chunks)
         else:
+            from joblib import Parallel, delayed
+
             outputs = Parallel(n_jobs=n_workers, return_as="generator")(
                 delayed(_run_blocks)(relevant_json, which, chunk, operator_dir) for chunk in chunks)
         done, next_log = 0, 0.1

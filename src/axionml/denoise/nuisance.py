@@ -287,12 +287,13 @@ class StructuredGls:
         return out
 
     def _factor(self, normal: np.ndarray, log10_amplitude: float, spectral_index: float):
-        import scipy.linalg
-
+        """(lower Cholesky factor of the Jacobi-scaled ``MᵀWM + Φ⁻¹``, the scale); numpy only (start-up)."""
         a = normal + np.diag(self._prior_precision(log10_amplitude, spectral_index))
         scale = 1.0 / np.sqrt(np.diag(a))                     # Jacobi scaling: spin columns are ~1e8 s
         try:
-            chol = scipy.linalg.cho_factor(a * scale[:, None] * scale[None, :], lower=True, check_finite=True)
+            if not np.all(np.isfinite(scale)):
+                raise np.linalg.LinAlgError("a column without weight")
+            chol = np.linalg.cholesky(a * scale[:, None] * scale[None, :])
         except (np.linalg.LinAlgError, ValueError) as err:
             raise ConfigError("denoise.fit_params", f"the GLS normal matrix of {list(self.names)} is singular "
                               f"({err})", "terms the TOAs constrain (e.g. >= 2 epochs for F0, DM xor DMX)") from err
@@ -301,13 +302,11 @@ class StructuredGls:
     def coefficients(self, r: np.ndarray, sigma_s: np.ndarray, log10_amplitude: float | None = None,
                      spectral_index: float | None = None) -> np.ndarray:
         """GLS coefficients ``x̂`` ``(n_real, p)`` of residuals ``r`` ``(n_real, n_epochs, n_chan)``."""
-        import scipy.linalg
-
         amp = self.log10_amplitude if log10_amplitude is None else log10_amplitude
         gam = self.spectral_index if spectral_index is None else spectral_index
         chol, scale = self._factor(self.normal_matrix(sigma_s), amp, gam)
         b = self.rhs(r, sigma_s)
-        return (scipy.linalg.cho_solve(chol, (b * scale).T).T) * scale
+        return _cho_solve(chol, (b * scale).T).T * scale
 
     def residual(self, r: np.ndarray, sigma_s: np.ndarray, log10_amplitude: float | None = None,
                  spectral_index: float | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -323,14 +322,12 @@ class StructuredGls:
     def neg2_log_likelihood(self, rwr: float, b: np.ndarray, normal: np.ndarray, log10_amplitude: float,
                             spectral_index: float) -> float:
         """``−2 ln L`` (up to a constant) for one block from ``rᵀWr``, ``b`` ``(p,)`` and ``MᵀWM``."""
-        import scipy.linalg
-
         try:
             chol, scale = self._factor(normal, log10_amplitude, spectral_index)
         except ConfigError:
             return np.inf
-        logdet = 2.0 * np.sum(np.log(np.diag(chol[0]))) - 2.0 * np.sum(np.log(scale))
-        solved = scipy.linalg.cho_solve(chol, b * scale) * scale
+        logdet = 2.0 * np.sum(np.log(np.diag(chol))) - 2.0 * np.sum(np.log(scale))
+        solved = _cho_solve(chol, b * scale) * scale
         return float(rwr - b @ solved + logdet + np.sum(np.log(self.noise_weights_s2(log10_amplitude, spectral_index))))
 
     def fit_hyperparameters(self, r: np.ndarray, sigma_s: np.ndarray,
@@ -351,3 +348,9 @@ class StructuredGls:
                                          method="Nelder-Mead", bounds=bounds,
                                          options={"xatol": 1e-4, "fatol": 1e-6, "maxiter": 2000})
         return float(result.x[0]), float(result.x[1])
+
+
+def _cho_solve(lower: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Solve ``(L Lᵀ) x = b`` for a lower Cholesky factor ``L`` (p ≤ a few hundred: plain solves are cheap)."""
+    return np.linalg.solve(lower.T, np.linalg.solve(lower, b))
+

@@ -3,68 +3,53 @@
 Public API (DESIGN §2): :func:`axion_delay`, :func:`plasma_delay`, :func:`dispersion_delay_s`,
 :func:`resonance_frequency_hz`, :func:`mass_for_resonance_ev`, :class:`PhysicsSettings`; plus unit conversions
 (:mod:`axionml.physics.units`), the sensitivity computation (:mod:`axionml.physics.sensitivity`)
-and AxionLimits file reading (:mod:`axionml.physics.limits`).
+and AxionLimits file reading (:mod:`axionml.physics.limits`).  Names are imported on first use, so a
+command that needs only the delay does not load the sensitivity and limits modules.
 """
 
-from axionml.physics.delay import (
-    CHANNEL_RESPONSES,
-    DISPERSION_CONSTANT_S_HZ2,
-    DISPERSION_CONSTANTS,
-    PINT_DISPERSION_CONSTANT_S_HZ2,
-    SHAPES,
-    PhysicsSettings,
-    axion_coupling_inv_ev,
-    axion_delay,
-    axion_plasma_frequency_sq_ev2,
-    dispersion_constant_s_hz2,
-    dispersion_delay_s,
-    mass_for_resonance_ev,
-    plasma_delay,
-    resonance_frequency_hz,
-)
-from axionml.physics.limits import LimitCurve, load_limits, read_limit_file, resolve_limits_dir
-from axionml.physics.sensitivity import (
-    ChannelGrid,
-    Overlay,
-    Scenario,
-    SensitivityResult,
-    SensitivityStudy,
-    boundary_inv_fa_gev,
-    delay_matrix,
-    max_delay_over_band,
-)
-from axionml.physics.units import CONVENTIONS, ev_to_hz, gev_cm3_to_ev4, hz_to_ev, inv_gev_to_inv_ev
+from __future__ import annotations
 
-__all__ = [
-    "CHANNEL_RESPONSES",
-    "CONVENTIONS",
-    "DISPERSION_CONSTANTS",
-    "DISPERSION_CONSTANT_S_HZ2",
-    "PINT_DISPERSION_CONSTANT_S_HZ2",
-    "SHAPES",
-    "ChannelGrid",
-    "LimitCurve",
-    "Overlay",
-    "PhysicsSettings",
-    "Scenario",
-    "SensitivityResult",
-    "SensitivityStudy",
-    "axion_coupling_inv_ev",
-    "axion_delay",
-    "axion_plasma_frequency_sq_ev2",
-    "boundary_inv_fa_gev",
-    "delay_matrix",
-    "dispersion_constant_s_hz2",
-    "dispersion_delay_s",
-    "ev_to_hz",
-    "gev_cm3_to_ev4",
-    "hz_to_ev",
-    "inv_gev_to_inv_ev",
-    "load_limits",
-    "mass_for_resonance_ev",
-    "max_delay_over_band",
-    "plasma_delay",
-    "read_limit_file",
-    "resolve_limits_dir",
-    "resonance_frequency_hz",
-]
+import importlib
+
+_EXPORTS = {
+    "CHANNEL_RESPONSES": "axionml.physics.delay",
+    "CONVENTIONS": "axionml.physics.units",
+    "ChannelGrid": "axionml.physics.sensitivity",
+    "DISPERSION_CONSTANTS": "axionml.physics.delay",
+    "DISPERSION_CONSTANT_S_HZ2": "axionml.physics.delay",
+    "LimitCurve": "axionml.physics.limits",
+    "Overlay": "axionml.physics.sensitivity",
+    "PINT_DISPERSION_CONSTANT_S_HZ2": "axionml.physics.delay",
+    "PhysicsSettings": "axionml.physics.delay",
+    "SHAPES": "axionml.physics.delay",
+    "Scenario": "axionml.physics.sensitivity",
+    "SensitivityResult": "axionml.physics.sensitivity",
+    "SensitivityStudy": "axionml.physics.sensitivity",
+    "axion_coupling_inv_ev": "axionml.physics.delay",
+    "axion_delay": "axionml.physics.delay",
+    "axion_plasma_frequency_sq_ev2": "axionml.physics.delay",
+    "boundary_inv_fa_gev": "axionml.physics.sensitivity",
+    "delay_matrix": "axionml.physics.sensitivity",
+    "dispersion_constant_s_hz2": "axionml.physics.delay",
+    "dispersion_delay_s": "axionml.physics.delay",
+    "ev_to_hz": "axionml.physics.units",
+    "gev_cm3_to_ev4": "axionml.physics.units",
+    "hz_to_ev": "axionml.physics.units",
+    "inv_gev_to_inv_ev": "axionml.physics.units",
+    "load_limits": "axionml.physics.limits",
+    "mass_for_resonance_ev": "axionml.physics.delay",
+    "max_delay_over_band": "axionml.physics.sensitivity",
+    "plasma_delay": "axionml.physics.delay",
+    "read_limit_file": "axionml.physics.limits",
+    "resolve_limits_dir": "axionml.physics.limits",
+    "resonance_frequency_hz": "axionml.physics.delay",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(_EXPORTS[name]), name)
+    raise AttributeError(f"module 'axionml.physics' has no attribute {name!r}")
+

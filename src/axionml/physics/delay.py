@@ -52,10 +52,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from astropy import constants as const
-from astropy import units as u
 
 from axionml.exceptions import ConfigError, require_choice
+from axionml.physics import constants as const
 from axionml.physics.units import (
     CONVENTIONS,
     FINE_STRUCTURE,
@@ -71,12 +70,12 @@ SHAPES: tuple[str, ...] = ("abs", "signed")
 #: Allowed channel responses of :class:`PhysicsSettings`.
 CHANNEL_RESPONSES: tuple[str, ...] = ("sample", "average")
 
-#: Dispersion constant k_DM = e²/(8π² ε0 m_e c) in s Hz² (pc cm⁻³)⁻¹.
-DISPERSION_CONSTANT_S_HZ2: float = (
-    const.e.si**2 / (8 * np.pi**2 * const.eps0 * const.m_e * const.c)
-).to_value(u.s * u.Hz**2 / (u.pc / u.cm**3))
+#: Dispersion constant k_DM = e²/(8π² ε0 m_e c) in s Hz² (pc cm⁻³)⁻¹: SI m² s⁻¹ times the column
+#: density of 1 pc cm⁻³ in m⁻² (pc in m × 10⁶ cm⁻³ per m⁻³).
+DISPERSION_CONSTANT_S_HZ2: float = (const.E_CHARGE_C**2 / (8 * np.pi**2 * const.EPS0_F_M * const.M_E_KG * const.C_M_S)
+                                    * const.PC_M * 1e6)
 #: The tempo/PINT/PsrSigSim convention k_DM = 1/2.41e−4 s MHz² cm³ pc⁻¹, in s Hz² (pc cm⁻³)⁻¹.
-PINT_DISPERSION_CONSTANT_S_HZ2: float = ((1.0 / 2.41e-4) * u.s * u.MHz**2).to_value(u.s * u.Hz**2)
+PINT_DISPERSION_CONSTANT_S_HZ2: float = (1.0 / 2.41e-4) * 1e12
 #: Named values of k_DM (module docstring): ``physical`` and ``pint``, in s Hz² (pc cm⁻³)⁻¹.
 DISPERSION_CONSTANTS: dict[str, float] = {"physical": DISPERSION_CONSTANT_S_HZ2,
                                           "pint": PINT_DISPERSION_CONSTANT_S_HZ2}

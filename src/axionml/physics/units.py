@@ -1,6 +1,7 @@
 """Unit conversions between the observer's units and natural units (ħ = c = 1, energies in eV).
 
-All constants come from :mod:`astropy.constants`; nothing here is a bare magic number.
+All constants come from :mod:`axionml.physics.constants` (astropy's values, checked against
+:mod:`astropy.constants` by the tests); nothing here is a bare magic number.
 
 Two mappings from an observed frequency ν to a photon energy are supported (DESIGN §2):
 
@@ -14,26 +15,24 @@ Two mappings from an observed frequency ν to a photon energy are supported (DES
 from __future__ import annotations
 
 import numpy as np
-from astropy import constants as const
-from astropy import units as u
-
 from axionml.exceptions import ConfigError, require_choice
+from axionml.physics import constants as const
 
 #: The allowed frequency→energy conventions.
 CONVENTIONS: tuple[str, ...] = ("physical", "paper")
 
 #: Planck constant h in eV s.
-PLANCK_EV_S: float = const.h.to_value(u.eV * u.s)
+PLANCK_EV_S: float = const.H_J_S / const.EV_J
 #: Reduced Planck constant ħ in eV s.
-HBAR_EV_S: float = const.hbar.to_value(u.eV * u.s)
+HBAR_EV_S: float = const.HBAR_J_S / const.EV_J
 #: ħ c in eV cm, converts cm⁻¹ (and cm⁻³ with its cube) to natural units.
-HBAR_C_EV_CM: float = (const.hbar * const.c).to_value(u.eV * u.cm)
+HBAR_C_EV_CM: float = const.HBAR_J_S * const.C_M_S / const.EV_J * 100.0
 #: Speed of light in m s⁻¹.
-SPEED_OF_LIGHT_M_S: float = const.c.to_value(u.m / u.s)
+SPEED_OF_LIGHT_M_S: float = const.C_M_S
 #: Fine-structure constant α.
-FINE_STRUCTURE: float = float(const.alpha.value)
+FINE_STRUCTURE: float = const.ALPHA
 #: eV per GeV.
-EV_PER_GEV: float = (1 * u.GeV).to_value(u.eV)
+EV_PER_GEV: float = 1e9
 
 
 def energy_per_hz_ev_s(convention: str) -> float:

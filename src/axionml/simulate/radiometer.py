@@ -43,9 +43,8 @@ its measured σ follows this σ.  The matched-filter S/N of the same folded, bas
 from __future__ import annotations
 
 import numpy as np
-from astropy import constants as const
-from astropy import units as u
 
+from axionml.physics import constants as const
 from axionml.physics.delay import dispersion_delay_s
 from axionml.simulate.observation import Observation
 from axionml.simulate.pulsar import Pulsar
@@ -56,8 +55,7 @@ _PROFILE_BINS = 4096
 
 def gain_k_per_jy(observation: Observation) -> float:
     """Telescope gain ``G = A_eff / (2 k_B)`` in K/Jy from ``observation.area_m2``."""
-    gain = (observation.area_m2 * u.m**2 / (2.0 * const.k_B)).to(u.K / u.Jy)
-    return float(gain.value)
+    return float(observation.area_m2 / (2.0 * const.K_B_J_K) * const.JY_W_M2_HZ)
 
 
 def sample_noise_mjy(observation: Observation, t_int_s: float) -> float:

@@ -18,13 +18,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from astropy import units as u
 
 from axionml.exceptions import ConfigError
+from axionml.physics.constants import DAY_S, JULIAN_YEAR_S
 
-_SECONDS_PER_DAY = float((1 * u.day).to_value(u.s))
+_SECONDS_PER_DAY = DAY_S
 #: 1/yr in Hz with astropy's (Julian) year, as PINT uses.
-F_YR_HZ = float((1 / u.year).to_value(u.Hz))
+F_YR_HZ = 1.0 / JULIAN_YEAR_S
 
 
 def _check_epochs(epochs_mjd: np.ndarray) -> np.ndarray:
