@@ -1,127 +1,181 @@
-"""Throughput of the simulation fidelity levels on the default 640-channel grid (issue 3, DESIGN §5).
+"""Throughput of the simulation fidelity levels on the default 640-channel grid (issue 10).
 
-Prints one table: curves per second end to end (injection → simulate → denoise → whiten, as
-``ensure_curve_set`` does it) for
+Every measurement runs in its own subprocess (its own start-up, its own peak RSS, no tracing), and
+prints one JSON line on stdout; a table goes to stderr at the end.  Rows:
 
-* ``analytic`` + theory subtraction, 1 and 2 worker processes (target ≥ 10,000 curves/s);
-* ``toa`` + PINT GLS, full PINT fit per block, and with the linear-GLS fast path
-  (``denoise.fast_path=true``, hyperparameters refit per block; target ≥ 200 curves/s);
-* ``waterfall``: one 20-tile epoch (simulate + time 640 channels), wall time and peak traced memory
-  (target ≥ 1 epoch/s per core);
-* one PINT fit of a 64-epoch × 640-channel block (red-noise hyperparameters free): wall time and
-  peak traced memory.
+``analytic``      the whole ``axionml build-data`` command for one tier (``--analytic-curves``, default
+                  20,000), 1 and 2 workers: wall time including start-up, and the start-up alone (the
+                  same command for a 4-curve tier).  Target ≥ 20,000 curves/s, start-up ≤ 1 s.
+``toa``           ``axionml build-data simulator=toa denoise.fast_path=true`` for a ``--toa-curves``
+                  (10,000) tier, end to end (operators included), 2 workers.  Target ≥ 500 curves/s.
+``waterfall``     simulate + time one 20-tile epoch, steady state (after one warm-up block): epochs per
+                  CPU-second of the measuring process.  Target ≥ 1.5.
 
-Usage: ``.venv/bin/python benchmarks/bench_simulation.py [--quick]`` (``--quick``: smaller sizes).
-Peak memory is :mod:`tracemalloc`'s peak of Python/NumPy allocations during the measured call.
+``--baseline REF`` runs every measurement a second time on the code of git revision ``REF`` (a
+temporary ``git worktree``, ``PYTHONPATH``/``AXIONML_CONF_DIR`` pointed at it), in the same run and
+interleaved with the current code's, so "before" and "after" share the machine's load; every row
+records ``os.getloadavg()`` before and after.  ``--budget`` (s, default 180) bounds the script: a
+measurement that would start after it is reported as skipped, one that runs past it is killed.
+
+Usage::
+
+    .venv/bin/python benchmarks/bench_simulation.py [--baseline 1f9f7b4] [--budget 180] [--only analytic]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import resource
+import subprocess
 import sys
+import tempfile
 import time
-import tracemalloc
+from pathlib import Path
 
-import numpy as np
-
-
-def _cfg(*overrides: str):
-    from axionml.config import compose_config
-
-    return compose_config(["paths.data_dir=/tmp/axionml-bench", *overrides])
+REPO = Path(__file__).resolve().parents[1]
+TARGETS = {"analytic": ("curves_per_s", 20_000), "toa": ("curves_per_s", 500), "waterfall": ("epochs_per_cpu_s", 1.5)}
 
 
-def _timed(fn, *args, trace: bool = False):
-    if trace:
-        tracemalloc.start()
+def _cli(args: list[str], data_dir: str) -> tuple[float, float]:
+    """Run ``python -m axionml.cli`` in a child process; (wall s, child CPU s)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    out = fn(*args)
+    proc = subprocess.run([sys.executable, "-m", "axionml.cli", *args, f"paths.data_dir={data_dir}"],
+                          capture_output=True, text=True)
     wall = time.perf_counter() - t0
-    peak = 0
-    if trace:
-        peak = tracemalloc.get_traced_memory()[1]
-        tracemalloc.stop()
-    return out, wall, peak
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if proc.returncode != 0:
+        raise RuntimeError(f"axionml {' '.join(args)} failed: {proc.stderr.strip()[-2000:]}")
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
-def bench_analytic(n: int, workers: int) -> tuple[str, float, str]:
-    from axionml.data.build import build_curve_set
-
-    cfg = _cfg(f"data.n_per_tier={n}", f"data.n_workers={workers}")
-    build_curve_set(_cfg("data.n_per_tier=128", f"data.n_workers={workers}"), "high")   # warm-up
-    cs, wall, _ = _timed(build_curve_set, cfg, "high")
-    return f"analytic + theory, {workers} worker(s)", len(cs) / wall, f"{len(cs)} curves in {wall:.2f} s"
-
-
-def bench_toa(n_blocks: int, fast: bool) -> tuple[str, float, str]:
-    from axionml.data.build import build_context, relevant_config, simulate_rows, make_plan
-
-    cfg = _cfg("simulator=toa", f"denoise.fast_path={'true' if fast else 'false'}")
-    ctx = build_context(relevant_config(cfg))
-    plan = make_plan(ctx.spec, "high", 0)
-    size = ctx.spec.epochs_per_block
-    rows = lambda b: {k: getattr(plan, k)[b * size:(b + 1) * size] for k in ("label", "snr_low", "snr_high", "noiseless")}
-    if fast:   # the operator is built once per grid/epochs/σ: not part of the per-block cost
-        _, setup, _ = _timed(simulate_rows, ctx, rows(0), np.random.SeedSequence(99))
-    t0 = time.perf_counter()
-    for b in range(n_blocks):
-        simulate_rows(ctx, rows(b), np.random.SeedSequence(b))
-    wall = time.perf_counter() - t0
-    note = f"{n_blocks} block(s) of {size}x{ctx.signal.n_chan} in {wall:.1f} s"
-    if fast:
-        note += f" (+ {setup:.1f} s first block incl. operator build)"
-    label = "toa + PINT GLS, " + ("linear fast path" if fast else "full PINT fit")
-    return label, n_blocks * size / wall, note
+def measure_analytic(curves: int, workers: int) -> dict:
+    """The whole build-data command at the analytic level (and its start-up: a 4-curve tier)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        startup, _ = _cli(["build-data", "data.which=high", "data.n_per_tier=4", "data.n_workers=1"], tmp)
+        wall, cpu = _cli(["build-data", "data.which=high", f"data.n_per_tier={curves}",
+                          f"data.n_workers={workers}"], tmp)
+    return {"level": "analytic", "workers": workers, "n": curves, "wall_s": wall, "cpu_s": cpu,
+            "startup_s": startup, "curves_per_s": curves / wall}
 
 
-def bench_waterfall_epoch() -> tuple[str, float, str, float]:
+def measure_toa(curves: int, workers: int) -> dict:
+    """``build-data simulator=toa denoise.fast_path=true`` for one tier, end to end, fresh data folder."""
+    with tempfile.TemporaryDirectory() as tmp:
+        wall, cpu = _cli(["build-data", "simulator=toa", "denoise.fast_path=true", "data.which=high",
+                          f"data.n_per_tier={curves}", f"data.n_workers={workers}"], tmp)
+    return {"level": "toa", "workers": workers, "n": curves, "wall_s": wall, "cpu_s": cpu,
+            "curves_per_s": curves / wall}
+
+
+def measure_waterfall(epochs: int) -> dict:
+    """Simulate + time ``epochs`` 20-tile epochs after a 1-epoch warm-up; epochs per CPU-second."""
+    import numpy as np
     from hydra.utils import instantiate
 
-    cfg = _cfg("simulator=waterfall")
-    sim = instantiate(cfg.simulator)
+    from axionml.config import compose_config
+
+    sim = instantiate(compose_config(["simulator=waterfall"]).simulator)
     n_chan = sim.observation.n_chan
-    sim.simulate_block(np.zeros((1, n_chan)), np.random.default_rng(0))      # warm-up (template, imports)
-    _, wall, peak = _timed(sim.simulate_block, np.zeros((1, n_chan)), np.random.default_rng(1), trace=True)
-    return "waterfall, one 20-tile epoch (simulate + time)", 1.0 / wall, f"{wall:.2f} s/epoch", peak
+    sim.simulate_block(np.zeros((1, n_chan)), np.random.default_rng(0))       # imports, template, tile cache
+    t0, c0 = time.perf_counter(), time.process_time()
+    sim.simulate_block(np.zeros((epochs, n_chan)), np.random.default_rng(1))
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return {"level": "waterfall", "workers": 1, "n": epochs, "wall_s": wall, "cpu_s": cpu,
+            "epochs_per_cpu_s": epochs / cpu, "epochs_per_s": epochs / wall}
 
 
-def bench_pint_fit() -> tuple[str, float, str, float]:
-    from axionml.data.build import build_context, relevant_config
-
-    cfg = _cfg("simulator=toa")
-    ctx = build_context(relevant_config(cfg))
-    n_epochs = 64
-    block = ctx.simulator.simulate_block(np.zeros((n_epochs, ctx.signal.n_chan)), np.random.default_rng(2))
-    den, wall, peak = _timed(ctx.denoiser.denoise, block, ctx.pulsar, trace=True)
-    fitted = den.fitted
-    note = (f"{wall:.1f} s; TNREDAMP {fitted.get('TNREDAMP', float('nan')):.2f} (true {block.truth['TNREDAMP']:.2f}), "
-            f"TNREDGAM {fitted.get('TNREDGAM', float('nan')):.2f} (true {block.truth['TNREDGAM']:.2f})")
-    return f"PINT downhill GLS fit, {n_epochs} x {ctx.signal.n_chan} TOAs", n_epochs / wall, note, peak
+MEASURES = {"analytic": measure_analytic, "toa": measure_toa, "waterfall": measure_waterfall}
 
 
-def main(argv=None) -> int:
+def _child(name: str, kwargs: dict) -> None:
+    """Entry point of one measurement process: print its JSON row."""
+    row = MEASURES[name](**kwargs)
+    row["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    if name != "waterfall":   # the work ran in grandchildren
+        row["peak_rss_mb"] = max(row["peak_rss_mb"], resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0)
+    print(json.dumps(row))
+
+
+def _baseline_tree(ref: str) -> Path:
+    """A git worktree of ``ref`` under the temp folder (reused when it is already there)."""
+    commit = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", ref], check=True, capture_output=True,
+                            text=True).stdout.strip()
+    tree = Path(tempfile.gettempdir()) / f"axionml-baseline-{commit}"
+    if not (tree / "src" / "axionml").is_dir():
+        subprocess.run(["git", "-C", str(REPO), "worktree", "add", "--detach", str(tree), commit], check=True,
+                       capture_output=True)
+    return tree
+
+
+def run_one(name: str, kwargs: dict, tree: Path, code: str, deadline: float) -> dict:
+    """Run one measurement on the code in ``tree`` (a subprocess), within the deadline."""
+    base = {"bench": "simulation", "code": code, "tree": str(tree), **{"level": name}, **kwargs}
+    remaining = deadline - time.monotonic()
+    if remaining < 5:
+        return {**base, "skipped": "over the --budget"}
+    env = dict(os.environ, PYTHONPATH=str(tree / "src"), AXIONML_CONF_DIR=str(tree / "conf"),
+               OMP_NUM_THREADS=os.environ.get("OMP_NUM_THREADS", "1"), MPLBACKEND="Agg")
+    load_before = os.getloadavg()
+    try:
+        proc = subprocess.run([sys.executable, __file__, "--child", name, json.dumps(kwargs)], env=env,
+                              capture_output=True, text=True, timeout=remaining)
+    except subprocess.TimeoutExpired:
+        return {**base, "skipped": f"killed at the --budget after {remaining:.0f} s"}
+    row = {**base, "load_before": load_before, "load_after": os.getloadavg()}
+    if proc.returncode != 0:
+        return {**row, "error": proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else "failed"}
+    row.update(json.loads(proc.stdout.strip().splitlines()[-1]))
+    return row
+
+
+def _table(rows: list[dict]) -> str:
+    lines = [f"{'level':<10}{'workers':>8}{'code':>8}{'n':>8}{'rate':>12} unit{'':<13}{'start-up s':>11}"
+             f"{'wall s':>9}{'load 1m':>9}  target"]
+    for r in rows:
+        key, target = TARGETS[r["level"]]
+        if "skipped" in r or "error" in r:
+            lines.append(f"{r['level']:<10}{r.get('workers', 1):>8}{r['code']:>8}  {r.get('skipped', r.get('error'))}")
+            continue
+        lines.append(f"{r['level']:<10}{r['workers']:>8}{r['code']:>8}{r['n']:>8}{r[key]:>12.1f} {key:<17}"
+                     f"{r.get('startup_s', float('nan')):>11.2f}{r['wall_s']:>9.1f}{r['load_before'][0]:>9.1f}"
+                     f"  >= {target:g}")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="smaller sizes (a smoke run of the script)")
-    parser.add_argument("--skip-pint", action="store_true", help="skip the PINT and waterfall measurements")
+    parser.add_argument("--baseline", help="git revision whose code is measured beside the current one")
+    parser.add_argument("--budget", type=float, default=None, help="seconds for the whole script "
+                        "(default 180, or 900 with --baseline)")
+    parser.add_argument("--only", choices=sorted(MEASURES), action="append", help="measure only these levels")
+    parser.add_argument("--analytic-curves", type=int, default=20_000)
+    parser.add_argument("--toa-curves", type=int, default=10_000)
+    parser.add_argument("--waterfall-epochs", type=int, default=3)
+    parser.add_argument("--child", nargs=2, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
-    os.environ.setdefault("MPLBACKEND", "Agg")
-    n_analytic = 4096 if args.quick else 40_000
-    print(f"Simulation throughput, 640 channels, {os.cpu_count()} cores ({sys.platform}); "
-          f"load average {os.getloadavg()[0]:.1f}")
-    print(f"{'level':<52} {'curves/s':>10} {'peak MB':>8}  notes", flush=True)
-
-    def show(label, rate, note, peak=None):
-        mem = f"{peak / 2**20:8.0f}" if peak else f"{'-':>8}"
-        print(f"{label:<52} {rate:10.1f} {mem}  {note}", flush=True)
-
-    for workers in (1, 2):
-        show(*bench_analytic(n_analytic, workers))
-    if not args.skip_pint:
-        show(*bench_toa(2 if args.quick else 8, fast=True))
-        show(*bench_toa(1, fast=False))
-        show(*bench_waterfall_epoch())
-        show(*bench_pint_fit())
+    if args.child:
+        _child(args.child[0], json.loads(args.child[1]))
+        return 0
+    budget = args.budget if args.budget is not None else (900.0 if args.baseline else 180.0)
+    deadline = time.monotonic() + budget
+    plan = [("analytic", {"curves": args.analytic_curves, "workers": 1}),
+            ("analytic", {"curves": args.analytic_curves, "workers": 2}),
+            ("toa", {"curves": args.toa_curves, "workers": 2}),
+            ("waterfall", {"epochs": args.waterfall_epochs})]
+    plan = [(name, kw) for name, kw in plan if not args.only or name in args.only]
+    trees = [("after", REPO)] + ([("before", _baseline_tree(args.baseline))] if args.baseline else [])
+    print(f"# simulation throughput, 640 channels, {os.cpu_count()} cores, load {os.getloadavg()[0]:.1f}",
+          file=sys.stderr, flush=True)
+    rows = []
+    for name, kwargs in plan:
+        for code, tree in trees:   # interleaved: before and after see the same load
+            row = run_one(name, kwargs, tree, code, deadline)
+            rows.append(row)
+            print(json.dumps(row), flush=True)
+    print(_table(rows), file=sys.stderr)
     return 0
 
 

@@ -13,6 +13,7 @@ defaults:
 
 observation:
   channels_per_tile: 5        # 20 tiles x 5 = 100 channels over 1-2 GHz
+  epochs_per_block: 16        # one simulated pulsar = 16 epochs: a 2,000-curve tier holds 63 signal pulsars
 
 data:
   n_per_tier: 2000            # per tier set, half with a signal; 80/20 split

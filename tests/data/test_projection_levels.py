@@ -76,17 +76,24 @@ def test_noise_free_persistent_signal_loses_the_same_subspace_at_analytic_and_to
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("level", "tol"), [(("simulator=toa",), 1e-3), (("simulator=waterfall",), 0.05)])
-def test_full_pint_fit_and_waterfall_remove_the_same_subspace_and_curve_mean(level, tol):
-    """The full PINT fit (toa) and the waterfall level, one block with and one without a persistent
-    signal (same noise): the difference is P_⊥ s, and the noise block's curve-mean statistic is the
-    analytic level's (one block of 64 epochs: the std of a std is ≈ 9%, so 3σ)."""
-    sim, den, pulsar = _parts(*level)
+@pytest.mark.parametrize("level", ["toa", "waterfall"])
+def test_full_pint_fit_and_waterfall_remove_the_same_subspace_and_curve_mean(level):
+    """The full PINT fit at the toa and waterfall levels: a persistent signal comes back as P_⊥ s, and
+    a noise block's curve-mean statistic is the analytic level's (one block of 64 epochs: the std of
+    a std is ≈ 9%, so 3σ).  toa: a block with and one without the signal share their noise, and the
+    fit is linear, so their difference is P_⊥ s.  waterfall: template timing is not linear in the pulse
+    position (the same radiometer noise times a shifted pulse is another TOA error), so the signal
+    block is noise-free there."""
+    sim, den, pulsar = _parts(f"simulator={level}")
     signal = _signal(sim)
     sigma = np.asarray(sim.sigma_s, dtype=float)
-    loud = _persistent(sim, den, pulsar, signal)                       # noise of seed 5 + the signal
     noise_only = den.denoise(sim.simulate_block(np.zeros((N_EPOCHS, sigma.size)), np.random.default_rng(5)), pulsar)
-    np.testing.assert_allclose(loud, noise_only.residual_s + np.tile(_projected(sim, den, signal), (N_EPOCHS, 1)),
+    if level == "toa":
+        loud, tol = _persistent(sim, den, pulsar, signal) - noise_only.residual_s, 1e-3
+    else:
+        quiet = _parts(f"simulator={level}", "noise.radiometer=false", "noise.red_noise=false")
+        loud, tol = _persistent(*quiet, signal), 0.05
+    np.testing.assert_allclose(loud, np.tile(_projected(sim, den, signal), (N_EPOCHS, 1)),
                                rtol=0, atol=tol * float(np.min(sigma)))
     x = noise_only.residual_s / sigma
     other = float(np.std((x / sigma).sum(axis=1) / np.sqrt(np.sum(sigma**-2.0))))
