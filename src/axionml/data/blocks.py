@@ -24,9 +24,10 @@ from typing import Any
 import numpy as np
 from omegaconf import OmegaConf
 
+from axionml.config import instantiate_checked
 from axionml.data.injection import SignalModel
 from axionml.data.plan import InjectionSettings
-from axionml.data.tiers import CurveSetSpec
+from axionml.data.tiers import CurveSetSpec, load_spec
 from axionml.exceptions import ConfigError, DataFileError
 
 
@@ -57,15 +58,11 @@ class BuildContext:
 
 
 def _instantiate(group: str, node: Any) -> Any:
-    from axionml.config import instantiate_checked
-
     return instantiate_checked(node, group)
 
 
 def build_context(relevant: dict[str, Any]) -> BuildContext:
     """Instantiate physics, pulsar, observation, simulator, denoiser, injection and the signal model."""
-    from axionml.data.build import load_spec
-
     spec = load_spec(relevant["data"])
     physics = _instantiate("physics", OmegaConf.create(relevant["physics"]))
     pulsar = _instantiate("pulsar", OmegaConf.create(relevant["pulsar"]))

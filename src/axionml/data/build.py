@@ -38,8 +38,8 @@ from omegaconf import DictConfig, OmegaConf
 from axionml.data.blocks import BuildContext, build_context, simulate_rows
 from axionml.data.curves import CurveSet
 from axionml.data.plan import make_plan, which_key
-from axionml.data.tiers import CurveSetSpec
-from axionml.exceptions import ConfigError
+from axionml.data.tiers import CurveSetSpec, load_spec
+from axionml.exceptions import ConfigError, require_int
 
 log = logging.getLogger(__name__)
 
@@ -65,24 +65,8 @@ def relevant_config(cfg: DictConfig) -> dict[str, Any]:
             out[group] = OmegaConf.to_container(cfg[group], resolve=True)
         except Exception as err:  # omegaconf raises several types for unresolvable interpolations
             raise ConfigError(group, f"cannot be resolved ({err})", "a complete config group") from err
-    seed = cfg.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ConfigError("seed", f"got {seed!r}", "an integer >= 0")
-    out["seed"] = seed
+    out["seed"] = require_int("seed", cfg.get("seed", 0), ge=0)
     return out
-
-
-def load_spec(data_cfg: Any) -> CurveSetSpec:
-    """Instantiate ``cfg.data`` as a validated :class:`CurveSetSpec` (ConfigError on a bad key/value)."""
-    from axionml.config import instantiate_checked
-
-    node = data_cfg if isinstance(data_cfg, DictConfig) else OmegaConf.create(data_cfg)
-    if node.get("_target_") is None:
-        node = OmegaConf.merge({"_target_": "axionml.data.tiers.CurveSetSpec"}, node)
-    spec = instantiate_checked(node, "data", _convert_="all")
-    if not isinstance(spec, CurveSetSpec):
-        raise ConfigError("data._target_", f"built {type(spec).__name__}", "axionml.data.tiers.CurveSetSpec")
-    return spec
 
 
 def config_hash(cfg: DictConfig, which: str) -> str:

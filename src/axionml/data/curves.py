@@ -35,6 +35,9 @@ Fields
     Orthonormal rows, in whitened channel space, of the directions the timing fit removes from a signal
     that is the same in every epoch (offset, ν⁻², FD terms): such a signal enters ``x`` as
     ``P_⊥ template``, ``P_⊥ = I − basisᵀ basis``.  ``q = 0`` (or absent) when nothing is fitted.
+``mask`` (n, n_chan) bool, optional
+    True where the channel has data (real data: a TOA in that epoch); ``x`` is 0 where it is False.
+    Absent = every channel has data.
 """
 
 from __future__ import annotations
@@ -47,6 +50,7 @@ from typing import Any
 
 import numpy as np
 
+from axionml import __version__
 from axionml.exceptions import ConfigError, DataFileError
 
 #: Values of the ``split`` field.
@@ -73,8 +77,6 @@ REQUIRED_ATTRS = ("config_yaml", "seed", "version", "simulator", "convention", "
 
 
 def _package_version() -> str:
-    from axionml import __version__
-
     return str(__version__)
 
 
@@ -104,6 +106,7 @@ class CurveSet:
     block: np.ndarray | None = None
     snr_block: np.ndarray | None = None
     nuisance_basis: np.ndarray | None = None
+    mask: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.freqs_hz = np.asarray(self.freqs_hz, dtype=np.float64)
@@ -119,6 +122,8 @@ class CurveSet:
                 setattr(self, name, np.asarray(getattr(self, name), dtype=dtype))
         if self.nuisance_basis is not None:
             self.nuisance_basis = np.asarray(self.nuisance_basis, dtype=np.float64)
+        if self.mask is not None:
+            self.mask = np.asarray(self.mask)
         self.attrs = dict(self.attrs)
         self.attrs.setdefault("version", _package_version())
         self.attrs["tier_names"] = [str(t) for t in self.attrs.get("tier_names", [])]
@@ -209,6 +214,12 @@ class CurveSet:
             if not np.allclose(basis @ basis.T, np.eye(basis.shape[0]), atol=1e-6):
                 raise DataFileError("nuisance_basis", "rows are not orthonormal", "orthonormal rows (q, n_chan)")
 
+        if self.mask is not None:
+            if self.mask.dtype != np.bool_ or self.mask.shape != self.x.shape:
+                raise DataFileError("mask", f"dtype {self.mask.dtype}, shape {self.mask.shape}", f"bool {self.x.shape} like x")
+            if np.any(self.x[~self.mask] != 0):
+                raise DataFileError("mask", "x is non-zero on a masked channel", "x = 0 where mask is False")
+
     def project(self, white: np.ndarray) -> np.ndarray:
         """``P_⊥ white``: whitened curves ``(..., n_chan)`` without the :attr:`nuisance_basis` directions."""
         white = np.asarray(white, dtype=np.float64)
@@ -231,7 +242,9 @@ class CurveSet:
         template = None if self.template is None else self.template[idx]
         optional = {name: None if getattr(self, name) is None else getattr(self, name)[idx]
                     for name in OPTIONAL_PER_CURVE_DTYPES}
-        return replace(self, sigma_s=sigma, template=template, attrs=dict(self.attrs), **optional, **per_curve)
+        mask = None if self.mask is None else self.mask[idx]
+        return replace(self, sigma_s=sigma, template=template, mask=mask, attrs=dict(self.attrs), **optional,
+                       **per_curve)
 
     def split_part(self, part: int) -> CurveSet:
         """The curves whose ``split`` is ``part`` (:data:`SPLIT_TRAIN`, ``SPLIT_VAL`` or ``SPLIT_TEST``)."""
@@ -270,7 +283,10 @@ class CurveSet:
                 optional[name] = np.concatenate(parts)
         bases = [s.nuisance_basis for s in sets]
         same_basis = all(b is not None and b.shape == bases[0].shape and np.allclose(b, bases[0]) for b in bases)
-        return cls(freqs_hz=first.freqs_hz, sigma_s=sigma, template=template, attrs=dict(first.attrs),
+        mask = None
+        if any(s.mask is not None for s in sets):
+            mask = np.concatenate([s.mask if s.mask is not None else np.ones(s.x.shape, dtype=bool) for s in sets])
+        return cls(freqs_hz=first.freqs_hz, sigma_s=sigma, template=template, mask=mask, attrs=dict(first.attrs),
                    nuisance_basis=bases[0] if same_basis else None, **optional, **per_curve)
 
     # ------------------------------------------------------------------ I/O
@@ -295,6 +311,8 @@ class CurveSet:
                     h5.create_dataset(name, data=arr, **opts)
                 if self.template is not None:
                     h5.create_dataset("template", data=self.template, chunks=True, compression="lzf")
+                if self.mask is not None:
+                    h5.create_dataset("mask", data=self.mask, chunks=True, compression="lzf")
                 for name in (*OPTIONAL_PER_CURVE_DTYPES, "nuisance_basis"):
                     if getattr(self, name) is not None:
                         h5.create_dataset(name, data=getattr(self, name))
@@ -319,10 +337,11 @@ class CurveSet:
                 required = ("freqs_hz", "sigma_s", *[k for k in PER_CURVE_DTYPES if k != "split"])
                 for name in required:
                     if name not in h5:
-                        raise DataFileError(name, f"missing from {source}", "a curve-set file (DESIGN §3)")
+                        raise DataFileError(name, f"missing from {source}", "a curve-set file (axionml.data.curves)")
                 arrays = {name: h5[name][()] for name in required}
                 arrays["split"] = h5["split"][()] if "split" in h5 else None
                 arrays["template"] = h5["template"][()] if "template" in h5 else None
+                arrays["mask"] = h5["mask"][()] if "mask" in h5 else None
                 for name in (*OPTIONAL_PER_CURVE_DTYPES, "nuisance_basis"):
                     arrays[name] = h5[name][()] if name in h5 else None
                 attrs = {key: _from_attr(value) for key, value in h5.attrs.items()}

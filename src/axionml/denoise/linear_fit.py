@@ -22,19 +22,12 @@ import numpy as np
 from axionml.denoise.base import DenoisedBlock, check_block
 from axionml.denoise.nuisance import NuisanceTerms, StructuredGls, check_hyperparameters
 from axionml.denoise.theory import CONSTANT_CHOICES, block_dispersion_constant
-from axionml.exceptions import ConfigError, require_choice
+from axionml.exceptions import ConfigError, require_choice, require_int
 from axionml.physics.delay import dispersion_delay_s
 from axionml.simulate.base import TimingBlock
 
 #: Operators kept per denoiser (one per epoch set; each holds only (n_epochs + n_chan) × p floats).
 MAX_CACHED_OPERATORS = 8
-
-
-def check_count(field: str, value, minimum: int = 1) -> int:
-    """``value`` as an int ``>= minimum`` (bool is not an int), else :class:`ConfigError` naming ``field``."""
-    if isinstance(value, bool) or not (isinstance(value, (int, np.integer)) and value >= minimum):
-        raise ConfigError(field, f"got {value!r}", f"an integer >= {minimum}")
-    return int(value)
 
 
 class LinearFitDenoiser:
@@ -69,7 +62,7 @@ class LinearFitDenoiser:
         if fit_noise and not red_noise:
             raise ConfigError("denoise.fit_noise", "true with red_noise=false", "fit_noise=false, or red_noise=true")
         amp, gam = check_hyperparameters("denoise", red_noise_log10_amplitude, red_noise_spectral_index)
-        self.red_noise = (amp, gam, check_count("denoise.red_noise_n_harmonics", red_noise_n_harmonics))
+        self.red_noise = (amp, gam, require_int("denoise.red_noise_n_harmonics", red_noise_n_harmonics, ge=1))
         self.use_red_noise = bool(red_noise)
         self.fit_noise = bool(fit_noise)
         self.dispersion_constant = require_choice("denoise.dispersion_constant", dispersion_constant,

@@ -42,7 +42,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from axionml.exceptions import ConfigError
+from axionml.exceptions import ConfigError, require_int, require_number
 from axionml.physics.delay import PINT_DISPERSION_CONSTANT_S_HZ2
 
 #: Timing parameters the fit can free besides the offset (the PINT level also accepts RAJ, DECJ).
@@ -57,14 +57,11 @@ _SECONDS_PER_DAY = 86_400.0
 def check_hyperparameters(prefix: str, log10_amplitude, spectral_index) -> tuple[float, float]:
     """``(TNREDAMP, TNREDGAM)`` as floats inside :data:`HYPERPARAMETER_BOUNDS`, else a :class:`ConfigError`
     naming ``<prefix>.red_noise_log10_amplitude`` or ``<prefix>.red_noise_spectral_index``."""
-    out = []
-    for par, key, value in (("TNREDAMP", "red_noise_log10_amplitude", log10_amplitude),
-                            ("TNREDGAM", "red_noise_spectral_index", spectral_index)):
-        lo, hi = HYPERPARAMETER_BOUNDS[par]
-        if isinstance(value, bool) or not (isinstance(value, (int, float, np.floating)) and lo <= value <= hi):
-            raise ConfigError(f"{prefix}.{key}", f"got {value!r} ({par})", f"a number in [{lo:g}, {hi:g}]")
-        out.append(float(value))
-    return out[0], out[1]
+    amp = require_number(f"{prefix}.red_noise_log10_amplitude", log10_amplitude,
+                         ge=HYPERPARAMETER_BOUNDS["TNREDAMP"][0], le=HYPERPARAMETER_BOUNDS["TNREDAMP"][1], hint="TNREDAMP")
+    gam = require_number(f"{prefix}.red_noise_spectral_index", spectral_index,
+                         ge=HYPERPARAMETER_BOUNDS["TNREDGAM"][0], le=HYPERPARAMETER_BOUNDS["TNREDGAM"][1], hint="TNREDGAM")
+    return amp, gam
 
 
 @dataclass(frozen=True)
@@ -106,9 +103,7 @@ class NuisanceTerms:
             raise ConfigError(f"{self.prefix}.fit_params", "DM together with dmx=true (the per-epoch DMX "
                               "offsets sum to a DM change, so both together are degenerate)",
                               "fit_params without DM when dmx=true, e.g. [F0]")
-        if isinstance(self.fd_terms, bool) or not (isinstance(self.fd_terms, (int, np.integer)) and
-                                                    0 <= self.fd_terms <= 6):
-            raise ConfigError(f"{self.prefix}.fd_terms", f"got {self.fd_terms!r}", "an integer in [0, 6]")
+        require_int(f"{self.prefix}.fd_terms", self.fd_terms, ge=0, le=6)
 
     @property
     def fits_dm(self) -> bool:

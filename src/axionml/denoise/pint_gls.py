@@ -42,11 +42,11 @@ from pathlib import Path
 import numpy as np
 
 from axionml.denoise.base import DenoisedBlock, check_block
-from axionml.denoise.linear_fit import LinearFitDenoiser, check_count
+from axionml.denoise.linear_fit import LinearFitDenoiser
 from axionml.denoise.linear_gls import LinearGlsOperator
 from axionml.denoise.nuisance import HYPERPARAMETER_BOUNDS, NuisanceTerms, check_hyperparameters
 from axionml.denoise.pint_setup import PintSite, block_toas, load_model, par_text, pulse_anchor_shifts_s
-from axionml.exceptions import ConfigError, DataFileError, require_choice
+from axionml.exceptions import ConfigError, DataFileError, require_choice, require_int
 from axionml.physics.delay import DISPERSION_CONSTANTS, PINT_DISPERSION_CONSTANT_S_HZ2
 from axionml.simulate.base import TimingBlock
 
@@ -155,9 +155,9 @@ class PintGlsDenoiser:
                  include_bipm: bool = False, par_file: str | None = None):
         self.terms = NuisanceTerms(tuple(fit_params), dmx, fd_terms, allow_astrometry=True)
         amp, gam = check_hyperparameters("denoise", red_noise_log10_amplitude, red_noise_spectral_index)
-        self.red_noise = (amp, gam, check_count("denoise.red_noise_n_harmonics", red_noise_n_harmonics))
-        self.max_iterations = check_count("denoise.max_iterations", max_iterations)
-        self.noise_fit_iterations = check_count("denoise.noise_fit_iterations", noise_fit_iterations)
+        self.red_noise = (amp, gam, require_int("denoise.red_noise_n_harmonics", red_noise_n_harmonics, ge=1))
+        self.max_iterations = require_int("denoise.max_iterations", max_iterations, ge=1)
+        self.noise_fit_iterations = require_int("denoise.noise_fit_iterations", noise_fit_iterations, ge=1)
         for name, value in (("fit_noise", fit_noise), ("noise_uncertainties", noise_uncertainties),
                             ("fast_path", fast_path), ("include_bipm", include_bipm)):
             if not isinstance(value, (bool, np.bool_)):
