@@ -87,7 +87,7 @@ def test_builds_and_reuses_the_real_curve_set(tmp_path):
     first = dm.path
     assert first.is_file() and "medium" in first.name
     dm.setup()
-    assert len(dm.train_set) + len(dm.val_set) == 40 and len(dm.val_set) == 8
+    assert len(dm.train_set) + len(dm.val_set) == 40 and len(dm.val_set) == 20   # one 10-epoch block of each label
     again = CurveDataModule(cfg, which="medium", expected_freqs_hz=grid)
     again.prepare_data()
     assert again.path == first and again.path.stat().st_mtime_ns == first.stat().st_mtime_ns
