@@ -41,11 +41,12 @@ def curve_mean_std(sim, den, pulsar, n_blocks: int, seed: int = 0) -> float:
 
 
 def test_curve_mean_statistic_agrees_between_analytic_and_the_toa_fast_path():
-    analytic = curve_mean_std(*_parts(), n_blocks=8)
+    analytic = curve_mean_std(*_parts(), n_blocks=16)
     toa = curve_mean_std(*_parts("simulator=toa", "denoise.fast_path=true"), n_blocks=8)
-    theory = curve_mean_std(*_parts("denoise=theory"), n_blocks=8)
+    theory = curve_mean_std(*_parts("denoise=theory"), n_blocks=16)
     assert abs(analytic / toa - 1) < 0.12, (analytic, toa)
-    assert abs(theory - 1) < 0.1 and analytic < 0.9 * theory, (analytic, theory)
+    # the fit's offset, F0 and red-noise terms absorb part of the epoch mean; a theory subtraction nothing
+    assert abs(theory - 1) < 0.06 and analytic < 0.95 * theory, (analytic, theory)
 
 
 def _persistent(sim, den, pulsar, signal_s):

@@ -307,7 +307,9 @@ class CurveSet:
                 h5.create_dataset("sigma_s", data=self.sigma_s)
                 for name in PER_CURVE_DTYPES:
                     arr = getattr(self, name)
-                    opts = {"chunks": True, "compression": "lzf"} if arr.ndim == 2 else {}
+                    # x is noise: lzf saves ~5% on it at a high CPU cost, so only the mostly-zero
+                    # templates and masks are compressed
+                    opts = {"chunks": True} if arr.ndim == 2 else {}
                     h5.create_dataset(name, data=arr, **opts)
                 if self.template is not None:
                     h5.create_dataset("template", data=self.template, chunks=True, compression="lzf")

@@ -206,7 +206,7 @@ class StructuredGls:
     log10_amplitude: float
     spectral_index: float
     names: tuple[str, ...] = ()
-    _normal: tuple = field(default=(None, None), init=False, repr=False)
+    _normal: tuple = field(default=(None, None, None), init=False, repr=False)
 
     def __post_init__(self) -> None:
         self.epoch = np.hstack([self.timing_epoch, self.noise_epoch]).astype(float)
@@ -242,14 +242,12 @@ class StructuredGls:
             raise ConfigError("sigma_s", "non-finite or non-positive", "uncertainties > 0 s")
         return 1.0 / sigma**2
 
-    def normal_matrix(self, sigma_s: np.ndarray) -> np.ndarray:
-        """``MᵀWM`` ``(p, p)`` for white-noise 1σ ``sigma_s`` ``(n_chan,)`` or ``(n_epochs, n_chan)`` (s).
-
-        The last one is kept: a block with the same σ reuses it.
-        """
-        key = np.ascontiguousarray(np.broadcast_to(np.asarray(sigma_s, dtype=float), (self.n_epochs, self.n_chan)))
-        if self._normal[0] is not None and np.array_equal(self._normal[0], key):
-            return self._normal[1]
+    def _prepared(self, sigma_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(W, MᵀWM)`` for white-noise 1σ ``sigma_s``; the last σ's are kept (a block with the same σ reuses them)."""
+        key = np.broadcast_to(np.asarray(sigma_s, dtype=float), (self.n_epochs, self.n_chan))
+        if self._normal[0] is not None and (self._normal[0] is key or np.array_equal(self._normal[0], key)):
+            return self._normal[1], self._normal[2]
+        key = np.array(key)
         w = self._weights(key)
         A, G, d = self.epoch, self.channel, self.dmx
         w_epoch, w_chan = w.sum(axis=1), w.sum(axis=0)
@@ -262,12 +260,19 @@ class StructuredGls:
             blocks[1].append(wGd.T)
             blocks.append([A * u[:, None], wGd, np.diag(w @ d**2)])
         normal = np.block(blocks)
-        self._normal = (key, normal)
-        return normal
+        self._normal = (key, w, normal)
+        return w, normal
+
+    def normal_matrix(self, sigma_s: np.ndarray) -> np.ndarray:
+        """``MᵀWM`` ``(p, p)`` for white-noise 1σ ``sigma_s`` ``(n_chan,)`` or ``(n_epochs, n_chan)`` (s)."""
+        return self._prepared(sigma_s)[1]
 
     def rhs(self, r: np.ndarray, sigma_s: np.ndarray) -> np.ndarray:
         """``b = MᵀWr`` ``(n_real, p)`` for residuals ``r`` ``(n_real, n_epochs, n_chan)`` (s)."""
-        wr = r * self._weights(sigma_s)[None]
+        return self._rhs(r, self._prepared(sigma_s)[0])
+
+    def _rhs(self, r: np.ndarray, w: np.ndarray) -> np.ndarray:
+        wr = r * w[None]
         parts = [wr.sum(axis=2) @ self.epoch, wr.sum(axis=1) @ self.channel]
         if self.dmx is not None:
             parts.append(wr @ self.dmx)
@@ -299,17 +304,15 @@ class StructuredGls:
         """GLS coefficients ``x̂`` ``(n_real, p)`` of residuals ``r`` ``(n_real, n_epochs, n_chan)``."""
         amp = self.log10_amplitude if log10_amplitude is None else log10_amplitude
         gam = self.spectral_index if spectral_index is None else spectral_index
-        chol, scale = self._factor(self.normal_matrix(sigma_s), amp, gam)
-        b = self.rhs(r, sigma_s)
-        return _cho_solve(chol, (b * scale).T).T * scale
+        w, normal = self._prepared(sigma_s)
+        chol, scale = self._factor(normal, amp, gam)
+        return _cho_solve(chol, (self._rhs(r, w) * scale).T).T * scale
 
     def residual(self, r: np.ndarray, sigma_s: np.ndarray, log10_amplitude: float | None = None,
                  spectral_index: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``(r − M x̂, red noise A_noise x̂_noise)``: residuals ``(n_real, E, K)`` and fitted red noise ``(n_real, E)``."""
         x = self.coefficients(r, sigma_s, log10_amplitude, spectral_index)
-        out = r - self.model(x)
-        w = self._weights(sigma_s)
-        out -= ((out * w).sum(axis=(1, 2)) / w.sum())[:, None, None]   # the offset's zero weighted mean, exactly
+        out = r - self.model(x)            # zero σ⁻²-weighted mean: the offset column is unpenalised
         t, n = self.n_timing_epoch, self.n_noise
         return out, x[:, t:t + n] @ self.noise_epoch.T
 
@@ -334,8 +337,8 @@ class StructuredGls:
         if self.n_noise == 0:
             raise ConfigError("denoise.fit_noise", "true without red-noise terms", "fit_noise=false, or red noise on")
         r = np.asarray(r, dtype=float).reshape(1, self.n_epochs, self.n_chan)
-        w = self._weights(sigma_s)
-        rwr, b, normal = float(np.sum(w * r[0] ** 2)), self.rhs(r, sigma_s)[0], self.normal_matrix(sigma_s)
+        w, normal = self._prepared(sigma_s)
+        rwr, b = float(np.sum(w * r[0] ** 2)), self._rhs(r, w)[0]
         bounds = [HYPERPARAMETER_BOUNDS["TNREDAMP"], HYPERPARAMETER_BOUNDS["TNREDGAM"]]
         lo, hi = np.array(bounds).T
         x0 = np.clip(np.asarray(start, dtype=float), lo + 1e-6, hi - 1e-6)

@@ -97,7 +97,8 @@ class AnalyticSimulator:
         """Measurement noise (s), shape ``(n_epochs, n_chan)``: N(0, σ_k²) per channel."""
         if self.noise_scale == 0:
             return np.zeros((n_epochs, self.n_chan))
-        return rng.standard_normal((n_epochs, self.n_chan)) * self.sigma_s
+        # float32 draws (the ziggurat's float path is ~2x faster; 24-bit normals are ample for noise)
+        return rng.standard_normal((n_epochs, self.n_chan), dtype=np.float32) * self.sigma_s
 
     def achromatic_s(self, epochs_mjd: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Common per-epoch shift (s); none at the analytic level."""
@@ -127,7 +128,9 @@ class AnalyticSimulator:
         epochs = self.epochs_mjd(n_epochs)
         red = self.achromatic_s(epochs, rng)
         white = self.white_noise_s(n_epochs, rng)
-        delay = self.dispersion_s[None, :] + injected + red[:, None] + white
+        delay = white + injected
+        delay += self.dispersion_s[None, :]
+        delay += red[:, None]
         sigma = np.broadcast_to(self.sigma_s, delay.shape).copy()
         truth = {"injected_delay_s": injected, "dispersion_delay_s": self.dispersion_s.copy(),
                  "dispersion_constant": self.dispersion_constant, "radiometer_sigma_s": self.sigma_s.copy(),
