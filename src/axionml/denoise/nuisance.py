@@ -319,14 +319,25 @@ class StructuredGls:
     # ------------------------------------------------------------------ hyperparameters
     def neg2_log_likelihood(self, rwr: float, b: np.ndarray, normal: np.ndarray, log10_amplitude: float,
                             spectral_index: float) -> float:
-        """``−2 ln L`` (up to a constant) for one block from ``rᵀWr``, ``b`` ``(p,)`` and ``MᵀWM``."""
+        """``−2 ln L`` (up to a constant) for one block from ``rᵀWr``, ``b`` ``(p,)`` and ``MᵀWM``.
+
+        ``bᵀA⁻¹b = ‖L⁻¹ b‖²`` with one triangular solve (this runs ~100 times per block in the refit).
+        """
+        import scipy.linalg
+
+        phi = self.noise_weights_s2(log10_amplitude, spectral_index)
+        a = normal.copy()
+        t = self.n_timing_epoch
+        idx = np.arange(t, t + self.n_noise)
+        a[idx, idx] += 1.0 / phi
+        scale = 1.0 / np.sqrt(np.diag(a))
         try:
-            chol, scale = self._factor(normal, log10_amplitude, spectral_index)
-        except ConfigError:
+            lower = scipy.linalg.cholesky(a * scale[:, None] * scale[None, :], lower=True, check_finite=False)
+        except (np.linalg.LinAlgError, ValueError):
             return np.inf
-        logdet = 2.0 * np.sum(np.log(np.diag(chol))) - 2.0 * np.sum(np.log(scale))
-        solved = _cho_solve(chol, b * scale) * scale
-        return float(rwr - b @ solved + logdet + np.sum(np.log(self.noise_weights_s2(log10_amplitude, spectral_index))))
+        z = scipy.linalg.solve_triangular(lower, b * scale, lower=True, check_finite=False)
+        logdet = 2.0 * np.sum(np.log(np.diag(lower))) - 2.0 * np.sum(np.log(scale))
+        return float(rwr - z @ z + logdet + np.sum(np.log(phi)))
 
     def fit_hyperparameters(self, r: np.ndarray, sigma_s: np.ndarray,
                             start: tuple[float, float]) -> tuple[float, float]:
@@ -344,7 +355,7 @@ class StructuredGls:
         x0 = np.clip(np.asarray(start, dtype=float), lo + 1e-6, hi - 1e-6)
         result = scipy.optimize.minimize(lambda x: self.neg2_log_likelihood(rwr, b, normal, x[0], x[1]), x0,
                                          method="Nelder-Mead", bounds=bounds,
-                                         options={"xatol": 1e-4, "fatol": 1e-6, "maxiter": 2000})
+                                         options={"xatol": 1e-3, "fatol": 1e-3, "maxiter": 2000})   # −2 ln L to 1e-3
         return float(result.x[0]), float(result.x[1])
 
 
