@@ -48,13 +48,20 @@ def fourier_shift(rows: np.ndarray, shift_samples: np.ndarray | float,
     ``X_k → X_k sinc(k w / N)``: the intra-channel dispersion smearing
     (:func:`axionml.simulate.radiometer.smearing_time_s`).
     """
-    data = np.asarray(rows, dtype=float)
+    data = np.asarray(rows)
+    if data.dtype != np.float32:          # float32 rows (PsrSigSim's folds) are shifted in single precision
+        data = data.astype(float)
     n = data.shape[-1]
-    shift = np.asarray(shift_samples, dtype=float)[..., None]
+    single = data.dtype == np.float32
+    # whole periods do nothing to a periodic series: reduce the shift first (exact), then the phase
+    # k·s/N stays below N/2 cycles and a single-precision exponential is accurate enough
+    shift = np.mod(np.asarray(shift_samples, dtype=float), n)[..., None]
     k = np.fft.rfftfreq(n) * n  # integer harmonics 0..N//2
-    spectrum = np.fft.rfft(data, axis=-1) * np.exp(-2j * np.pi * k * shift / n)
+    arg = (-2.0 * np.pi / n) * (k * shift)
+    phase = np.exp(1j * arg.astype(np.float32)) if single else np.exp(1j * arg)
+    spectrum = np.fft.rfft(data, axis=-1) * phase
     if smear_samples is not None:
-        spectrum *= _boxcar_transfer(n, np.asarray(smear_samples, dtype=float))
+        spectrum *= _boxcar_transfer(n, np.asarray(smear_samples, dtype=float)).astype(spectrum.real.dtype)
     if n % 2 == 0:
         # the Nyquist term of a real series must stay real: keep its real-symmetric part only
         spectrum[..., -1] = np.real(spectrum[..., -1])
@@ -88,6 +95,19 @@ def filterbank_signal(fcent_hz: float, bandwidth_hz: float, n_chan: int, sample_
     centres_hz = fcent_hz - bandwidth_hz / 2 + (np.arange(n_chan) + 0.5) * width_hz
     signal._dat_freq = (centres_hz / 1e6) * u.MHz
     return signal
+
+
+def reset_for_next_epoch(signal) -> None:
+    """Make a rendered and dispersed ``FilterBankSignal`` reusable for the tile's next epoch.
+
+    PsrSigSim refuses to disperse a signal twice (``_dispersed``) and accumulates ``_delay``; the next
+    render re-initialises the data (``_make_pow_pulses`` calls ``init_data``).  Building a fresh
+    ``FilterBankSignal`` per tile and epoch costs ~10% of an epoch in astropy-unit overhead.
+    """
+    if hasattr(signal, "_dispersed"):
+        del signal._dispersed
+    signal._delay = None
+    signal._dm = None
 
 
 def make_profile(pulsar: Pulsar, n_chan: int):

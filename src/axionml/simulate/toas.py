@@ -59,7 +59,7 @@ class ToaFit:
     snr: np.ndarray
 
 
-def fit_template_shift(profiles: np.ndarray, template: np.ndarray) -> ToaFit:
+def fit_template_shift(profiles: np.ndarray, template: np.ndarray, template_rfft: np.ndarray | None = None) -> ToaFit:
     """Fit the delay of ``template`` in each row of ``profiles`` (Fourier-domain phase fitting).
 
     Parameters
@@ -68,6 +68,8 @@ def fit_template_shift(profiles: np.ndarray, template: np.ndarray) -> ToaFit:
         Folded profiles, shape ``(n_profiles, N)`` (or ``(N,)``), any units.
     template
         Noise-free template, shape ``(N,)`` or ``(n_profiles, N)``, any scale.
+    template_rfft
+        ``np.fft.rfft(template, axis=-1)`` when the caller keeps it (one template set, many epochs).
     """
     data = np.atleast_2d(np.asarray(profiles, dtype=float))
     tmpl = np.asarray(template, dtype=float)
@@ -83,7 +85,8 @@ def fit_template_shift(profiles: np.ndarray, template: np.ndarray) -> ToaFit:
     k = np.arange(1, n_harm + 1, dtype=float)
     omega = 2.0 * np.pi / n
     spec_d = np.fft.rfft(data, axis=-1)[:, 1:n_harm + 1]
-    spec_s = np.atleast_2d(np.fft.rfft(tmpl, axis=-1)[..., 1:n_harm + 1])
+    full_s = np.fft.rfft(tmpl, axis=-1) if template_rfft is None else np.asarray(template_rfft)
+    spec_s = np.atleast_2d(full_s[..., 1:n_harm + 1])
     # harmonics where the template has no power (|S_k| < 1e-10 max) add nothing to C(τ): skip them
     strong_s = np.max(np.abs(spec_s), axis=0)
     n_used = int(np.nonzero(strong_s > 1e-10 * strong_s.max())[0].max()) + 1
@@ -135,7 +138,8 @@ def unwrap_delays(delay_mod_s: np.ndarray, predicted_s: np.ndarray, period_s: fl
 
 
 def channel_delays(profiles: np.ndarray, template: np.ndarray, sample_rate_hz: float,
-                   predicted_delay_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, ToaFit]:
+                   predicted_delay_s: np.ndarray, template_rfft: np.ndarray | None = None,
+                   ) -> tuple[np.ndarray, np.ndarray, ToaFit]:
     """Per-channel arrival delay (s) and its 1σ (s) from one epoch's folded waterfall.
 
     Parameters
@@ -148,13 +152,15 @@ def channel_delays(profiles: np.ndarray, template: np.ndarray, sample_rate_hz: f
         Phase-bin rate; the fold period is ``N/sample_rate_hz``.
     predicted_delay_s
         Expected delay per channel (e.g. dispersion) used to unwrap the fold ambiguity, ``(n_chan,)``.
+    template_rfft
+        The template's ``rfft`` if already known (see :func:`fit_template_shift`).
 
     Returns
     -------
     delay_s, sigma_s, fit
         Unwrapped delays, their uncertainties, and the raw :class:`ToaFit`.
     """
-    fit = fit_template_shift(profiles, template)
+    fit = fit_template_shift(profiles, template, template_rfft)
     n_bins = np.asarray(profiles).shape[-1]
     delay = unwrap_delays(fit.shift_bins / sample_rate_hz, predicted_delay_s, n_bins / sample_rate_hz)
     return delay, fit.sigma_bins / sample_rate_hz, fit

@@ -153,8 +153,11 @@ class WaterfallSimulator:
         self._radiometer_sigma_s = toa_sigma_s(observation, pulsar)
         self._template: np.ndarray | None = None
         self._channel_templates: np.ndarray | None = None
+        self._channel_templates_rfft: np.ndarray | None = None
         #: Per tile: its PsrSigSim pulsar after the first render (profiles resampled once).
         self._tile_pulsars: dict[int, object] = {}
+        #: Per tile: its last FilterBankSignal, reset for reuse (radiometer_draw=gaussian only).
+        self._tile_signals: dict[int, object] = {}
 
     @property
     def sigma_s(self) -> np.ndarray:
@@ -166,6 +169,7 @@ class WaterfallSimulator:
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
         state["_tile_pulsars"] = {}  # rebuilt on demand in a worker process
+        state["_tile_signals"] = {}
         return state
 
     # ------------------------------------------------------------------ one tile
@@ -189,7 +193,9 @@ class WaterfallSimulator:
         obs = self.observation
         cpt = obs.channels_per_tile
         centre_hz = float(obs.tile_centres_hz()[tile])
-        signal = compat.filterbank_signal(centre_hz, obs.tile_width_hz, cpt, self.sample_rate_hz, dtype=np.float32)
+        signal = self._tile_signals.pop(tile, None)
+        if signal is None:
+            signal = compat.filterbank_signal(centre_hz, obs.tile_width_hz, cpt, self.sample_rate_hz, dtype=np.float32)
         pss_pulsar = self._tile_pulsars.get(tile)
         if pss_pulsar is None:
             pss_pulsar = self._tile_pulsars[tile] = compat.fresh_psrsigsim_pulsar(self.pulsar, cpt)
@@ -256,9 +262,13 @@ class WaterfallSimulator:
                                                                                noise=True)
                     raw = (np.asarray(signal.data, dtype=float) - pulse - mean) / rms
                     data[t * cpt:(t + 1) * cpt] += raw * self._target_mjy()
+        delays = np.concatenate([t[0].delay.to_value("s") for t in tiles])
+        if self.radiometer_draw == "gaussian":   # PsrSigSim's observe() never touched them: reuse
+            for t, (signal, *_) in enumerate(tiles):
+                compat.reset_for_next_epoch(signal)
+                self._tile_signals[t] = signal
         return EpochWaterfall(data_mjy=data, freqs_hz=self.freqs_hz, bin_time_s=self.bin_time_s,
-                              signal_delay_s=np.concatenate([t[0].delay.to_value("s") for t in tiles]),
-                              noise_calibration=calibration)
+                              signal_delay_s=delays, noise_calibration=calibration)
 
     def template(self) -> np.ndarray:
         """Noise-free, undelayed, unsmeared pulse shape exactly as PsrSigSim renders it (peak 1), ``(n_bins,)``."""
@@ -278,12 +288,14 @@ class WaterfallSimulator:
         if self._channel_templates is None:
             rows = np.tile(self.template(), (self.observation.n_chan, 1))
             self._channel_templates = compat.fourier_shift(rows, 0.0, self.smear_s * self.sample_rate_hz)
+            self._channel_templates_rfft = np.fft.rfft(self._channel_templates, axis=-1)
         return self._channel_templates
 
     def time_epoch(self, waterfall: EpochWaterfall) -> tuple[np.ndarray, np.ndarray]:
         """Per-channel delay (s) and 1σ (s) of one epoch's waterfall, unwrapped with the DM sweep."""
-        delay_s, sigma_s, _ = channel_delays(waterfall.data_mjy, self.channel_templates(), self.sample_rate_hz,
-                                             self.dispersion_delay_s)
+        templates = self.channel_templates()
+        delay_s, sigma_s, _ = channel_delays(waterfall.data_mjy, templates, self.sample_rate_hz,
+                                             self.dispersion_delay_s, template_rfft=self._channel_templates_rfft)
         return delay_s, sigma_s
 
     # ------------------------------------------------------------------ a block of epochs
