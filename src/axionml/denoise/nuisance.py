@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from axionml.exceptions import ConfigError, require_int, require_number
-from axionml.physics.delay import PINT_DISPERSION_CONSTANT_S_HZ2
+from axionml.physics.delay import dispersion_delay_s
 
 #: Timing parameters the fit can free besides the offset (the PINT level also accepts RAJ, DECJ).
 SPIN_AND_DM = ("F0", "F1", "DM")
@@ -127,7 +127,7 @@ class NuisanceTerms:
         freqs = np.asarray(freqs_hz, dtype=float)
         cols, names = [], []
         if "DM" in self.fit_params:
-            cols.append(PINT_DISPERSION_CONSTANT_S_HZ2 / freqs**2)
+            cols.append(dispersion_delay_s(freqs, 1.0, constant="pint"))      # ∂delay/∂DM
             names.append("DM")
         log_nu = np.log(freqs / FD_REF_FREQ_HZ)
         for j in range(1, self.fd_terms + 1):
@@ -137,7 +137,7 @@ class NuisanceTerms:
 
     def dmx_profile(self, freqs_hz: np.ndarray) -> np.ndarray | None:
         """The per-epoch DMX column's channel profile ``k_DM/ν²`` (s per pc cm⁻³), or ``None`` without DMX."""
-        return PINT_DISPERSION_CONSTANT_S_HZ2 / np.asarray(freqs_hz, dtype=float) ** 2 if self.dmx else None
+        return dispersion_delay_s(freqs_hz, 1.0, constant="pint") if self.dmx else None
 
     def persistent_basis(self, freqs_hz: np.ndarray) -> np.ndarray:
         """Channel directions ``(q, n_chan)`` a signal that is the same in every epoch loses to the fit.

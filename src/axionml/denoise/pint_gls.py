@@ -47,7 +47,7 @@ from axionml.denoise.linear_gls import LinearGlsOperator
 from axionml.denoise.nuisance import HYPERPARAMETER_BOUNDS, NuisanceTerms, check_hyperparameters
 from axionml.denoise.pint_setup import PintSite, block_toas, load_model, par_text, pulse_anchor_shifts_s
 from axionml.exceptions import ConfigError, DataFileError, require_choice, require_int
-from axionml.physics.delay import DISPERSION_CONSTANTS, PINT_DISPERSION_CONSTANT_S_HZ2
+from axionml.physics.delay import DISPERSION_CONSTANTS, PINT_DISPERSION_CONSTANT_S_HZ2, dispersion_delay_s
 from axionml.simulate.base import TimingBlock
 
 logger = logging.getLogger(__name__)
@@ -256,7 +256,7 @@ class PintGlsDenoiser:
         check_block(block)
         dm = _model_dm(block, pulsar)
         freqs = np.asarray(block.freqs_hz, dtype=float)
-        reference = np.broadcast_to(PINT_DISPERSION_CONSTANT_S_HZ2 * dm / freqs**2, (block.n_epochs, block.n_chan)).copy()
+        reference = np.broadcast_to(dispersion_delay_s(freqs, dm, constant="pint"), (block.n_epochs, block.n_chan)).copy()
         model, toas, _ = self._model_and_toas(block, pulsar, reference, red_noise=red_noise)
         return LinearGlsOperator.from_pint(model, toas, (block.n_epochs, block.n_chan), reference)
 
