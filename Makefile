@@ -10,7 +10,7 @@ STAMP  := $(VENV)/.installed
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev,sweep]'
+	$(BIN)/python -m pip install --quiet -e '.[dev,sweep,dask]'
 	# psrsigsim 1.0.1 pins numpy<=1.17.3 and its dependency pdat pins fitsio==0.9.12 (which does not
 	# build against numpy 2); both run fine on numpy 2, so they go in without their pins. Their real
 	# runtime needs (fitsio, six, h5py, astropy, scipy) are in pyproject.toml.
@@ -45,8 +45,11 @@ figures: $(STAMP)
 	$(BIN)/axionml figure waterfall
 	$(BIN)/axionml figure snr
 
+# One table (curves/s per simulator level on 1 / 2 local workers and a 2-worker Dask cluster; training
+# samples/s, 1 process vs 2-process DDP; the scaling ratios; the machine), printed and written into
+# benchmarks/README.md.  Each script is bounded (3 min); run a single benchmarks/bench_*.py for its details.
 bench: $(STAMP)
-	for script in benchmarks/bench_*.py; do $(BIN)/python $$script || exit 1; done
+	$(BIN)/python benchmarks/run_all.py
 
 clean-venv:
 	rm -rf $(VENV)

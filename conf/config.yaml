@@ -12,14 +12,17 @@ defaults:
   # pint_gls); override with denoise=<option> as usual.
   - injection: default        # injection.per=pulsar (one signal per pulsar block) | epoch (the paper's)
   - data: paper               # SNR tier set: paper (peak SNR) | matched (matched-filter SNR)
+  - executor: local           # where build-data runs its blocks: local (joblib) | dask | slurm
   - model: attention_inception
-  - stage: curriculum         # pretrain | high | medium | low | extremely_low | curriculum
+  - stage: curriculum         # curriculum | pretrain | high | medium | low | extremely_low | mixed
+  - datamodule: default
   - trainer: cpu              # cpu | gpu | ddp
   - logger: tensorboard
   - callbacks: default
   - evaluate: default
   - realdata: default         # `axionml realdata par=... tim=...`: real TOAs -> masked curves, noise model, limits
-  - experiment: null          # smoke | paper | ...
+  - experiment: null          # smoke | paper | smoke_ablation | ...
+  - ablation: null            # an ablation variant (conf/ablation/), e.g. ablation=no_pretrain
   - _self_
 
 seed: 0

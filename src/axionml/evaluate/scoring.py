@@ -145,8 +145,8 @@ def network_scores(module, x: np.ndarray) -> np.ndarray:
 
 
 def load_model(ckpt: str | None):
-    """Load the checkpoint ``ckpt`` with :func:`axionml.training.module.load_for_inference` (``ConfigError`` when unset)."""
-    from axionml.training.module import load_for_inference  # lazy: torch and Lightning
+    """Load the checkpoint ``ckpt`` with :func:`axionml.training.checkpoint.load_for_inference` (``ConfigError`` when unset)."""
+    from axionml.training.checkpoint import load_for_inference  # lazy: torch and Lightning
 
     if not ckpt:
         raise ConfigError("ckpt", "not set", "ckpt=path/to/model.ckpt (an axionml checkpoint)")
@@ -157,6 +157,28 @@ def check_grid(model_freqs_hz: np.ndarray, file_freqs_hz: np.ndarray, source: st
     """Raise ``DataFileError`` unless the file's channel grid equals the model's (both listed briefly)."""
     check_same_grid(f"{source}: freqs_hz", file_freqs_hz, model_freqs_hz, error=DataFileError,
                     allowed="curves on the channel grid the model was trained on")
+
+
+#: The fixed threshold Table 1 also reports (the paper's argmax rule), labelled as such.
+FIXED_THRESHOLD = 0.5
+
+
+def operating_threshold(value: float | None, module, field: str = "evaluate.threshold") -> tuple[float, str]:
+    """The network's decision threshold and where it comes from.
+
+    ``value`` (a probability, already validated by the settings) when set; otherwise the operating
+    point stored in the checkpoint (calibrated on validation noise curves for a target FPR at the
+    end of training); a checkpoint without one (an intermediate stage) falls back to
+    :data:`FIXED_THRESHOLD`, saying so.
+    """
+    if value is not None:
+        return float(value), f"set by {field}"
+    point = getattr(module, "operating_point", None)
+    if point is None:
+        log.warning("the checkpoint carries no calibrated operating point; using %g", FIXED_THRESHOLD)
+        return FIXED_THRESHOLD, "fixed (the checkpoint carries no calibrated operating point)"
+    return point.threshold, (f"calibrated for FPR {point.target_fpr:g} on {point.n_null} validation noise curves "
+                             f"(binomial error {point.binomial_sigma():.2g})")
 
 
 def tier_optimal_scores(detector: OptimalDetector, curves: CurveSet, mask: np.ndarray, low: float, high: float,
