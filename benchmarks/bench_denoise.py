@@ -2,8 +2,9 @@
 
 One block of ``--epochs`` (default 16) × 640 channels: the radiometer σ of PSR J1933−6211 at GBT,
 power-law red noise TNREDAMP = −13, TNREDGAM = 3, 30 harmonics, white noise, PINT's k_DM.  Each part
-runs in its own subprocess (its own peak RSS from ``ru_maxrss``, no tracing) and prints one JSON line;
-a table goes to stderr.  Parts:
+runs in its own subprocess (its own peak RSS from ``ru_maxrss``, no tracing) and prints one JSON line
+(with ``section``/``name``/``value``/``unit``/``note`` for ``benchmarks/run_all.py``); a table goes to
+stderr (not with ``--json``).  Parts:
 
 ``full``        PINT fit with TNREDAMP/TNREDGAM free (bounded noise fit): TOAs + downhill GLS + subtract.
 ``fixed``       PINT fit with the hyperparameters fixed, beside the two linear operators on the same
@@ -140,6 +141,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--realisations", type=int, default=50)
     parser.add_argument("--budget", type=float, default=180.0)
+    parser.add_argument("--json", action="store_true", help="JSON rows only (no table on stderr); "
+                        "rows carry section/name/value/unit/note for benchmarks/run_all.py")
     parser.add_argument("--part", choices=sorted(PARTS), default=None, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.part is not None:
@@ -166,8 +169,13 @@ def main(argv: list[str] | None = None) -> int:
                 row = {**base, **json.loads(out.strip().splitlines()[-1]), "load_after": os.getloadavg()}
             except subprocess.TimeoutExpired:
                 row = {**base, "skipped": f"killed at the --budget after {remaining:.0f} s"}
+        row.update({"section": "denoise", "name": f"{name}: {row.get('step', 'skipped')}",
+                    "value": float(row.get("per_block_s", row.get("wall_s", float("nan")))), "unit": "s",
+                    "note": f"{args.epochs} x 640 TOAs" + (f", {row['skipped']}" if "skipped" in row else "")})
         rows.append(row)
         print(json.dumps(row), flush=True)
+    if args.json:
+        return 0
     print(f"# timing fit, {args.epochs} epochs x 640 channels, load {os.getloadavg()[0]:.1f}", file=sys.stderr)
     for r in rows:
         if "skipped" in r:

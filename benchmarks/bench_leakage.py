@@ -4,7 +4,8 @@ For each (level, ``injection.per``, SNR) the blocks of one tier are simulated tw
 — as planned and with every label 0 — and the label-0 curves' whitened residuals are differenced
 (:func:`axionml.data.blocks.leakage`).  Reported per row (one JSON line each, a table on stderr): the
 rms and the largest |Δx| over the noise curves and channels (σ units), and how many noise curves
-share a block with a signal.  With ``injection.per=pulsar`` no noise curve shares a timing fit with a
+share a block with a signal (rows also carry ``section``/``name``/``value``/``unit``/``note`` for
+``benchmarks/run_all.py``; ``--json`` drops the table).  With ``injection.per=pulsar`` no noise curve shares a timing fit with a
 signal, so the leak is exactly 0; with ``per=epoch`` (the paper's setup) it is not.
 
 Default: 100 channels (the smoke grid), 16-epoch blocks, one 192-curve tier at matched SNR 8–10 and
@@ -60,6 +61,8 @@ def measure(level: str, per: str, snr: tuple[float, float]) -> dict:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--budget", type=float, default=180.0)
+    parser.add_argument("--json", action="store_true", help="JSON rows only (no table on stderr); "
+                        "rows carry section/name/value/unit/note for benchmarks/run_all.py")
     args = parser.parse_args(argv)
     deadline = time.monotonic() + args.budget
     rows = []
@@ -71,8 +74,14 @@ def main(argv: list[str] | None = None) -> int:
                            "skipped": "over the --budget"}
                 else:
                     row = measure(level, per, snr)
+                row.update({"section": "leakage", "name": f"{level}, injection.per={per}, matched SNR "
+                            f"{snr[0]:g}-{snr[1]:g}", "value": float(row.get("rms_leak_sigma", float("nan"))),
+                            "unit": "rms Δx/σ", "note": row.get("skipped", f"{row.get('noise_curves_sharing_a_fit_with_a_signal')}"
+                                                               f" of {row.get('n_noise_curves')} noise curves share a fit")})
                 rows.append(row)
                 print(json.dumps(row), flush=True)
+    if args.json:
+        return 0
     print(f"{'level':<10}{'per':<8}{'matched SNR':>12}{'noise curves':>14}{'sharing':>9}{'rms Δx/σ':>10}{'max':>8}",
           file=sys.stderr)
     for r in rows:

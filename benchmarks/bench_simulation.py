@@ -1,7 +1,8 @@
 """Throughput of the simulation fidelity levels on the default 640-channel grid (issue 10).
 
 Every measurement runs in its own subprocess (its own start-up, its own peak RSS, no tracing), and
-prints one JSON line on stdout; a table goes to stderr at the end.  Rows:
+prints one JSON line on stdout (with ``section``/``name``/``value``/``unit``/``note`` for
+``benchmarks/run_all.py``); a table goes to stderr at the end (not with ``--json``).  Rows:
 
 ``analytic``      the whole ``axionml build-data`` command for one tier (``--analytic-curves``, default
                   20,000), 1 and 2 workers: wall time including start-up, and the start-up alone (the
@@ -131,6 +132,20 @@ def run_one(name: str, kwargs: dict, tree: Path, code: str, deadline: float) -> 
     return row
 
 
+def _standard_keys(row: dict) -> dict:
+    """The keys ``benchmarks/run_all.py`` tabulates: section, name, value, unit, note."""
+    key, _ = TARGETS[row["level"]]
+    name = f"{row['level']}, {row.get('workers', 1)} worker(s), {row['code']}"
+    if "skipped" in row or "error" in row:
+        return {**row, "section": "simulation", "name": name, "value": float("nan"), "unit": key,
+                "note": row.get("skipped", row.get("error"))}
+    note = (f"{row['n']} in {row['wall_s']:.1f} s wall, {row['cpu_s']:.1f} CPU-s"
+            + (f", start-up {row['startup_s']:.2f} s" if "startup_s" in row else "")
+            + f", load {row['load_before'][0]:.1f}")
+    unit = "curves/s" if key == "curves_per_s" else "epochs/CPU-s"
+    return {**row, "section": "simulation", "name": name, "value": float(row[key]), "unit": unit, "note": note}
+
+
 def _table(rows: list[dict]) -> str:
     lines = [f"{'level':<10}{'workers':>8}{'code':>8}{'n':>8}{'rate':>12} unit{'':<13}{'start-up s':>11}"
              f"{'wall s':>9}{'load 1m':>9}  target"]
@@ -154,6 +169,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--analytic-curves", type=int, default=20_000)
     parser.add_argument("--toa-curves", type=int, default=10_000)
     parser.add_argument("--waterfall-epochs", type=int, default=3)
+    parser.add_argument("--json", action="store_true", help="JSON rows only (no table on stderr); "
+                        "rows carry section/name/value/unit/note for benchmarks/run_all.py")
     parser.add_argument("--child", nargs=2, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child:
@@ -167,15 +184,17 @@ def main(argv: list[str] | None = None) -> int:
             ("waterfall", {"epochs": args.waterfall_epochs})]
     plan = [(name, kw) for name, kw in plan if not args.only or name in args.only]
     trees = [("after", REPO)] + ([("before", _baseline_tree(args.baseline))] if args.baseline else [])
-    print(f"# simulation throughput, 640 channels, {os.cpu_count()} cores, load {os.getloadavg()[0]:.1f}",
-          file=sys.stderr, flush=True)
+    if not args.json:
+        print(f"# simulation throughput, 640 channels, {os.cpu_count()} cores, load {os.getloadavg()[0]:.1f}",
+              file=sys.stderr, flush=True)
     rows = []
     for name, kwargs in plan:
         for code, tree in trees:   # interleaved: before and after see the same load
-            row = run_one(name, kwargs, tree, code, deadline)
+            row = _standard_keys(run_one(name, kwargs, tree, code, deadline))
             rows.append(row)
             print(json.dumps(row), flush=True)
-    print(_table(rows), file=sys.stderr)
+    if not args.json:
+        print(_table(rows), file=sys.stderr)
     return 0
 
 
