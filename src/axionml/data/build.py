@@ -40,6 +40,7 @@ from axionml.data.curves import CurveSet
 from axionml.data.plan import make_plan, which_key
 from axionml.data.tiers import CurveSetSpec, load_spec
 from axionml.exceptions import ConfigError, require_int
+from axionml.simulate.base import TimingBlock
 
 log = logging.getLogger(__name__)
 
@@ -151,8 +152,6 @@ def _operator_dir(cfg: DictConfig) -> str | None:
 
 def _prepare_operators(ctx: BuildContext, sizes: set[int]) -> None:
     """Let a denoiser with a costly per-grid operator build it once, here, for every block size."""
-    from axionml.simulate.base import TimingBlock
-
     prepare = getattr(ctx.denoiser, "prepare_operator", None)
     if prepare is None:
         return

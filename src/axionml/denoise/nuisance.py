@@ -44,6 +44,7 @@ import numpy as np
 
 from axionml.exceptions import ConfigError, require_int, require_number
 from axionml.physics.delay import dispersion_delay_s
+from axionml.simulate.rednoise import PowerLawRedNoise, powerlaw_psd_s2_per_hz
 
 #: Timing parameters the fit can free besides the offset (the PINT level also accepts RAJ, DECJ).
 SPIN_AND_DM = ("F0", "F1", "DM")
@@ -156,8 +157,6 @@ class NuisanceTerms:
     def operator(self, freqs_hz: np.ndarray, epochs_mjd: np.ndarray, pepoch_mjd: float,
                  red_noise: tuple[float, float, int] | None) -> StructuredGls:
         """The :class:`StructuredGls` of these terms on a block's grid (``red_noise`` = (TNREDAMP, TNREDGAM, TNREDC))."""
-        from axionml.simulate.rednoise import PowerLawRedNoise
-
         freqs = np.asarray(freqs_hz, dtype=float)
         epochs = np.asarray(epochs_mjd, dtype=float)
         timing, names = self.epoch_columns(epochs, pepoch_mjd)
@@ -220,13 +219,10 @@ class StructuredGls:
 
     def noise_weights_s2(self, log10_amplitude: float, spectral_index: float) -> np.ndarray:
         """Prior variance φ of each sin/cos coefficient, ``P(f_i)/T`` (s²), PINT's ``get_noise_weights``."""
-        from axionml.simulate.rednoise import F_YR_HZ
-
         f = self.noise_freqs_hz
         if f.size == 0:
             return np.zeros(0)
-        psd = (10.0 ** log10_amplitude) ** 2 / (12.0 * np.pi**2) * F_YR_HZ ** (spectral_index - 3.0) * f ** -spectral_index
-        return np.repeat(psd * f[0], 2)
+        return np.repeat(powerlaw_psd_s2_per_hz(f, log10_amplitude, spectral_index) * f[0], 2)
 
     def _prior_precision(self, log10_amplitude: float, spectral_index: float) -> np.ndarray:
         prec = np.zeros(self.n_params)

@@ -26,6 +26,12 @@ _SECONDS_PER_DAY = DAY_S
 F_YR_HZ = 1.0 / JULIAN_YEAR_S
 
 
+def powerlaw_psd_s2_per_hz(freqs_hz: np.ndarray, log10_amplitude: float, spectral_index: float) -> np.ndarray:
+    """One-sided power-law PSD ``A²/(12π²) f_yr^(γ−3) f^(−γ)`` in s² Hz⁻¹ (PINT's ``powerlaw``), unvalidated."""
+    f = np.asarray(freqs_hz, dtype=float)
+    return (10.0 ** log10_amplitude) ** 2 / (12.0 * np.pi**2) * F_YR_HZ ** (spectral_index - 3.0) * f ** -spectral_index
+
+
 def _check_epochs(epochs_mjd: np.ndarray) -> np.ndarray:
     epochs = np.asarray(epochs_mjd, dtype=float)
     if epochs.ndim != 1 or epochs.size < 2 or not np.all(np.isfinite(epochs)):
@@ -73,10 +79,8 @@ class PowerLawRedNoise:
         return np.arange(1, self.n_harmonics + 1) / span_s
 
     def psd_s2_per_hz(self, freqs_hz: np.ndarray) -> np.ndarray:
-        """One-sided PSD ``A²/(12π²) f_yr^(γ−3) f^(−γ)`` in s² Hz⁻¹."""
-        f = np.asarray(freqs_hz, dtype=float)
-        return self.amplitude**2 / (12.0 * np.pi**2) * F_YR_HZ ** (self.spectral_index - 3.0) \
-            * f ** (-self.spectral_index)
+        """One-sided PSD ``A²/(12π²) f_yr^(γ−3) f^(−γ)`` in s² Hz⁻¹ (:func:`powerlaw_psd_s2_per_hz`)."""
+        return powerlaw_psd_s2_per_hz(freqs_hz, self.log10_amplitude, self.spectral_index)
 
     def basis(self, epochs_mjd: np.ndarray) -> np.ndarray:
         """Fourier design matrix, shape ``(n_epochs, 2·n_harmonics)``, columns sin, cos alternating."""
