@@ -73,7 +73,7 @@ def test_experiments_compose(experiment, n_chan):
     assert net(torch.randn(1, 1, n_chan)).shape == (1, 2)
     if experiment == "smoke":
         assert cfg.data.snr_definition == "matched" and cfg.simulator._target_.endswith("AnalyticSimulator")
-        assert cfg.denoise._target_.endswith("TheorySubtraction")
+        assert cfg.denoise._target_.endswith("LinearFitDenoiser")   # the timing fit every level shares
     else:
         assert cfg.data.snr_definition == "peak" and cfg.model.n_filters == 32
 
