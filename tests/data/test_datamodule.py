@@ -137,7 +137,8 @@ def test_builds_and_reuses_the_real_curve_sets(tmp_path):
     assert first.is_file() and "medium" in first.name
     dm.setup()
     dm.activate("medium")
-    assert dm.n_train == 32 and sum(len(b[1]) for b in dm.val_dataloader()) == 8
+    # split by block: one 10-epoch block of each label is validation
+    assert dm.n_train == 20 and sum(len(b[1]) for b in dm.val_dataloader()) == 20
     again = CurveDataModule(cfg, sets=["medium"], expected_freqs_hz=grid)
     again.prepare_data()
     assert again.paths["medium"] == first and again.paths["medium"].stat().st_mtime_ns == first.stat().st_mtime_ns

@@ -21,9 +21,13 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
-from axionml.exceptions import ConfigError, require_choice, require_int, require_number
+from omegaconf import DictConfig, OmegaConf
+
+from axionml.config import instantiate_checked
 from axionml.data.injection import SNR_DEFINITIONS
+from axionml.exceptions import ConfigError, require_choice, require_int, require_number
 
 #: Names of the sets that are not a tier.
 PRETRAIN, TEST, ALL = "pretrain", "test", "all"
@@ -127,3 +131,15 @@ class CurveSetSpec:
             return float(self.pretrain_snr[0]), float(self.pretrain_snr[1])
         lows, highs = zip(*self.tiers.values())
         return min(lows), max(highs)
+
+
+def load_spec(data_cfg: Any) -> CurveSetSpec:
+    """Instantiate ``cfg.data`` as a validated :class:`CurveSetSpec` (ConfigError on a bad key/value)."""
+    node = data_cfg if isinstance(data_cfg, DictConfig) else OmegaConf.create(data_cfg)
+    if node.get("_target_") is None:
+        node = OmegaConf.merge({"_target_": "axionml.data.tiers.CurveSetSpec"}, node)
+    spec = instantiate_checked(node, "data", _convert_="all")
+    if not isinstance(spec, CurveSetSpec):
+        raise ConfigError("data._target_", f"built {type(spec).__name__}", "axionml.data.tiers.CurveSetSpec")
+    return spec
+

@@ -18,7 +18,7 @@ import numpy as np
 from axionml.evaluate.baselines import OptimalDetector, peak_statistic, peak_threshold_white
 from axionml.evaluate.controls import control_curves, negative_control
 from axionml.evaluate.metrics import detection_metrics, roc_points, tpr_at_fpr
-from axionml.evaluate.scoring import FIXED_THRESHOLD, draw_white_curves, network_scores, optimal_detector
+from axionml.evaluate.scoring import FIXED_THRESHOLD, draw_white_curves, network_scores, optimal_detector, tier_optimal_scores
 from axionml.evaluate.settings import EvaluateSettings
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -63,7 +63,7 @@ def tier_table(curves: CurveSet, net: np.ndarray | None, detector: OptimalDetect
             log.warning("test set has no curves of tier %s", tier)
             continue
         labels = curves.label[mask]
-        opt = detector.score(None, float(low), float(high), corr=corr[mask])
+        opt = tier_optimal_scores(detector, curves, mask, low, high, corr)
         scored = {"network": (net[mask], settings.threshold), NETWORK_FIXED: (net[mask], FIXED_THRESHOLD)} \
             if net is not None else {}
         scored.update({"optimal": (opt, settings.optimal.threshold), "peak search": (peak[mask], peak_thr)})

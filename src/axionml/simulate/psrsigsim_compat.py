@@ -34,34 +34,52 @@ from collections.abc import Iterator
 import numpy as np
 from astropy import units as u
 
+from axionml.physics.delay import dispersion_delay_s
 from axionml.simulate.pulsar import Pulsar
 
-#: Dispersion constant shared by PsrSigSim (``DM_K``) and PINT (``DMconst``): 1/2.41e-4 s MHz² cm³/pc.
-DISPERSION_CONSTANT = (1.0 / 2.41e-4) * u.s * u.MHz**2 * u.cm**3 / u.pc
-
-
-def dispersion_delay_s(freqs_hz: np.ndarray, dm_pc_cm3: float) -> np.ndarray:
-    """Dispersion delay relative to infinite frequency, ``K·DM/ν²`` with PINT/PsrSigSim's ``K`` (s)."""
-    freqs = np.asarray(freqs_hz, dtype=float) * u.Hz
-    return (DISPERSION_CONSTANT * dm_pc_cm3 * u.pc / u.cm**3 / freqs**2).to_value(u.s)
-
-
-def fourier_shift(rows: np.ndarray, shift_samples: np.ndarray | float) -> np.ndarray:
+def fourier_shift(rows: np.ndarray, shift_samples: np.ndarray | float,
+                  smear_samples: np.ndarray | float | None = None) -> np.ndarray:
     """Delay each row of a periodic series by ``shift_samples`` (fractional samples allowed).
 
     Fourier shift theorem, ``X_k → X_k e^{−2πi k s / N}``, with ``irfft(..., n=N)`` so odd ``N``
     keeps its length (the ``shift_t`` bug).  ``rows`` has shape ``(..., N)``; ``shift_samples``
     broadcasts against ``rows.shape[:-1]``.  Positive shifts move features to later samples.
+    ``smear_samples`` (same broadcasting) also convolves each row with a boxcar of that width,
+    ``X_k → X_k sinc(k w / N)``: the intra-channel dispersion smearing
+    (:func:`axionml.simulate.radiometer.smearing_time_s`).
     """
-    data = np.asarray(rows, dtype=float)
+    data = np.asarray(rows)
+    if data.dtype != np.float32:          # float32 rows (PsrSigSim's folds) are shifted in single precision
+        data = data.astype(float)
     n = data.shape[-1]
-    shift = np.asarray(shift_samples, dtype=float)[..., None]
+    single = data.dtype == np.float32
+    # whole periods do nothing to a periodic series: reduce the shift first (exact), then the phase
+    # k·s/N stays below N/2 cycles and a single-precision exponential is accurate enough
+    shift = np.mod(np.asarray(shift_samples, dtype=float), n)[..., None]
     k = np.fft.rfftfreq(n) * n  # integer harmonics 0..N//2
-    spectrum = np.fft.rfft(data, axis=-1) * np.exp(-2j * np.pi * k * shift / n)
+    arg = (-2.0 * np.pi / n) * (k * shift)
+    phase = np.exp(1j * arg.astype(np.float32)) if single else np.exp(1j * arg)
+    spectrum = np.fft.rfft(data, axis=-1) * phase
+    if smear_samples is not None:
+        spectrum *= _boxcar_transfer(n, np.asarray(smear_samples, dtype=float)).astype(spectrum.real.dtype)
     if n % 2 == 0:
         # the Nyquist term of a real series must stay real: keep its real-symmetric part only
         spectrum[..., -1] = np.real(spectrum[..., -1])
     return np.fft.irfft(spectrum, n=n, axis=-1)
+
+
+_TRANSFERS: dict[bytes, np.ndarray] = {}
+
+
+def _boxcar_transfer(n: int, smear_samples: np.ndarray) -> np.ndarray:
+    """``sinc(k w / N)`` per harmonic ``k`` (``(..., N//2 + 1)``), kept for the widths of the last few tiles."""
+    key = np.int64(n).tobytes() + np.ascontiguousarray(smear_samples).tobytes() + str(smear_samples.shape).encode()
+    if key not in _TRANSFERS:
+        if len(_TRANSFERS) > 64:
+            _TRANSFERS.clear()
+        k = np.fft.rfftfreq(n) * n
+        _TRANSFERS[key] = np.sinc(k * smear_samples[..., None] / n)
+    return _TRANSFERS[key]
 
 
 def filterbank_signal(fcent_hz: float, bandwidth_hz: float, n_chan: int, sample_rate_hz: float,
@@ -77,6 +95,19 @@ def filterbank_signal(fcent_hz: float, bandwidth_hz: float, n_chan: int, sample_
     centres_hz = fcent_hz - bandwidth_hz / 2 + (np.arange(n_chan) + 0.5) * width_hz
     signal._dat_freq = (centres_hz / 1e6) * u.MHz
     return signal
+
+
+def reset_for_next_epoch(signal) -> None:
+    """Make a rendered and dispersed ``FilterBankSignal`` reusable for the tile's next epoch.
+
+    PsrSigSim refuses to disperse a signal twice (``_dispersed``) and accumulates ``_delay``; the next
+    render re-initialises the data (``_make_pow_pulses`` calls ``init_data``).  Building a fresh
+    ``FilterBankSignal`` per tile and epoch costs ~10% of an epoch in astropy-unit overhead.
+    """
+    if hasattr(signal, "_dispersed"):
+        del signal._dispersed
+    signal._delay = None
+    signal._dm = None
 
 
 def make_profile(pulsar: Pulsar, n_chan: int):
@@ -144,16 +175,20 @@ def _dispersing_ism_class() -> type:
         """
 
         _extra_delay_s = None
+        _smear_s = None
 
-        def disperse(self, signal, dm, extra_delay_s=None):  # noqa: D102
+        def disperse(self, signal, dm, extra_delay_s=None, smear_s=None):  # noqa: D102
             self._extra_delay_s = None if extra_delay_s is None else np.asarray(extra_delay_s, dtype=float)
+            self._smear_s = None if smear_s is None else np.asarray(smear_s, dtype=float)
             try:
                 super().disperse(signal, dm)
             finally:
-                self._extra_delay_s = None
+                self._extra_delay_s = self._smear_s = None
 
         def _disperse_filterbank(self, signal, dm):
-            delays_s = (DISPERSION_CONSTANT * dm / signal.dat_freq**2).to_value(u.s)
+            # PsrSigSim's own K (DM_K = 1/2.41e-4 s MHz² cm³/pc) is the "pint" k_DM
+            dm_value = dm.to_value(u.pc / u.cm**3) if hasattr(dm, "unit") else float(dm)
+            delays_s = dispersion_delay_s(signal.dat_freq.to_value(u.Hz), dm_value, constant="pint")
             if self._extra_delay_s is not None:
                 if self._extra_delay_s.shape not in ((), (signal.Nchan,)):
                     raise ValueError(f"extra_delay_s has shape {self._extra_delay_s.shape}, "
@@ -161,8 +196,9 @@ def _dispersing_ism_class() -> type:
                 delays_s = delays_s + self._extra_delay_s
             added = (delays_s * u.s).to(u.ms)
             signal._delay = added if signal.delay is None else signal._delay + added
-            shift_samples = delays_s * signal.samprate.to_value(u.Hz)
-            signal._data = fourier_shift(signal.data, shift_samples).astype(signal.data.dtype)
+            rate_hz = signal.samprate.to_value(u.Hz)
+            smear = None if self._smear_s is None else self._smear_s * rate_hz
+            signal._data = fourier_shift(signal.data, delays_s * rate_hz, smear).astype(signal.data.dtype)
 
     return DispersingISM
 
@@ -170,8 +206,9 @@ def _dispersing_ism_class() -> type:
 def dispersing_ism():
     """A PsrSigSim ``ISM`` subclass instance with :func:`fourier_shift` dispersion.
 
-    ``.disperse(signal, dm, extra_delay_s=None)`` delays every channel by ``K·DM/ν²`` plus
-    ``extra_delay_s`` (s, shape ``(Nchan,)`` or scalar) without shortening odd-length rows.
+    ``.disperse(signal, dm, extra_delay_s=None, smear_s=None)`` delays every channel by ``K·DM/ν²``
+    plus ``extra_delay_s`` (s, shape ``(Nchan,)`` or scalar) without shortening odd-length rows, and
+    smears it by a boxcar of ``smear_s`` (s, the intra-channel dispersion smearing) when given.
     """
     return _dispersing_ism_class()()
 
