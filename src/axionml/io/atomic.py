@@ -1,0 +1,199 @@
+"""Atomic file writes with unique temporary names, and clean-up of the orphans of killed runs.
+
+Every file axionml writes under its final name goes through :func:`atomic_path`: the content is
+written to a temporary file *in the target's folder* (same file system, so :func:`os.replace` is an
+atomic rename), flushed to disk, and renamed onto the target only when complete.  A reader therefore
+sees the old file or the new one, never a part of either.
+
+The temporary name is unique per writer — ``.<target name>.<host>.<pid>.<random>.axtmp`` — so two
+processes (or threads) writing the same target never share a temporary file: the last complete
+write wins and none fails.  A fixed name such as ``<target>.tmp`` makes concurrent writers collide
+(one renames or deletes the other's half-written file).
+
+A process killed by SIGKILL (or by SIGTERM without a handler) leaves its temporary file behind.
+:func:`clean_orphans` removes the temporary files of processes that no longer run on this host, and
+those older than ``max_age_s`` whoever wrote them; :func:`atomic_path` calls it on the target's
+folder before every write, so orphans never accumulate.  The leading dot keeps temporary files out
+of ``*.h5``/``*.ckpt`` globs.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import os
+import re
+import socket
+import time
+import uuid
+from collections.abc import Iterator
+from pathlib import Path
+
+#: Suffix of every temporary file written by :func:`atomic_path`.
+TEMP_SUFFIX = ".axtmp"
+#: A temporary file older than this (seconds) is an orphan even when its process still seems alive
+#: (process ids are reused, and a writer on another host cannot be asked).
+DEFAULT_MAX_AGE_S = 24 * 3600.0
+_TEMP_RE = re.compile(r"^\.(?P<name>.+)\.(?P<host>[A-Za-z0-9_-]{1,32})\.(?P<pid>\d+)\.(?P<rand>[0-9a-f]{12})"
+                      + re.escape(TEMP_SUFFIX) + r"$")
+
+
+def _host_tag() -> str:
+    """This host's name reduced to the characters allowed in a temporary name (≤ 32)."""
+    tag = re.sub(r"[^A-Za-z0-9_-]", "-", socket.gethostname().split(".")[0])[:32]
+    return tag or "host"
+
+
+def temp_path_for(target: str | os.PathLike) -> Path:
+    """A fresh, unique temporary path next to ``target`` (see the module docstring for the pattern)."""
+    target = Path(target)
+    rand = uuid.uuid4().hex[:12]
+    return target.with_name(f".{target.name}.{_host_tag()}.{os.getpid()}.{rand}{TEMP_SUFFIX}")
+
+
+def _pid_alive(pid: int) -> bool:
+    if pid <= 0:
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # exists, owned by someone else
+        return True
+    except OSError as err:  # pragma: no cover - platform specific
+        return err.errno != errno.ESRCH
+    return True
+
+
+def is_orphan(path: str | os.PathLike, *, max_age_s: float = DEFAULT_MAX_AGE_S, now: float | None = None) -> bool:
+    """True if ``path`` is a temporary file of :func:`atomic_path` whose writer is gone.
+
+    Gone means: written on this host by a process that no longer exists, or older than
+    ``max_age_s`` seconds (any host).  Files that do not match the temporary-name pattern are never
+    orphans.
+    """
+    path = Path(path)
+    match = _TEMP_RE.match(path.name)
+    if match is None:
+        return False
+    try:
+        age_s = (time.time() if now is None else now) - path.stat().st_mtime
+    except FileNotFoundError:
+        return False
+    if age_s > max_age_s:
+        return True
+    return match["host"] == _host_tag() and not _pid_alive(int(match["pid"]))
+
+
+def clean_orphans(folder: str | os.PathLike, *, max_age_s: float = DEFAULT_MAX_AGE_S) -> list[Path]:
+    """Delete the orphaned temporary files directly in ``folder`` (see :func:`is_orphan`); return them.
+
+    A missing folder has no orphans.  Files another process removes meanwhile are skipped.
+    """
+    folder = Path(folder)
+    removed: list[Path] = []
+    try:
+        entries = list(os.scandir(folder))
+    except (FileNotFoundError, NotADirectoryError):
+        return removed
+    now = time.time()
+    for entry in entries:
+        if not entry.name.endswith(TEMP_SUFFIX) or not entry.is_file(follow_symlinks=False):
+            continue
+        path = Path(entry.path)
+        if is_orphan(path, max_age_s=max_age_s, now=now):
+            with contextlib.suppress(FileNotFoundError):
+                path.unlink()
+                removed.append(path)
+    return removed
+
+
+def _fsync_dir(folder: Path) -> None:
+    """Persist a rename in ``folder`` (best effort: not every platform can open a folder)."""
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:  # pragma: no cover - e.g. Windows
+        return
+    try:
+        os.fsync(fd)
+    except OSError:  # pragma: no cover
+        pass
+    finally:
+        os.close(fd)
+
+
+def _fsync_file(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+@contextlib.contextmanager
+def atomic_path(target: str | os.PathLike, *, fsync: bool = True, clean: bool = True) -> Iterator[Path]:
+    """Context manager yielding a unique temporary path that replaces ``target`` on success.
+
+    Write the whole content to the yielded path inside the ``with`` block.  When the block ends
+    normally the file is flushed (``fsync``) and renamed onto ``target`` with :func:`os.replace`;
+    when it raises (including ``KeyboardInterrupt`` and ``SystemExit``) the temporary file is deleted
+    and ``target`` is left as it was.  The parent folder is created when missing, and its orphaned
+    temporary files are removed first (``clean``).
+
+    Parameters
+    ----------
+    target
+        Final path of the file.
+    fsync
+        Flush the file and the rename to disk (durable against power loss, not only against a kill).
+    clean
+        Remove orphans of killed writers in the target's folder before writing.
+
+    Raises
+    ------
+    OSError
+        The folder cannot be created or written, or ``target`` is a folder; nothing is left behind.
+    """
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    if clean:
+        clean_orphans(target.parent)
+    if target.is_dir():
+        raise IsADirectoryError(errno.EISDIR, "is a folder, not a file", str(target))
+    tmp = temp_path_for(target)
+    try:
+        yield tmp
+        if not tmp.exists():
+            raise FileNotFoundError(errno.ENOENT, "the writer did not create its temporary file", str(tmp))
+        if fsync:
+            _fsync_file(tmp)
+        os.replace(tmp, target)
+        if fsync:
+            _fsync_dir(target.parent)
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+
+
+def write_bytes_atomic(target: str | os.PathLike, data: bytes, *, fsync: bool = True) -> Path:
+    """Write ``data`` to ``target`` atomically (see :func:`atomic_path`); return ``target``."""
+    target = Path(target)
+    with atomic_path(target, fsync=fsync) as tmp:
+        tmp.write_bytes(data)
+    return target
+
+
+def write_text_atomic(target: str | os.PathLike, text: str, *, encoding: str = "utf-8", fsync: bool = True) -> Path:
+    """Write ``text`` to ``target`` atomically (see :func:`atomic_path`); return ``target``."""
+    return write_bytes_atomic(target, text.encode(encoding), fsync=fsync)
+
+
+def copy_atomic(source: str | os.PathLike, target: str | os.PathLike, *, fsync: bool = True) -> Path:
+    """Copy the file ``source`` onto ``target`` atomically; return ``target``."""
+    import shutil
+
+    target = Path(target)
+    with atomic_path(target, fsync=fsync) as tmp:
+        shutil.copyfile(source, tmp)
+    return target
+

@@ -1,0 +1,110 @@
+"""Fixtures of the fault suite: a tiny real checkpoint, the table's files, and in-process command runners."""
+
+from __future__ import annotations
+
+import importlib.util
+import logging
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fault_files import FREQS_HZ, make_fault_files
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="session")
+def fault_ckpt(tmp_path_factory):
+    """A checkpoint written by ``Trainer.save_checkpoint`` after one epoch of the tiny model on the smoke grid."""
+    import lightning as L
+    import torch
+    from omegaconf import OmegaConf
+
+    from axionml.config import conf_dir
+    from axionml.training.module import AxionModule
+
+    torch.set_num_threads(1)
+    model_cfg = OmegaConf.to_container(OmegaConf.load(conf_dir() / "model" / "tiny.yaml"))
+    rng = np.random.default_rng(0)
+    n = 32
+    x = rng.normal(size=(n, FREQS_HZ.size)).astype(np.float32)
+    y = np.r_[np.zeros(n // 2), np.ones(n // 2)].astype(np.int64)
+    x[n // 2:, 40:44] += 3.0
+    data = torch.utils.data.TensorDataset(torch.from_numpy(x).unsqueeze(1), torch.from_numpy(y))
+    loader = torch.utils.data.DataLoader(data, batch_size=16, shuffle=True)
+    module = AxionModule(model=model_cfg, freqs_hz=FREQS_HZ.tolist(), mode="supervised", max_epochs=1)
+    folder = tmp_path_factory.mktemp("fault_ckpt")
+    trainer = L.Trainer(max_epochs=1, accelerator="cpu", devices=1, logger=False, enable_checkpointing=False,
+                        enable_progress_bar=False, enable_model_summary=False, default_root_dir=str(folder))
+    trainer.fit(module, loader)
+    path = folder / "tiny.ckpt"
+    trainer.save_checkpoint(path)
+    return path
+
+
+@pytest.fixture
+def fault_files(tmp_path, fault_ckpt, monkeypatch):
+    """The table's files under ``<tmp>/files``; the working directory is the test's folder."""
+    monkeypatch.chdir(tmp_path)
+    return make_fault_files(tmp_path / "files", fault_ckpt)
+
+
+def _load_train_script():
+    spec = importlib.util.spec_from_file_location("axionml_train_script", ROOT / "train.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _exit_code(err: SystemExit) -> int:
+    if err.code is None:
+        return 0
+    return err.code if isinstance(err.code, int) else 1
+
+
+def run_command(command: str, overrides: list[str]) -> int:
+    """Run ``axionml <command> <overrides>`` or ``python train.py <overrides>`` in this process.
+
+    Returns the exit status; an exception that escapes the command is printed (as the interpreter
+    would) and counts as status 1.  The root logger's handlers are restored afterwards, since
+    Hydra's job logging replaces them.
+    """
+    import traceback
+
+    root = logging.getLogger()
+    handlers, level = root.handlers[:], root.level
+    argv = sys.argv[:]
+    try:
+        if command == "train":
+            script = _load_train_script()
+            entry = getattr(script, "cli", None)
+            sys.argv = ["train.py", *overrides]
+            try:
+                if entry is not None:
+                    return int(entry(overrides))
+                script.main()
+                return 0
+            except SystemExit as err:
+                return _exit_code(err)
+        from axionml.cli import main
+
+        try:
+            return int(main([*command.split(), *overrides]))
+        except SystemExit as err:
+            return _exit_code(err)
+    except Exception:  # noqa: BLE001 - an escaped exception is what the suite measures
+        traceback.print_exc()
+        return 1
+    finally:
+        sys.argv = argv
+        for handler in root.handlers[:]:
+            if handler not in handlers:
+                root.removeHandler(handler)
+                handler.close()
+        for handler in handlers:
+            if handler not in root.handlers:
+                root.addHandler(handler)
+        root.setLevel(level)

@@ -1,0 +1,83 @@
+"""The bad (and good) files the bad-input table refers to by placeholder, written into one folder."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+#: The smoke experiment's grid (20 tiles x 5 channels over 1-2 GHz), which the tiny checkpoint has.
+N_CHAN = 100
+FREQS_HZ = 1.0e9 + (np.arange(N_CHAN) + 0.5) * 1.0e7
+
+
+def _h5(path: Path, **arrays) -> str:
+    with h5py.File(path, "w") as h5:
+        for key, value in arrays.items():
+            h5.create_dataset(key, data=value)
+    return str(path)
+
+
+def _pint_example(name: str) -> Path:
+    import pint
+
+    return Path(pint.__file__).parent / "data" / "examples" / name
+
+
+def make_fault_files(folder: Path, ckpt: Path) -> dict[str, str]:
+    """Create every file of the table in ``folder``; return the placeholder -> path mapping."""
+    folder.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(6, N_CHAN)).astype(np.float32)
+    files: dict[str, str] = {"tmp": str(folder), "ckpt": str(ckpt), "missing": str(folder / "missing")}
+
+    regular = folder / "a_file"
+    regular.write_text("a regular file, not a folder\n")
+    files["file"] = str(regular)
+    (folder / "a_dir").mkdir(exist_ok=True)
+    files["dir"] = str(folder / "a_dir")
+    empty = folder / "empty.par"
+    empty.write_bytes(b"")
+    files["empty_file"] = str(empty)
+    binary = folder / "binary.par"
+    binary.write_bytes(bytes(rng.integers(0, 256, 4096, dtype=np.uint8)))
+    files["binary_file"] = str(binary)
+    tim = _pint_example("B1855+09_NANOGrav_9yv1.tim").read_bytes()
+    cut = folder / "truncated.tim"
+    cut.write_bytes(tim[: len(tim) // 3 + 17])  # ends in the middle of a TOA line
+    files["truncated_tim"] = str(cut)
+
+    files["good_h5"] = _h5(folder / "good.h5", freqs_hz=FREQS_HZ, x=x)
+    bad = x.copy()
+    bad[2, 5] = np.nan
+    files["nan_h5"] = _h5(folder / "nan.h5", freqs_hz=FREQS_HZ, x=bad)
+    files["empty_x_h5"] = _h5(folder / "empty_x.h5", freqs_hz=FREQS_HZ, x=np.zeros((0, N_CHAN), np.float32))
+    files["wrong_grid_h5"] = _h5(folder / "wrong_grid.h5", freqs_hz=FREQS_HZ[:50], x=x[:, :50])
+    files["unsorted_h5"] = _h5(folder / "unsorted.h5", freqs_hz=FREQS_HZ[::-1], x=x)
+    dup = FREQS_HZ.copy()
+    dup[10] = dup[9]
+    files["duplicate_freqs_h5"] = _h5(folder / "duplicate.h5", freqs_hz=dup, x=x)
+    files["huge_values_h5"] = _h5(folder / "huge_values.h5", freqs_hz=FREQS_HZ, x=np.full_like(x, 3e38))
+    huge = folder / "huge.h5"
+    with h5py.File(huge, "w") as h5:  # declares 4e11 bytes of x; nothing written (chunks stay unallocated)
+        h5.create_dataset("freqs_hz", data=FREQS_HZ)
+        h5.create_dataset("x", shape=(10**9, N_CHAN), dtype=np.float32, chunks=(1024, N_CHAN))
+    files["huge_h5"] = str(huge)
+    not_h5 = folder / "not.h5"
+    not_h5.write_text("this is not an HDF5 file\n")
+    files["not_h5"] = str(not_h5)
+
+    garbage = folder / "garbage.ckpt"
+    garbage.write_bytes(bytes(rng.integers(0, 256, 2048, dtype=np.uint8)))
+    files["garbage_ckpt"] = str(garbage)
+    data = Path(ckpt).read_bytes()
+    truncated = folder / "truncated.ckpt"
+    truncated.write_bytes(data[: len(data) // 2])
+    files["truncated_ckpt"] = str(truncated)
+    import torch
+
+    foreign = folder / "foreign.ckpt"
+    torch.save({"state_dict": {"w": torch.zeros(3)}, "epoch": 1}, foreign)
+    files["foreign_ckpt"] = str(foreign)
+    return files

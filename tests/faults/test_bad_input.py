@@ -1,0 +1,74 @@
+"""Issue 11's promise for every command: bad input gives ONE line naming the field, exit 2, nothing written.
+
+The cases are rows of :mod:`fault_cases` (generated from (field, kind) rows and a list of explicit
+rows); this file only runs them.  ``python -m pytest tests/faults/test_bad_input.py -q`` runs the
+fast share, ``-m slow`` the rest (see :data:`FAST_EVERY`).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+from conftest import run_command
+from fault_cases import BASE, Case, all_cases
+
+CASES = all_cases()
+#: Every FAST_EVERY-th generated case, and every explicit one, runs in the fast suite; the rest are slow.
+FAST_EVERY = 4
+
+
+def _marks(index: int, case: Case) -> list:
+    return [] if case.note or index % FAST_EVERY == 0 or case.command in ("", "train") else [pytest.mark.slow]
+
+
+def snapshot(folder: Path) -> dict[str, tuple[int, int]]:
+    """Every file under ``folder``: relative path -> (size, mtime in ns)."""
+    out = {}
+    for dirpath, _, names in os.walk(folder):
+        for name in names:
+            path = Path(dirpath) / name
+            try:
+                stat = path.stat()
+            except FileNotFoundError:
+                continue
+            out[str(path.relative_to(folder))] = (stat.st_size, stat.st_mtime_ns)
+    return out
+
+
+def argv_of(case: Case, files: dict[str, str]) -> list[str]:
+    base = BASE.get(case.command, ())
+    return [arg.format(**files) for arg in (*base, *case.overrides)]
+
+
+@pytest.mark.parametrize("case", [pytest.param(c, id=c.id, marks=_marks(i, c)) for i, c in enumerate(CASES)])
+def test_bad_input_fails_safely(case: Case, fault_files, tmp_path, capsys):
+    argv = argv_of(case, fault_files)
+    before = snapshot(tmp_path)
+    code = run_command(case.command, argv)
+    err = capsys.readouterr().err
+    after = snapshot(tmp_path)
+    written = sorted(k for k, v in after.items() if before.get(k) != v)
+    lines = [line for line in err.splitlines() if line.strip()]
+    problems = []
+    if code not in case.exit_codes:
+        problems.append(f"exit status {code}, expected {sorted(case.exit_codes)}")
+    if len(lines) != 1:
+        problems.append(f"{len(lines)} lines on stderr")
+    if not any(case.field in line for line in lines[-1:]):
+        problems.append(f"the message does not name {case.field!r}")
+    if written:
+        problems.append(f"wrote {written[:4]}")
+    assert not problems, "; ".join(problems) + "\n--- stderr (last lines):\n" + "\n".join(lines[-6:])
+
+
+def test_the_table_is_large_and_covers_every_command():
+    from axionml.cli import COMMANDS
+
+    assert len(CASES) >= 150
+    commands = {" ".join(k) if isinstance(k, tuple) else k for k in COMMANDS}
+    assert commands <= {c.command for c in CASES}, commands - {c.command for c in CASES}
+    assert "train" in {c.command for c in CASES}
+    assert len({(c.command, c.overrides) for c in CASES}) == len(CASES), "duplicate rows"
