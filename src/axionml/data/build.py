@@ -17,7 +17,8 @@ depend on the number of workers.
 Caching: a set lives at ``<paths.data_dir>/curves/<which>-<hash>.h5`` where the hash (SHA-256,
 12 hex digits) covers the resolved ``physics``, ``pulsar``, ``observation``, ``noise``,
 ``simulator``, ``denoise`` and ``data`` groups (without ``data.n_workers`` and ``data.which``),
-``seed``, ``which`` and :data:`FORMAT_VERSION`.  A file whose name matches is reused.
+``seed``, ``which`` and :data:`FORMAT_VERSION`.  A file whose name matches is reused when
+every dataset still has the SHA-256 stored at write time; a damaged or older file is rebuilt.
 
 Splits: tier and pre-training sets carry ``split`` (0 train / 1 validation), a ``data.val_fraction``
 share of each label (of each pair for pre-training) drawn at random; the test set is all 2.
@@ -341,15 +342,23 @@ def build_curve_set(cfg: DictConfig, which: str) -> CurveSet:
 
 
 def _cached_file_ok(path: Path, expected_hash: str) -> bool:
+    """True if ``path`` is this config's set and every dataset still matches its stored SHA-256."""
     import h5py
+
+    from axionml.io.checksum import verify_checksums
 
     try:
         with h5py.File(path, "r") as h5:
             stored = h5.attrs.get("config_hash")
             stored = stored.decode() if isinstance(stored, bytes) else stored
-            return stored == expected_hash and "x" in h5 and "label" in h5
-    except OSError:
+            if stored != expected_hash or "x" not in h5 or "label" not in h5:
+                return False
+            damaged = verify_checksums(h5)   # a file without checksums (older format) is rebuilt too
+    except (OSError, KeyError, ValueError, RuntimeError):   # h5py's errors for a damaged file
         return False
+    if damaged:
+        log.warning("cached curve set %s: %s", path, damaged)
+    return damaged is None
 
 
 def ensure_curve_set(cfg: DictConfig, which: str) -> Path:

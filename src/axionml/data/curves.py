@@ -2,9 +2,11 @@
 
 A :class:`CurveSet` holds ``n`` whitened residual-delay curves on one channel grid, their labels and
 the parameters of every injection.  On disk it is an HDF5 file (h5py) with one dataset per field
-and the provenance in the root attributes; :meth:`CurveSet.save` writes ``<name>.tmp`` and renames
-it when complete, so a failed write never leaves a partial file, and :meth:`CurveSet.load`
-validates every field and raises :class:`~axionml.exceptions.DataFileError` naming the bad one.
+and the provenance in the root attributes; :meth:`CurveSet.save` writes a uniquely named temporary
+file and renames it when complete (:mod:`axionml.io.atomic`), so a failed or killed write never
+leaves a partial file, and stores every dataset's SHA-256 (:mod:`axionml.io.checksum`);
+:meth:`CurveSet.load` verifies those, validates every field and raises
+:class:`~axionml.exceptions.DataFileError` naming the bad one.
 
 Fields
 ------
@@ -221,17 +223,18 @@ class CurveSet:
 
     # ------------------------------------------------------------------ I/O
     def save(self, path: str | os.PathLike) -> Path:
-        """Write the set to ``path`` (HDF5) atomically: ``<path>.<pid>.tmp`` first, then :func:`os.replace`."""
+        """Write the set to ``path`` (HDF5) atomically, with per-dataset checksums (see the module docstring)."""
         import h5py
 
         self.validate()
         missing = [key for key in REQUIRED_ATTRS if key not in self.attrs]
         if missing:
             raise DataFileError("attrs", f"missing {missing}", ", ".join(REQUIRED_ATTRS))
+        from axionml.io.atomic import atomic_path
+        from axionml.io.checksum import store_checksums
+
         target = Path(path)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        tmp = target.with_name(f"{target.name}.{os.getpid()}.tmp")   # per process: concurrent builders never share it
-        try:
+        with atomic_path(target) as tmp:   # unique temporary name, fsync, orphans of killed writers removed
             with h5py.File(tmp, "w") as h5:
                 h5.create_dataset("freqs_hz", data=self.freqs_hz)
                 h5.create_dataset("sigma_s", data=self.sigma_s)
@@ -243,16 +246,15 @@ class CurveSet:
                     h5.create_dataset("template", data=self.template, chunks=True, compression="lzf")
                 for key, value in self.attrs.items():
                     h5.attrs[key] = _to_attr(value)
-            os.replace(tmp, target)
-        finally:
-            if tmp.exists():
-                tmp.unlink()
+                store_checksums(h5)   # per-dataset SHA-256 (axionml.io.checksum), verified on load and reuse
         return target
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> CurveSet:
         """Read and validate a curve-set file; :class:`DataFileError` names what is wrong."""
         import h5py
+
+        from axionml.io.checksum import verify_checksums
 
         source = Path(path)
         if not source.is_file():
@@ -267,6 +269,10 @@ class CurveSet:
                 arrays["split"] = h5["split"][()] if "split" in h5 else None
                 arrays["template"] = h5["template"][()] if "template" in h5 else None
                 attrs = {key: _from_attr(value) for key, value in h5.attrs.items()}
+                damaged = verify_checksums(h5, required=False)
+                if damaged:
+                    raise DataFileError(f"{source}: {damaged.split(':')[0]}", damaged.split(": ", 1)[1],
+                                        "an undamaged file (rebuild it, e.g. axionml build-data)")
         except DataFileError:
             raise
         except (OSError, KeyError, ValueError) as err:
