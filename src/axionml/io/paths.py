@@ -1,0 +1,90 @@
+"""Checks of input and output paths made before any work, so that a run never fails at its last step.
+
+:func:`check_output_file` and :func:`check_output_dir` prove that a path can be written: it is not
+(under) a regular file, not a folder where a file is wanted, and the deepest existing folder on the
+way accepts a new file (tested by creating and removing an anonymous temporary file there, which
+also catches read-only mounts and pseudo file systems such as ``/proc``).  Nothing is created.
+:func:`check_input_file` proves that a file exists and can be read.  Each raises a
+:class:`~axionml.exceptions.ConfigError` naming the config field.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+from axionml.exceptions import ConfigError, DataFileError
+
+
+def _deepest_existing(path: Path) -> Path:
+    current = path
+    while not current.exists() and current != current.parent:
+        current = current.parent
+    return current
+
+
+def _check_creatable(field: str, path: Path, allowed: str) -> None:
+    """``path`` (which may not exist yet) can be created: its deepest existing ancestor is a writable folder."""
+    base = _deepest_existing(path.parent)
+    if not base.is_dir():
+        raise ConfigError(field, f"{path} lies under the regular file {base}", allowed)
+    try:
+        with tempfile.TemporaryFile(dir=base):
+            pass
+    except OSError as err:
+        raise ConfigError(field, f"cannot write in {base} ({err.strerror or type(err).__name__})", allowed) from err
+
+
+def check_output_dir(field: str, path: str | os.PathLike) -> Path:
+    """Return ``Path(path)`` if it is, or can be created as, a writable folder; else :class:`ConfigError`."""
+    folder = Path(path).expanduser()
+    allowed = "a folder that can be created and written"
+    if folder.exists() and not folder.is_dir():
+        raise ConfigError(field, f"{folder} is a regular file", allowed)
+    if folder.is_dir():
+        _check_creatable(field, folder / ".probe", allowed)
+    else:
+        _check_creatable(field, folder, allowed)
+    return folder
+
+
+def check_output_file(field: str, path: str | os.PathLike, suffixes: Sequence[str] = ()) -> Path:
+    """Return ``Path(path)`` if a file can be written there (with one of ``suffixes``); else :class:`ConfigError`.
+
+    An existing file is fine (it will be replaced atomically); a folder is not.
+    """
+    target = Path(path).expanduser()
+    wanted = " or ".join(suffixes) if suffixes else ""
+    allowed = f"a writable file path{' ending in ' + wanted if wanted else ''}"
+    if suffixes and target.suffix.lower() not in {s.lower() for s in suffixes}:
+        raise ConfigError(field, f"got {str(target)!r}", f"a path ending in {wanted}")
+    if target.is_dir():
+        raise ConfigError(field, f"{target} is a folder", allowed)
+    _check_creatable(field, target, allowed)
+    return target
+
+
+def check_input_file(field: str, path: str | os.PathLike, what: str = "an existing file") -> Path:
+    """Return ``Path(path)`` if it is a readable regular file; else :class:`DataFileError` naming ``field``."""
+    source = Path(path).expanduser()
+    if source.is_dir():
+        raise DataFileError(field, f"{source} is a folder", what)
+    if not source.is_file():
+        raise DataFileError(field, f"no such file {source}", what)
+    try:
+        with open(source, "rb") as f:
+            f.read(1)
+    except OSError as err:
+        raise DataFileError(field, f"cannot read {source} ({err.strerror or type(err).__name__})", what) from err
+    return source
+
+
+def check_relative_name(field: str, name: str) -> str:
+    """Return ``name`` if it is a relative path that stays inside its parent folder (no ``..``, not absolute)."""
+    parts = Path(name).parts
+    if not name or Path(name).is_absolute() or ".." in parts:
+        raise ConfigError(field, f"got {name!r}", "a relative folder name without '..' (it is placed under "
+                          "paths.output_dir)")
+    return name
