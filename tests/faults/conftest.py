@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import logging
 import os
 import sys
@@ -52,13 +51,6 @@ def fault_files(tmp_path, fault_ckpt, monkeypatch):
     return make_fault_files(tmp_path / "files", fault_ckpt)
 
 
-def _load_train_script():
-    spec = importlib.util.spec_from_file_location("axionml_train_script", ROOT / "train.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def _exit_code(err: SystemExit) -> int:
     if err.code is None:
         return 0
@@ -78,14 +70,12 @@ def run_command(command: str, overrides: list[str]) -> int:
     handlers, level = root.handlers[:], root.level
     argv = sys.argv[:]
     try:
-        if command == "train":
-            script = _load_train_script()
-            entry = getattr(script, "cli", None)
-            sys.argv = ["train.py", *overrides]
+        if command == "train":  # exactly `python train.py <overrides>`, in this process
+            import runpy
+
+            sys.argv = [str(ROOT / "train.py"), *overrides]
             try:
-                if entry is not None:
-                    return int(entry(overrides))
-                script.main()
+                runpy.run_path(str(ROOT / "train.py"), run_name="__main__")
                 return 0
             except SystemExit as err:
                 return _exit_code(err)

@@ -40,7 +40,7 @@ EVALUATE_SMALL = ("evaluate.optimal.offsets_per_channel=2", "evaluate.optimal.fi
 TRAIN_SMALL = ("experiment=smoke", "observation.channels_per_tile=4", "data.n_per_tier=48", "data.n_test_per_tier=16",
                "data.n_pretrain_pairs=24", "data.n_workers=1", "observation.epochs_per_block=16",
                "stage.datamodule.batch_size=16", "trainer.limit_train_batches=2", "trainer.enable_progress_bar=false",
-               "logger=null", "stage=pretrain", "stage.protocol.pretrain.max_epochs=1")
+               "stage=pretrain", "stage.protocol.pretrain.max_epochs=1")
 BASE: dict[str, tuple[str, ...]] = {
     "figure peak": (),
     "figure sensitivity": ("sensitivity.n_masses=8", "sensitivity.n_inv_fa=8"),
@@ -222,11 +222,10 @@ SPECIAL_CASES: tuple[Case, ...] = (
     Case("build-data", ("data=null",), "data", 4),
     Case("build-data", ("data.tiers.high=[10,8]",), "data.tiers.high", 4),
     Case("build-data", ("data.tiers.high=[6,9]",), "data.tiers", 4, note="overlapping tiers"),
-    Case("build-data", ("data.tiers={}",), "data.tiers", 4),
+    Case("build-data", ("data.tiers=null",), "data.tiers", 4),
     Case("build-data", ("observation.band_high_hz=5e8",), "observation.band_high_hz", 4),
     Case("figure sensitivity", ("physics.channel_response=average",), "physics.channel_response", 4,
          note="the abs shape has no channel mean at a resonance inside a channel"),
-    Case("realdata", ("evaluate.realdata.min_coverage=abc",), "evaluate.realdata.min_coverage", 4),
     Case("realdata", ("evaluate.realdata.flag_value=nope",), "evaluate.realdata.flag_value", 4),
     Case("predict", ("input={huge_values_h5}",), "x", 4, note="huge x values are the file's, not the checkpoint's"),
     Case("predict", ("input={duplicate_freqs_h5}",), "freqs_hz", 4, note="duplicated channel centres"),

@@ -39,8 +39,12 @@ def snapshot(folder: Path) -> dict[str, tuple[int, int]]:
 
 
 def argv_of(case: Case, files: dict[str, str]) -> list[str]:
+    """The case's command line with the ``{placeholder}`` names of :func:`make_fault_files` filled in."""
+    import re
+
     base = BASE.get(case.command, ())
-    return [arg.format(**files) for arg in (*base, *case.overrides)]
+    fill = lambda arg: re.sub(r"\{(\w+)\}", lambda m: files.get(m[1], m[0]), arg)  # noqa: E731 - leaves {} alone
+    return [fill(arg) for arg in (*base, *case.overrides)]
 
 
 @pytest.mark.parametrize("case", [pytest.param(c, id=c.id, marks=_marks(i, c)) for i, c in enumerate(CASES)])

@@ -1,6 +1,8 @@
 """Build the Lightning ``Trainer`` of ``conf/trainer/*.yaml`` (the group's ``_target_``).
 
 One setting is not a ``Trainer`` argument: ``torch_threads``, torch's intra-op thread count.
+Checkpoints are written by :class:`~axionml.training.checkpoint_io.AtomicCheckpointIO` (a unique
+temporary file beside the target, then a rename), so a killed run never leaves a partial ``.ckpt``.
 The models here are small, so extra threads buy little, and when the cores are shared with
 other processes they cost a lot: 30 Adam steps of the tiny model took 4.6 s with 1 thread and
 62 s with 2 threads on a loaded 2-core machine.
@@ -20,9 +22,12 @@ def build_trainer(torch_threads: int | None = None, **trainer_kwargs: Any):
     import torch
 
     from axionml.exceptions import ConfigError
+    from axionml.training.checkpoint_io import AtomicCheckpointIO
 
     if torch_threads is not None:
         if isinstance(torch_threads, bool) or not isinstance(torch_threads, int) or torch_threads < 1:
             raise ConfigError("trainer.torch_threads", f"got {torch_threads!r}", "an integer >= 1 or null")
         torch.set_num_threads(torch_threads)
-    return L.Trainer(**trainer_kwargs)
+    plugins = list(trainer_kwargs.pop("plugins", None) or [])
+    plugins.append(AtomicCheckpointIO())   # checkpoints renamed into place, never half-written
+    return L.Trainer(plugins=plugins, **trainer_kwargs)
