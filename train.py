@@ -12,6 +12,8 @@ Outputs (TensorBoard logs, checkpoints) go to Hydra's run folder under ``outputs
 
 from __future__ import annotations
 
+import sys
+
 import hydra
 from omegaconf import DictConfig
 
@@ -32,22 +34,43 @@ def train(cfg: DictConfig) -> float:
 
 @hydra.main(config_path="conf", config_name="config", version_base="1.3")
 def main(cfg: DictConfig) -> float:
-    import sys
+    """Hydra's task: check the whole config, train; any failure is one line and a non-zero exit."""
+    from hydra.core.hydra_config import HydraConfig
 
-    from hydra.errors import InstantiationException
+    from axionml.guard import run_guarded
+    from axionml.training.preflight import check_train_config, resumed_run_dir, tidy_run_dir
 
-    from axionml.config import config_error_from
-    from axionml.exceptions import ConfigError
-
-    try:
+    def work() -> float:
+        check_train_config(cfg)   # trainer, callbacks, folders: before any curve set is built
         return train(cfg)
-    except ConfigError as err:  # bad input: one line, exit status 2 (as the axionml CLI)
-        print(f"error: {err}", file=sys.stderr)
-        raise SystemExit(2) from None
-    except InstantiationException as err:  # e.g. trainer.torch_threads=0: Hydra wraps our ConfigError
-        print(f"error: {config_error_from(err, 'config', 'a valid _target_ config')}", file=sys.stderr)
-        raise SystemExit(2) from None
+
+    status, metric = run_guarded("train.py", work)
+    tidy_run_dir(HydraConfig.get().runtime.output_dir, resumed_run_dir(cfg.get("ckpt_path")))
+    if status:
+        raise SystemExit(status)
+    return metric
+
+
+def cli(argv: list[str] | None = None) -> int:
+    """``python train.py [overrides]``: check the overrides on one line, then run Hydra; the exit status.
+
+    Missing config options and unknown keys are reported as ``train.py: error: <key>: ...`` with exit
+    status 2 instead of Hydra's several lines; ``AXIONML_DEBUG=1`` shows tracebacks.
+    """
+    from axionml.guard import run_guarded
+    from axionml.training.preflight import check_train_argv
+
+    argv = list(sys.argv[1:] if argv is None else argv)
+    status, _ = run_guarded("train.py", lambda: check_train_argv(argv))
+    if status:
+        return status
+    sys.argv = [sys.argv[0], *argv]
+    try:
+        main()
+    except SystemExit as err:
+        return err.code if isinstance(err.code, int) else (0 if err.code is None else 1)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(cli())

@@ -25,10 +25,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from hydra.errors import InstantiationException
-
-from axionml.config import compose_config, config_error_from
-from axionml.exceptions import AxionMLError, ConfigError
+from axionml.config import compose_config
+from axionml.exceptions import ConfigError
 
 #: ``command`` or ``(command, subcommand)`` -> ``"module:function"``, imported on use so that the
 #: start-up stays cheap (each command module imports only what it needs).
@@ -93,25 +91,31 @@ def _command_names() -> list[str]:
     return sorted({k[0] if isinstance(k, tuple) else k for k in COMMANDS})
 
 
+def _run(argv: list[str]):
+    """Compose the config of ``argv`` and run its command; return what the command returns."""
+    config_dirs, argv = _split_options(argv)
+    target, overrides = _resolve(argv)
+    module_name, func_name = target.split(":")
+    cfg = compose_config(overrides, config_dirs=config_dirs)
+    return getattr(importlib.import_module(module_name), func_name)(cfg)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``axionml`` console script; returns the exit status."""
+    """Entry point of the ``axionml`` console script; returns the exit status.
+
+    Every failure is one line on stderr (:func:`axionml.guard.run_guarded`): bad input exits with 2,
+    anything else with 1 (``AXIONML_DEBUG=1`` adds the traceback), SIGTERM with 143.
+    """
+    from axionml.guard import run_guarded
+
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] in (["-h"], ["--help"], ["help"]):
         print(_usage())
         return 0
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    try:
-        config_dirs, argv = _split_options(argv)
-        target, overrides = _resolve(argv)
-        module_name, func_name = target.split(":")
-        cfg = compose_config(overrides, config_dirs=config_dirs)
-        result = getattr(importlib.import_module(module_name), func_name)(cfg)
-    except InstantiationException as err:  # a _target_ refused its config: report our error, if it is one
-        print(f"axionml: error: {config_error_from(err, 'config', 'see conf/')}", file=sys.stderr)
-        return 2
-    except (AxionMLError, ValueError) as err:
-        print(f"axionml: error: {err}", file=sys.stderr)
-        return 2
+    status, result = run_guarded("axionml", lambda: _run(argv))
+    if status:
+        return status
     for item in result if isinstance(result, (list, tuple)) else [result]:
         if item is not None:
             print(Path(item) if isinstance(item, Path) else item)

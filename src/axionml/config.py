@@ -69,7 +69,7 @@ def search_path_override(folders: Sequence[str | Path]) -> list[str]:
 
 
 def compose_config(overrides: Sequence[str] = (), config_name: str = "config",
-                   config_dirs: Sequence[str | Path] = ()) -> DictConfig:
+                   config_dirs: Sequence[str | Path] = (), return_hydra_config: bool = False) -> DictConfig:
     """Compose ``conf/<config_name>.yaml`` with Hydra command-line style ``overrides``.
 
     Parameters
@@ -80,6 +80,9 @@ def compose_config(overrides: Sequence[str] = (), config_name: str = "config",
         Root config file (without ``.yaml``).
     config_dirs
         Extra config folders searched before :func:`conf_dir` (``--config-dir``).
+    return_hydra_config
+        Keep the ``hydra`` node (and accept ``hydra.*`` / ``hydra/<group>=`` overrides), as
+        ``python train.py`` sees them.
 
     Unknown groups, options or keys raise :class:`ConfigError` with Hydra's explanation.
     """
@@ -91,12 +94,49 @@ def compose_config(overrides: Sequence[str] = (), config_name: str = "config",
     GlobalHydra.instance().clear()
     try:
         with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-            return compose(config_name=config_name, overrides=search_path_override(config_dirs) + list(overrides))
-    except (HydraException, OmegaConfBaseException) as err:
-        first_line = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise ConfigError("overrides", first_line, "keys and options that exist under conf/") from err
+            return compose(config_name=config_name, overrides=search_path_override(config_dirs) + list(overrides),
+                           return_hydra_config=return_hydra_config)
+    except (HydraException, OmegaConfBaseException, ValueError) as err:
+        raise override_error(err, overrides) from err
     finally:
         GlobalHydra.instance().clear()
+
+
+def override_error(err: BaseException, overrides: Sequence[str] = ()) -> ConfigError:
+    """A one-line :class:`ConfigError` naming the key or group of a Hydra composition error.
+
+    Hydra's messages run over 6–9 lines ("Could not find 'model/x'", the available options, the
+    search path); this keeps the field, the problem and the options.
+    """
+    import re
+
+    text = str(err).strip()
+    first = text.splitlines()[0] if text else type(err).__name__
+    found = re.search(r"Could not find '([^']+)/([^'/]+)'", first)
+    if found:  # a config group option that does not exist
+        group, option = found.groups()
+        options = re.search(r"Available options in '[^']+':\n((?:\t.*\n?)+)", text)
+        listed = ", ".join(o.strip() for o in options.group(1).splitlines() if o.strip()) if options else None
+        return ConfigError(group.replace("/", "."), f"no option {option!r}", listed or f"a file under conf/{group}/")
+    found = re.search(r"Could not override '([^']+)'", first)
+    if found:  # a key that does not exist
+        key = found.group(1)
+        return ConfigError(key, "no such key in the config", f"keys that exist under conf/ (+{key}=... adds one)")
+    found = re.search(r"An item is already at '([^']+)'", first)
+    if found:
+        key = found.group(1)
+        return ConfigError(key, "already exists, so +key cannot add it", f"{key}=value to change it")
+    found = re.search(r"Could not delete from config. '([^']+)' does not exist", first)
+    if found:
+        return ConfigError(found.group(1), "does not exist, so ~key cannot delete it", "keys that exist under conf/")
+    if isinstance(err, ValueError) and "Config group override" in first:  # group=null, group=1
+        for override in overrides:
+            key, _, value = str(override).lstrip("+~").partition("=")
+            if (conf_dir() / key.replace(".", "/")).is_dir():
+                options = sorted(p.stem for p in (conf_dir() / key.replace(".", "/")).glob("*.yaml"))
+                return ConfigError(key, f"got {value!r}", "one of " + ", ".join(options))
+    return ConfigError("overrides", first, "key=value, group=option or +new.key=value with keys and options "
+                       "that exist under conf/")
 
 
 def config_error_from(err: BaseException, field: str, allowed: str) -> ConfigError:

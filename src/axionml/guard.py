@@ -78,13 +78,31 @@ def describe_failure(err: BaseException) -> tuple[str, int]:
     if isinstance(err, OSError) and err.filename:
         reason = err.strerror or _first_line(str(err))
         return f"{type(err).__name__}: {err.filename}: {reason}", EXIT_FAILURE
-    inner = err
-    from hydra.errors import InstantiationException
+    config_problem = config_problem_of(err)
+    if config_problem is not None:
+        return config_problem, EXIT_BAD_INPUT
+    detail = _first_line(str(err))
+    return f"{type(err).__name__}{': ' + detail if detail else ''}", EXIT_FAILURE
 
-    if isinstance(err, InstantiationException) and err.__cause__ is not None:
-        inner = err.__cause__
-    detail = _first_line(str(inner))
-    return f"{type(inner).__name__}{': ' + detail if detail else ''}", EXIT_FAILURE
+
+def config_problem_of(err: BaseException) -> str | None:
+    """``"<field>: <problem>"`` for a config node that Hydra could not instantiate or OmegaConf could not
+    read (the field from Hydra's ``full_key``), else None."""
+    import re
+
+    from hydra.errors import InstantiationException
+    from omegaconf.errors import OmegaConfBaseException
+
+    if isinstance(err, InstantiationException):
+        inner = err.__cause__ if err.__cause__ is not None else err
+        match = re.search(r"full_key: (\S+)", str(err))
+        field = match.group(1) if match else "config"
+        text = _first_line(str(inner)) if inner is not err else _first_line(str(err).split("full_key:")[0])
+        return f"{field}: cannot be built ({type(inner).__name__}: {text})"
+    if isinstance(err, OmegaConfBaseException):
+        field = getattr(err, "full_key", None) or "config"
+        return f"{field}: {_first_line(str(err).split('full_key:')[0])}"
+    return None
 
 
 def report_failure(prog: str, err: BaseException, stream=None) -> int:

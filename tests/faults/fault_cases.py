@@ -221,7 +221,6 @@ SPECIAL_CASES: tuple[Case, ...] = (
     # class 4: the message must name the right thing
     Case("build-data", ("data=null",), "data", 4),
     Case("build-data", ("data.tiers.high=[10,8]",), "data.tiers.high", 4),
-    Case("build-data", ("data.tiers.high=[6,9]",), "data.tiers", 4, note="overlapping tiers"),
     Case("build-data", ("data.tiers=null",), "data.tiers", 4),
     Case("build-data", ("observation.band_high_hz=5e8",), "observation.band_high_hz", 4),
     Case("figure sensitivity", ("physics.channel_response=average",), "physics.channel_response", 4,

@@ -32,8 +32,8 @@ def test_command_line_bad_input_is_one_line_and_exit_2(tmp_path):
                            f"hydra.run.dir={tmp_path / 'run'}"], capture_output=True, text=True, env=env,
                           cwd=tmp_path, timeout=300)
     assert proc.returncode == 2
-    errors = [line for line in proc.stderr.splitlines() if line.startswith("error:")]
-    assert errors == ["error: init_ckpt: required by stage=medium (allowed: a checkpoint written by train.py, "
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("train.py: error:")]
+    assert errors == ["train.py: error: init_ckpt: required by stage=medium (allowed: a checkpoint written by train.py, "
                       "e.g. init_ckpt=outputs/<run>/checkpoints/final.ckpt)"]
 
 
@@ -47,6 +47,6 @@ def test_command_line_config_error_inside_hydra_instantiate_is_one_line_and_exit
     proc = subprocess.run([sys.executable, str(repo_root() / "train.py"), *args], capture_output=True, text=True,
                           env=env, cwd=tmp_path, timeout=300, check=False)
     assert proc.returncode == 2, proc.stderr[-2000:]
-    errors = [line for line in proc.stderr.splitlines() if line.startswith("error:")]
-    assert errors == ["error: trainer.torch_threads: got 0 (allowed: an integer >= 1 or null)"]
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("train.py: error:")]
+    assert errors == ["train.py: error: trainer.torch_threads: got 0 (allowed: an integer >= 1 or null)"]
     assert "Traceback" not in proc.stderr

@@ -17,8 +17,19 @@ if TYPE_CHECKING:  # pragma: no cover
 
 
 def run(cfg: DictConfig) -> Path | list[Path]:
-    """Build/reuse ``cfg.data.which`` (``all`` = pretrain, every tier, test); return the path(s)."""
+    """Build/reuse ``cfg.data.which`` (``all`` = pretrain, every tier, test); return the path(s).
+
+    The observation (whose ``epochs_per_block`` the data spec interpolates), the data spec and the
+    curve folder are checked before anything is simulated.
+    """
+    from omegaconf import OmegaConf
+
+    from axionml.config import instantiate_checked
+    from axionml.io.paths import check_output_dir
+
+    instantiate_checked(OmegaConf.select(cfg, "observation"), "observation")
     spec = load_spec(cfg.data)
+    check_output_dir("paths.data_dir", Path(str(cfg.paths.data_dir)) / "curves")
     names = spec.set_names() if spec.which == ALL else (spec.which,)
     paths = [ensure_curve_set(cfg, name) for name in names]
     return paths if spec.which == ALL else paths[0]

@@ -220,6 +220,23 @@ def negative_control_summary(cfg: DictConfig, module, detector, tiers: dict, cur
     return out, paths
 
 
+def _preflight(cfg: DictConfig) -> bool:
+    """Check every setting and folder before any work (issue 11); return ``evaluate.bound_only``."""
+    from axionml.data.build import load_spec
+    from axionml.evaluate.settings import check_evaluate_settings
+    from axionml.io.paths import check_input_file, check_output_dir
+
+    check_evaluate_settings(cfg.evaluate)
+    bound_only = bool(cfg.evaluate.bound_only)
+    _check_enabled_settings(cfg, with_network=not bound_only)
+    load_spec(cfg.data)
+    check_output_dir("paths.data_dir", Path(str(cfg.paths.data_dir)) / "curves")
+    check_output_dir("paths.output_dir", _output_dir(cfg))
+    if not bound_only and cfg.get("ckpt"):
+        check_input_file("ckpt", str(cfg.ckpt), "an axionml checkpoint (.ckpt) written by train.py")
+    return bound_only
+
+
 def run(cfg: DictConfig) -> list[Path]:
     """Evaluate ``cfg.ckpt`` on the test set; return the written paths.
 
@@ -228,8 +245,7 @@ def run(cfg: DictConfig) -> list[Path]:
     network-specific controls (negative control, ensemble) are skipped.
     """
     ev = cfg.evaluate
-    bound_only = bool(ev.get("bound_only", False))
-    _check_enabled_settings(cfg, with_network=not bound_only)
+    bound_only = _preflight(cfg)
     module = None if bound_only else load_model(cfg.get("ckpt"))
     if module is not None:  # refuse a mismatched observation before building a test set for it
         check_grid(module.freqs_hz, instantiate_checked(cfg.observation, "observation").freqs_hz, "observation")

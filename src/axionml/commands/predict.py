@@ -27,18 +27,26 @@ if TYPE_CHECKING:  # pragma: no cover
     from omegaconf import DictConfig
 
 
-def resolve_input(cfg: DictConfig, name: str) -> Path:
-    """``input``: a file path, or — when no such file exists — a curve-set name of this config
-    (``test``, a tier name, ``pretrain``), built or reused by :func:`axionml.data.build.ensure_curve_set`."""
+def input_set_name(cfg: DictConfig, name: str) -> str | None:
+    """``None`` when ``input`` is a file path; the curve-set name (``test``, a tier, ``pretrain``) otherwise.
+
+    A name that is neither an existing path nor a set of this config is a :class:`DataFileError`.
+    """
     path = Path(name)
     if path.exists() or path.suffix:
-        return path
-    spec = load_spec(cfg.data)
-    names = tuple(spec.set_names())
+        return None
+    names = tuple(load_spec(cfg.data).set_names())
     if name not in names:
         raise DataFileError("input", f"no such file {name!r}", "an existing curve-set HDF5 file or a set name: "
                             + ", ".join(names))
-    return ensure_curve_set(cfg, name)
+    return name
+
+
+def resolve_input(cfg: DictConfig, name: str) -> Path:
+    """``input``: a file path, or a curve-set name of this config, built or reused by
+    :func:`axionml.data.build.ensure_curve_set`."""
+    set_name = input_set_name(cfg, name)
+    return Path(name) if set_name is None else ensure_curve_set(cfg, set_name)
 
 
 def _safe_load_model(cfg: DictConfig):
@@ -52,25 +60,46 @@ def _safe_load_model(cfg: DictConfig):
                             "a checkpoint written by axionml training") from err
 
 
+def _output_path(cfg: DictConfig, name: str) -> Path:
+    """``output``, or ``<paths.output_dir>/predict/<input stem>.csv``; checked writable before any work."""
+    from axionml.data.build import curve_set_path
+    from axionml.io.paths import check_output_file
+
+    output = cfg.get("output")
+    if output:
+        return check_output_file("output", str(output), (".csv",))
+    set_name = input_set_name(cfg, name)
+    if set_name is not None:
+        from axionml.io.paths import check_output_dir
+
+        check_output_dir("paths.data_dir", Path(str(cfg.paths.data_dir)) / "curves")
+    stem = Path(name).stem if set_name is None else curve_set_path(cfg, set_name).stem
+    return check_output_file("paths.output_dir", Path(str(cfg.paths.output_dir)) / "predict" / f"{stem}.csv",
+                             (".csv",))
+
+
 def run(cfg: DictConfig) -> Path:
-    """Score ``cfg.input`` with ``cfg.ckpt`` and write ``cfg.output`` (CSV); return the CSV path."""
+    """Score ``cfg.input`` with ``cfg.ckpt`` and write ``cfg.output`` (CSV); return the CSV path.
+
+    Every setting, the output path and the checkpoint's presence are checked before the input is
+    read, the model loaded or a curve set built.
+    """
+    from axionml.io.paths import check_input_file
+
     if not cfg.get("input"):
         raise ConfigError("input", "not set", "input=path/to/curves.h5 (or a set name: test, a tier, pretrain)")
-    source = resolve_input(cfg, str(cfg.input))
-    output = cfg.get("output")
-    target = Path(str(output)) if output else Path(str(cfg.paths.output_dir)) / "predict" / f"{source.stem}.csv"
-    if target.suffix.lower() != ".csv":
-        raise ConfigError("output", f"got {str(target)!r}", "a path ending in .csv")
     raw = cfg.evaluate.predict.threshold
-    try:
-        threshold = float(raw)
-    except (TypeError, ValueError):
-        threshold = float("nan")
-    if not 0.0 <= threshold <= 1.0:
+    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not 0.0 <= float(raw) <= 1.0:
         raise ConfigError("evaluate.predict.threshold", f"got {raw!r}", "a probability in [0, 1]")
+    threshold = float(raw)
+    if not cfg.get("ckpt"):
+        raise ConfigError("ckpt", "not set", "ckpt=path/to/model.ckpt (an axionml checkpoint)")
+    check_input_file("ckpt", str(cfg.ckpt), "an axionml checkpoint (.ckpt) written by train.py")
+    target = _output_path(cfg, str(cfg.input))
+    source = resolve_input(cfg, str(cfg.input))
     x, freqs = read_curves_for_scoring(source)  # cheap checks before the model loads
     module = _safe_load_model(cfg)
     check_grid(module.freqs_hz, freqs, str(source))
-    scores = network_scores(module, x)
+    scores = network_scores(module, x, f"{source}: x")
     rows = [{"index": i, "score": float(s), "decision": int(s > threshold)} for i, s in enumerate(scores)]
     return report.write_csv_atomic(target, rows)

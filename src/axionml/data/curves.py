@@ -317,4 +317,8 @@ def check_same_grid(field: str, got_hz: np.ndarray, expected_hz: np.ndarray, *,
     def describe(f: np.ndarray) -> str:
         return f"{f.size} channels [{f.min():.6g}, {f.max():.6g}] Hz" if f.size else "no channels"
 
-    raise error(field, f"grid of {describe(got)} differs from the model's {describe(expected)}", allowed)
+    where = ""
+    if got.shape == expected.shape:   # same size and maybe the same range: say where they part
+        k = int(np.flatnonzero(~np.isclose(got, expected, rtol=1e-9, atol=0.0))[0])
+        where = f" (channel {k}: {got[k]:.9g} Hz vs {expected[k]:.9g} Hz)"
+    raise error(field, f"grid of {describe(got)} differs from the model's {describe(expected)}{where}", allowed)

@@ -28,6 +28,29 @@ def _finite(name: str, arr: np.ndarray, source: Path) -> np.ndarray:
     return arr
 
 
+def memory_budget_bytes() -> int:
+    """Half of this machine's physical memory: the most one dataset of an input file may declare."""
+    import os
+
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 2)
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - platforms without sysconf
+        return 8 << 30
+
+
+def _read(h5, name: str, source: Path, dtype=None) -> np.ndarray:
+    """``h5[name]`` as an array, refused by name (before any allocation) when it would not fit in memory."""
+    dataset = h5[name]
+    itemsize = np.dtype(dtype).itemsize if dtype is not None else dataset.dtype.itemsize
+    needed = int(np.prod(dataset.shape, dtype=np.float64) * max(itemsize, dataset.dtype.itemsize))
+    budget = memory_budget_bytes()
+    if needed > budget:
+        raise DataFileError(f"{source}: {name}", f"declares shape {dataset.shape} ({needed / 2**30:.3g} GiB), more than "
+                            f"half of this machine's memory ({budget / 2**30:.3g} GiB)",
+                            "a file that fits in memory (split it into parts)")
+    return np.asarray(dataset[()], dtype=dtype)
+
+
 def read_curves_for_scoring(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     """Read ``(x (n, n_chan) float32, freqs_hz (n_chan,))`` from a curve-set HDF5 file.
 
@@ -42,13 +65,13 @@ def read_curves_for_scoring(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
         with h5py.File(source, "r") as h5:
             if "freqs_hz" not in h5:
                 raise DataFileError(f"{source}: freqs_hz", "missing", "channel centres in Hz (DESIGN §3)")
-            freqs = np.asarray(h5["freqs_hz"][()], dtype=np.float64)
+            freqs = _read(h5, "freqs_hz", source, np.float64)
             if "x" in h5:
-                x = np.asarray(h5["x"][()])
+                x = _read(h5, "x", source)
                 kind = "x"
             elif "delay_s" in h5 and "sigma_s" in h5:
-                delay = np.asarray(h5["delay_s"][()], dtype=np.float64)
-                sigma = np.asarray(h5["sigma_s"][()], dtype=np.float64)
+                delay = _read(h5, "delay_s", source, np.float64)
+                sigma = _read(h5, "sigma_s", source, np.float64)
                 kind = "delay_s/sigma_s"
             else:
                 raise DataFileError(f"{source}: x", "missing (and no delay_s + sigma_s to compute it from)",
@@ -61,6 +84,11 @@ def read_curves_for_scoring(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     if freqs.ndim != 1 or freqs.size < 2:
         raise DataFileError(f"{source}: freqs_hz", f"shape {freqs.shape}", "(n_chan,) with n_chan >= 2")
     _finite("freqs_hz", freqs, source)
+    steps = np.diff(freqs)
+    if np.any(steps <= 0):
+        k = int(np.flatnonzero(steps <= 0)[0])
+        raise DataFileError(f"{source}: freqs_hz", f"not strictly ascending (channel {k + 1}: {freqs[k + 1]:.9g} Hz "
+                            f"after {freqs[k]:.9g} Hz)", "channel centres in ascending order, each once")
     n_chan = freqs.size
     if kind == "delay_s/sigma_s":
         if delay.ndim != 2 or delay.shape[1] != n_chan:
@@ -77,4 +105,6 @@ def read_curves_for_scoring(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     if not (np.issubdtype(x.dtype, np.floating) or np.issubdtype(x.dtype, np.integer)):
         raise DataFileError(f"{source}: x", f"dtype {x.dtype}", "real numbers (float32/float64)")
     _finite("x", x, source)
-    return x.astype(np.float32), freqs
+    x = x.astype(np.float32)
+    _finite("x (as float32)", x, source)   # float64 values beyond 3.4e38 overflow the network's input
+    return x, freqs

@@ -128,13 +128,26 @@ def null_whiteness(x_null: np.ndarray) -> dict[str, float]:
     return {"null_mean": float(x.mean()), "null_var": float(x.var()), "null_lag1_corr": lag1}
 
 
-def network_scores(module, x: np.ndarray) -> np.ndarray:
-    """The network's P(signal) (n,) for curves ``x`` (n, n_chan), via ``module.predict_proba``."""
+def network_scores(module, x: np.ndarray, source: str = "x") -> np.ndarray:
+    """The network's P(signal) (n,) for curves ``x`` (n, n_chan), via ``module.predict_proba``.
+
+    Non-finite scores are blamed on whichever is at fault: the curves ``source`` when the same
+    weights score all-zero curves finitely (inputs far outside the whitened O(1) range), else the
+    checkpoint (``ckpt``, e.g. NaN weights).
+    """
     x = np.ascontiguousarray(x, dtype=np.float32)
     scores = np.asarray(module.predict_proba(x), dtype=np.float64).ravel()
-    if scores.shape != (x.shape[0],) or not np.all(np.isfinite(scores)):
-        raise ConfigError("ckpt", f"model returned {scores.shape} scores (finite: {np.isfinite(scores).all()})",
-                          f"({x.shape[0]},) finite probabilities")
+    if scores.shape != (x.shape[0],):
+        raise ConfigError("ckpt", f"model returned {scores.shape} scores", f"({x.shape[0]},) probabilities")
+    bad = ~np.isfinite(scores)
+    if bad.any():
+        zeros = np.asarray(module.predict_proba(np.zeros((1, x.shape[1]), np.float32)), dtype=np.float64)
+        if np.all(np.isfinite(zeros)):
+            raise ConfigError(source, f"the network's score is NaN/inf for {int(bad.sum())} of {bad.size} curves, "
+                              f"whose largest |x| is {float(np.max(np.abs(x[bad]))):.3g}",
+                              "whitened curves x = residual/sigma (values of order 1)")
+        raise ConfigError("ckpt", "the network's scores are NaN/inf even for all-zero curves (damaged weights?)",
+                          "a checkpoint written by axionml training")
     return scores
 
 

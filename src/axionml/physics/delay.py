@@ -327,9 +327,17 @@ class PhysicsSettings:
                 raise ConfigError("channel_width_hz", "missing with physics.channel_response='average'",
                                   "the channel width in Hz, or physics.channel_response='sample'")
             width = channel_width_hz
-        return axion_delay(freqs_hz, m_a_ev, inv_fa_gev, rho_gev_cm3=self.rho_gev_cm3, distance_m=self.distance_m,
-                           ref_freq_hz=self.ref_freq_hz, convention=self.convention, shape=self.shape,
-                           channel_width_hz=width)
+        try:
+            return axion_delay(freqs_hz, m_a_ev, inv_fa_gev, rho_gev_cm3=self.rho_gev_cm3, distance_m=self.distance_m,
+                               ref_freq_hz=self.ref_freq_hz, convention=self.convention, shape=self.shape,
+                               channel_width_hz=width)
+        except ConfigError as err:
+            if width is None or err.field != "channel_width_hz" or self.shape != "abs":
+                raise
+            # the divergent channel mean is the settings' doing (abs shape + average response), not the width's
+            raise ConfigError("physics.channel_response", f"'average' with physics.shape='abs': {err.problem}",
+                              "physics.shape=signed (finite principal value) or physics.channel_response=sample"
+                              ) from err
 
     def energy_ev(self, freqs_hz):
         """Photon energy E(ν) in eV in this convention."""

@@ -116,6 +116,18 @@ def max_delay_over_band(m_a_ev, grid: ChannelGrid, physics: PhysicsSettings, *, 
         because on either side of the resonance R (and its channel mean) is monotonic in ν, so
         |R − R(ν1)| peaks at an end of each monotonic piece; the tests check it against the scan.
     """
+    try:
+        return _max_delay_over_band(m_a_ev, grid, physics, inv_fa_gev, alignment, chunk_channels, method)
+    except ConfigError as err:
+        if err.field != "channel_width_hz" or physics.channel_response != "average":
+            raise
+        # the divergent channel mean comes from the settings (abs shape + average response), not a width
+        raise ConfigError("physics.channel_response", f"'average' with physics.shape={physics.shape!r}: "
+                          f"{err.problem}", "physics.shape=signed (finite principal value) or "
+                          "physics.channel_response=sample") from err
+
+
+def _max_delay_over_band(m_a_ev, grid, physics, inv_fa_gev, alignment, chunk_channels, method) -> np.ndarray:
     m = require_positive_finite("m_a_ev", m_a_ev)
     inv_fa = float(require_positive_finite("inv_fa_gev", inv_fa_gev))
     if int(chunk_channels) < 1:

@@ -113,3 +113,119 @@ def check_callbacks(callbacks_cfg: Any) -> None:
             if isinstance(inner, TypeError) and "required" in str(inner) and "argument" in str(inner):
                 continue
             raise ConfigError(f"callbacks.{name}", _first_line(inner), "arguments the callback accepts") from inner
+
+
+# ----------------------------------------------------------------------------------- train.py
+#: ``python train.py`` flags that are Hydra's own business (help, config printing, other config
+#: folders): with any of them the override check is left to Hydra.
+_HYDRA_FLAGS_OK = ("-m", "--multirun")
+
+
+def first_of_sweeps(overrides: list[str]) -> list[str]:
+    """``overrides`` with every sweep (``a=1,2``, ``range(...)``, ``choice(...)``) replaced by its first value.
+
+    Raises :class:`ConfigError` for an override Hydra's grammar cannot parse.  Sweeps without a
+    first value (``interval(...)`` of the Optuna sweeper) are dropped.
+    """
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import HydraException
+
+    try:
+        parsed = OverridesParser.create().parse_overrides(list(overrides))
+    except HydraException as err:
+        text = str(err).strip().splitlines()
+        raise ConfigError("overrides", text[0] if text else "cannot be parsed",
+                          "key=value, group=option, +new.key=value (Hydra's override grammar)") from err
+    out = []
+    for override in parsed:
+        if not override.is_sweep_override():
+            out.append(override.input_line)
+            continue
+        try:
+            first = next(iter(override.sweep_string_iterator()))
+        except Exception:  # noqa: BLE001 - interval sweeps have no first element
+            continue
+        out.append(f"{override.get_key_element()}={first}")
+    return out
+
+
+def check_train_argv(argv: list[str]) -> None:
+    """Compose ``python train.py <argv>``'s config as Hydra will, and check its run folder, before Hydra runs.
+
+    Missing group options, unknown keys and grammar errors become one :class:`ConfigError` naming the
+    key (Hydra itself prints 6–9 lines and exits with 1); ``hydra.run.dir`` (``hydra.sweep.dir`` with
+    ``-m``) must be creatable.
+    """
+    from omegaconf import OmegaConf
+
+    from axionml.config import compose_config
+    from axionml.io.paths import check_output_dir
+
+    flags = [a for a in argv if a.startswith("-")]
+    if any(flag not in _HYDRA_FLAGS_OK for flag in flags):
+        return
+    multirun = bool(flags)
+    cfg = compose_config(first_of_sweeps([a for a in argv if not a.startswith("-")]), return_hydra_config=True)
+    key = "hydra.sweep.dir" if multirun else "hydra.run.dir"
+    try:
+        folder = OmegaConf.select(cfg, key, throw_on_resolution_failure=True)
+    except Exception as err:  # noqa: BLE001 - an unresolvable interpolation
+        raise ConfigError(key, f"cannot be resolved ({err})", "a folder path") from err
+    if folder:
+        check_output_dir(key, str(folder))
+
+
+def check_train_config(cfg: Any) -> None:
+    """Everything of a training config that is otherwise checked only after the curve sets are built:
+    the ``trainer``, the ``callbacks`` and the data folder."""
+    from omegaconf import OmegaConf
+
+    from axionml.io.paths import check_output_dir
+
+    data_dir = OmegaConf.select(cfg, "paths.data_dir", default=None)
+    if data_dir is None:
+        raise ConfigError("paths.data_dir", "missing from the config", "a folder path")
+    check_output_dir("paths.data_dir", str(data_dir))
+    check_trainer(cfg.get("trainer"))
+    check_callbacks(cfg.get("callbacks"))
+
+
+def tidy_run_dir(hydra_dir: Any, resumed_run_dir: Any = None) -> None:
+    """Remove Hydra's run folder when the run left nothing in it but Hydra's own files.
+
+    A failed run (bad input found before training) and a resumed run (whose checkpoints go to the
+    resumed run's folder) used to leave an ``outputs/<date>/<time>`` folder holding only ``.hydra/``
+    and the log.  For a resume, those two are kept in the resumed run's folder as
+    ``.hydra-resume-<time>/`` and ``train-resume-<time>.log``; otherwise they are deleted.
+    """
+    import shutil
+    from pathlib import Path
+
+    folder = Path(hydra_dir)
+    if not folder.is_dir():
+        return
+    entries = list(folder.iterdir())
+    if any(not (e.name == ".hydra" or (e.is_file() and e.suffix == ".log")) for e in entries):
+        return
+    target = Path(resumed_run_dir) if resumed_run_dir else None
+    if target is not None and target.resolve() != folder.resolve() and target.is_dir():
+        stamp = folder.name
+        for entry in entries:
+            name = f".hydra-resume-{stamp}" if entry.name == ".hydra" else f"{entry.stem}-resume-{stamp}.log"
+            shutil.move(str(entry), str(target / name))
+    shutil.rmtree(folder, ignore_errors=True)
+    parent = folder.parent   # outputs/<date>/ when it held only this run
+    if parent.is_dir() and not any(parent.iterdir()) and parent.name[:2].isdigit():
+        parent.rmdir()
+
+
+def resumed_run_dir(ckpt_path: Any):
+    """The run folder a ``ckpt_path=<run>/checkpoints/.../<name>.ckpt`` belongs to, or None."""
+    from pathlib import Path
+
+    if not ckpt_path:
+        return None
+    for parent in Path(str(ckpt_path)).parents:
+        if parent.name == "checkpoints":
+            return parent.parent
+    return None
