@@ -130,10 +130,11 @@ def override_error(err: BaseException, overrides: Sequence[str] = ()) -> ConfigE
     if found:
         return ConfigError(found.group(1), "does not exist, so ~key cannot delete it", "keys that exist under conf/")
     if isinstance(err, ValueError) and "Config group override" in first:  # group=null, group=1
-        for override in overrides:
+        for override in overrides:   # the group override whose value names no option of the group
             key, _, value = str(override).lstrip("+~").partition("=")
-            if (conf_dir() / key.replace(".", "/")).is_dir():
-                options = sorted(p.stem for p in (conf_dir() / key.replace(".", "/")).glob("*.yaml"))
+            folder = conf_dir() / key.replace(".", "/")
+            if folder.is_dir() and not (folder / f"{value}.yaml").is_file():
+                options = sorted(p.stem for p in folder.glob("*.yaml"))
                 return ConfigError(key, f"got {value!r}", "one of " + ", ".join(options))
     return ConfigError("overrides", first, "key=value, group=option or +new.key=value with keys and options "
                        "that exist under conf/")

@@ -155,7 +155,7 @@ SPECIAL_CASES: tuple[Case, ...] = (
     Case("build-data", ("paths.data_dir={file}/data",), "paths.data_dir", 2, note="under a regular file"),
     Case("figure peak", ("paths.figures_dir={file}/figs",), "paths.figures_dir", 2),
     Case("predict", ("output={tmp}/scores",), "output", 2, note="a path without .csv"),
-    Case("predict", ("output={dir}.csv",), "output", 2, note="an existing folder named .csv"),
+    Case("predict", ("output={dir_csv}",), "output", 2, note="an existing folder named .csv"),
     Case("predict", ("output={file}/scores.csv",), "output", 2, note="under a regular file (unwritable)"),
     Case("predict", ("output=/proc/axionml-scores.csv",), "output", 2, note="an unwritable place"),
     Case("predict", ("input={huge_h5}",), "x", 2, note="an HDF5 that declares a huge x"),

@@ -37,6 +37,8 @@ def make_fault_files(folder: Path, ckpt: Path) -> dict[str, str]:
     files["file"] = str(regular)
     (folder / "a_dir").mkdir(exist_ok=True)
     files["dir"] = str(folder / "a_dir")
+    (folder / "folder.csv").mkdir(exist_ok=True)
+    files["dir_csv"] = str(folder / "folder.csv")
     empty = folder / "empty.par"
     empty.write_bytes(b"")
     files["empty_file"] = str(empty)

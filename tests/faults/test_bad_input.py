@@ -1,8 +1,8 @@
 """Issue 11's promise for every command: bad input gives ONE line naming the field, exit 2, nothing written.
 
 The cases are rows of :mod:`fault_cases` (generated from (field, kind) rows and a list of explicit
-rows); this file only runs them.  ``python -m pytest tests/faults/test_bad_input.py -q`` runs the
-fast share, ``-m slow`` the rest (see :data:`FAST_EVERY`).
+rows); this file only runs them.  ``python -m pytest tests/faults/test_bad_input.py -q`` runs all
+of them; ``-m "not slow"`` the fast share (see :func:`_fast`).
 """
 
 from __future__ import annotations
@@ -13,15 +13,25 @@ from pathlib import Path
 import pytest
 
 from conftest import run_command
-from fault_cases import BASE, Case, all_cases
+from fault_cases import BASE, Case, all_cases, generated_cases
 
 CASES = all_cases()
-#: Every FAST_EVERY-th generated case, and every explicit one, runs in the fast suite; the rest are slow.
-FAST_EVERY = 4
+#: train.py cases in the fast suite (each starts Hydra and torch; the other train rows are slow).
+FAST_TRAIN = {("model=no_such_model",), ("no_such_key=1",), ("trainer.accelerator=tpu",), ("trainer.torch_threads=0",),
+              ("ckpt_path={missing}/final.ckpt",), ("hydra.run.dir={file}/run",)}
 
 
-def _marks(index: int, case: Case) -> list:
-    return [] if case.note or index % FAST_EVERY == 0 or case.command in ("", "train") else [pytest.mark.slow]
+def _fast(index: int, case: Case) -> bool:
+    """The fast suite runs every explicit row and the first bad value of every generated row; train.py
+    only the rows of :data:`FAST_TRAIN`.  ``-m slow`` runs the rest."""
+    if case.command == "train":
+        return case.overrides in FAST_TRAIN
+    previous = CASES[index - 1] if index else None
+    first_of_row = previous is None or previous.field != case.field or previous.command != case.command
+    return bool(case.note) or case not in GENERATED or first_of_row
+
+
+GENERATED = set(generated_cases())
 
 
 def snapshot(folder: Path) -> dict[str, tuple[int, int]]:
@@ -47,7 +57,8 @@ def argv_of(case: Case, files: dict[str, str]) -> list[str]:
     return [fill(arg) for arg in (*base, *case.overrides)]
 
 
-@pytest.mark.parametrize("case", [pytest.param(c, id=c.id, marks=_marks(i, c)) for i, c in enumerate(CASES)])
+@pytest.mark.parametrize("case", [pytest.param(c, id=c.id, marks=[] if _fast(i, c) else [pytest.mark.slow])
+                                  for i, c in enumerate(CASES)])
 def test_bad_input_fails_safely(case: Case, fault_files, tmp_path, capsys):
     argv = argv_of(case, fault_files)
     before = snapshot(tmp_path)

@@ -6,7 +6,6 @@ import csv
 import io
 import json
 import math
-import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -16,17 +15,11 @@ TABLE_COLUMNS = (("accuracy", "Acc"), ("f1", "F1"), ("recall", "Recall"), ("fpr"
 
 
 def write_text_atomic(path: Path, text: str) -> Path:
-    """Write ``text`` to ``path`` via ``<path>.tmp`` and :func:`os.replace` (never a partial file)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    try:
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
+    """Write ``text`` to ``path`` atomically under a unique temporary name (:mod:`axionml.io.atomic`):
+    never a partial file, and concurrent writers of one path never collide."""
+    from axionml.io.atomic import write_text_atomic as _write
+
+    return _write(Path(path), text)
 
 
 def csv_text(rows: Sequence[Mapping[str, object]]) -> str:

@@ -2,14 +2,16 @@
 
 Every figure module builds a :class:`matplotlib.figure.Figure` and hands it to
 :func:`save_figure`, which writes ``<folder>/<name>.png`` atomically
-(``<name>.png.tmp`` first, then :func:`os.replace`), so an interrupted or failed run never
-leaves a half-written image.
+(a uniquely named temporary file first, then a rename: :mod:`axionml.io.atomic`), so an
+interrupted, killed or concurrent run never leaves a half-written image.
 """
 
 from __future__ import annotations
 
 import os
 from pathlib import Path
+
+from axionml.io.atomic import atomic_path
 from typing import TYPE_CHECKING
 
 import matplotlib
@@ -86,13 +88,9 @@ def save_figure(fig: Figure, folder: str | Path, name: str, dpi: int = DEFAULT_D
     if not stem or "/" in stem or os.sep in stem:
         raise ConfigError("figure name", f"got {name!r}", "a plain file stem such as 'peak'")
     target = prepare_folder(folder, field) / f"{stem}.png"
-    tmp = target.with_name(target.name + ".tmp")
     try:
-        fig.savefig(tmp, format="png", dpi=dpi, metadata={"Software": "axionml", **(metadata or {})})
-        os.replace(tmp, target)
+        with atomic_path(target) as tmp:   # unique temporary name beside the target (axionml.io.atomic)
+            fig.savefig(tmp, format="png", dpi=dpi, metadata={"Software": "axionml", **(metadata or {})})
     except OSError as err:
         raise ConfigError(field, f"cannot write {target}: {err.strerror or err}", "a writable folder") from err
-    finally:
-        if tmp.exists():
-            tmp.unlink()
     return target

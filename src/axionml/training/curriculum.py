@@ -32,7 +32,6 @@ import json
 import logging
 import math
 import os
-import shutil
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from datetime import datetime
@@ -278,15 +277,15 @@ def stage_callbacks(cfg: Any, spec: StageSpec, stage_dir: Path, with_logger: boo
 
 
 def _atomic_copy(src: Path, dst: Path) -> None:
-    tmp = dst.with_name(dst.name + ".tmp")
-    shutil.copyfile(src, tmp)
-    os.replace(tmp, dst)
+    from axionml.io.atomic import copy_atomic
+
+    copy_atomic(src, dst)   # unique temporary name: concurrent or killed runs never leave a partial file
 
 
 def _atomic_json(obj: Any, dst: Path) -> None:
-    tmp = dst.with_name(dst.name + ".tmp")
-    tmp.write_text(json.dumps(obj, indent=2))
-    os.replace(tmp, dst)
+    from axionml.io.atomic import write_text_atomic
+
+    write_text_atomic(dst, json.dumps(obj, indent=2))
 
 
 @dataclass
