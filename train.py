@@ -38,7 +38,10 @@ def main(cfg: DictConfig) -> float:
     from hydra.core.hydra_config import HydraConfig
 
     from axionml.guard import run_guarded
+    from axionml.logs import print_each_line_once
     from axionml.training.preflight import check_train_config, resumed_run_dir, tidy_run_dir
+
+    print_each_line_once()  # Lightning prints its own lines; Hydra's train.log still gets every line
 
     def work() -> float:
         check_train_config(cfg)   # trainer, callbacks, folders: before any curve set is built

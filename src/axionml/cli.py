@@ -27,6 +27,7 @@ from pathlib import Path
 
 from axionml.config import compose_config
 from axionml.exceptions import ConfigError
+from axionml.logs import print_each_line_once
 
 #: ``command`` or ``(command, subcommand)`` -> ``"module:function"``, imported on use so that the
 #: start-up stays cheap (each command module imports only what it needs).
@@ -113,6 +114,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(_usage())
         return 0
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    print_each_line_once()
     status, result = run_guarded("axionml", lambda: _run(argv))
     if status:
         return status

@@ -17,6 +17,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from axionml.commands.common import evaluate_settings
 from axionml.data.build import ensure_curve_set, load_spec
 from axionml.evaluate import report
 from axionml.evaluate.predict import read_curves_for_scoring
@@ -88,10 +89,7 @@ def run(cfg: DictConfig) -> Path:
 
     if not cfg.get("input"):
         raise ConfigError("input", "not set", "input=path/to/curves.h5 (or a set name: test, a tier, pretrain)")
-    raw = cfg.evaluate.predict.threshold
-    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not 0.0 <= float(raw) <= 1.0:
-        raise ConfigError("evaluate.predict.threshold", f"got {raw!r}", "a probability in [0, 1]")
-    threshold = float(raw)
+    threshold = evaluate_settings(cfg).predict.threshold   # every evaluate.* setting, validated
     if not cfg.get("ckpt"):
         raise ConfigError("ckpt", "not set", "ckpt=path/to/model.ckpt (an axionml checkpoint)")
     check_input_file("ckpt", str(cfg.ckpt), "an axionml checkpoint (.ckpt) written by train.py")

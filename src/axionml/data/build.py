@@ -39,10 +39,12 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from axionml.config import instantiate_checked
 from axionml.data.curves import SPLIT_TEST, SPLIT_TRAIN, SPLIT_VAL, CurveSet
 from axionml.data.injection import SignalModel
 from axionml.data.tiers import PRETRAIN, TEST, CurveSetSpec
-from axionml.exceptions import ConfigError, DataFileError
+from axionml.exceptions import ConfigError, DataFileError, require_int
+from axionml.simulate.radiometer import toa_sigma_s
 
 log = logging.getLogger(__name__)
 
@@ -69,17 +71,12 @@ def relevant_config(cfg: DictConfig) -> dict[str, Any]:
             out[group] = OmegaConf.to_container(cfg[group], resolve=True)
         except Exception as err:  # omegaconf raises several types for unresolvable interpolations
             raise ConfigError(group, f"cannot be resolved ({err})", "a complete config group") from err
-    seed = cfg.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ConfigError("seed", f"got {seed!r}", "an integer >= 0")
-    out["seed"] = seed
+    out["seed"] = require_int("seed", cfg.get("seed", 0), ge=0)
     return out
 
 
 def load_spec(data_cfg: Any) -> CurveSetSpec:
     """Instantiate ``cfg.data`` as a validated :class:`CurveSetSpec` (ConfigError on a bad key/value)."""
-    from axionml.config import instantiate_checked
-
     node = data_cfg if isinstance(data_cfg, DictConfig) else OmegaConf.create(data_cfg)
     if node.get("_target_") is None:
         node = OmegaConf.merge({"_target_": "axionml.data.tiers.CurveSetSpec"}, node)
@@ -125,15 +122,11 @@ class _Context:
 
 
 def _instantiate(group: str, node: Any) -> Any:
-    from axionml.config import instantiate_checked
-
     return instantiate_checked(node, group)
 
 
 def build_context(relevant: dict[str, Any]) -> _Context:
     """Instantiate physics, pulsar, observation, simulator, denoiser and the signal model."""
-    from axionml.simulate.radiometer import toa_sigma_s
-
     spec = load_spec(relevant["data"])
     physics = _instantiate("physics", OmegaConf.create(relevant["physics"]))
     pulsar = _instantiate("pulsar", OmegaConf.create(relevant["pulsar"]))

@@ -1,141 +1,203 @@
-"""Every ``evaluate.*`` setting, validated at once before any evaluation work (issue 11, class 3).
+"""Settings of ``axionml evaluate`` / ``predict``: the ``evaluate`` config group, validated once.
 
-``axionml evaluate`` used to read most of these only when it reached them — after building and
-scoring the test set, and after writing Table 1 and the ROC — so ``evaluate.efficiency.snr_step=0``
-failed at the end with a ``ZeroDivisionError`` and a half-finished output folder.
-:func:`check_evaluate_settings` reads them all first and raises
-:class:`~axionml.exceptions.ConfigError` naming the first bad one; the command calls it before it
-loads the checkpoint or builds anything.
+``conf/evaluate/default.yaml`` builds :class:`EvaluateSettings` via ``_target_``; its sub-sections
+(``optimal``, ``peak_search``, ``efficiency``, ``negative_control``, ``ensemble``, ``predict``)
+are mappings turned into the dataclasses below, so an unknown key or a bad value is
+one :class:`~axionml.exceptions.ConfigError` naming ``evaluate.<section>.<key>`` before anything runs.
+Every section is checked, whether or not it is enabled.
 """
 
 from __future__ import annotations
 
-import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
 from typing import Any
 
-from axionml.exceptions import ConfigError
+import numpy as np
 
-SNR_DEFINITIONS = ("peak", "matched")
-
-
-def _get(node: Any, key: str, field: str) -> Any:
-    from omegaconf import DictConfig
-
-    if node is None or not isinstance(node, (DictConfig, dict)):
-        raise ConfigError(field.rsplit(".", 1)[0], f"got {node!r}", "a mapping (see conf/evaluate/default.yaml)")
-    if key not in node:
-        raise ConfigError(field, "missing", "see conf/evaluate/default.yaml")
-    return node[key]
+from axionml.data.injection import SNR_DEFINITIONS
+from axionml.evaluate.controls import NegativeControlRule
+from axionml.evaluate.ensemble import EnsembleRule
+from axionml.exceptions import ConfigError, require_choice, require_int, require_number
 
 
-def integer(field: str, value: Any, minimum: int) -> int:
-    """``value`` as an ``int >= minimum`` (bools and non-integral floats refused)."""
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise ConfigError(field, f"got {value!r}", f"an integer >= {minimum}")
-    return int(value)
+def _section(name: str, cls: type, value: Any):
+    """``value`` as a ``cls`` instance: itself, or built from a mapping whose keys are ``cls``' fields."""
+    if isinstance(value, cls):
+        return value
+    known = {f.name for f in fields(cls)}
+    if not isinstance(value, Mapping):
+        raise ConfigError(f"evaluate.{name}", f"got {value!r}", f"a mapping with keys among {', '.join(sorted(known))}")
+    unknown = sorted(set(value) - known)
+    if unknown:
+        raise ConfigError(f"evaluate.{name}", f"unknown keys {unknown}", ", ".join(sorted(known)))
+    return cls(**value)
 
 
-def real(field: str, value: Any, low: float = -math.inf, high: float = math.inf, *, low_open: bool = False,
-         high_open: bool = False) -> float:
-    """``value`` as a finite float in the interval ``[low, high]`` (ends open on request)."""
-    lo_b, hi_b = "(" if low_open else "[", ")" if high_open else "]"
-    if math.isinf(low) and math.isinf(high):
-        allowed = "a finite number"
-    elif math.isinf(high):
-        allowed = f"a finite number {'>' if low_open else '>='} {low:g}"
-    else:
-        allowed = f"a number in {lo_b}{low:g}, {high:g}{hi_b}"
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ConfigError(field, f"got {value!r}", allowed)
-    v = float(value)
-    if v < low or v > high or (low_open and v == low) or (high_open and v == high):
-        raise ConfigError(field, f"got {value!r}", allowed)
-    return v
+def _flag(name: str, value: Any) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise ConfigError(name, f"got {value!r}", "true | false")
+    return bool(value)
 
 
-def boolean(field: str, value: Any) -> bool:
-    if not isinstance(value, bool):
-        raise ConfigError(field, f"got {value!r}", "true | false")
-    return value
+@dataclass(frozen=True)
+class OptimalSettings:
+    """The Bayes-optimal detector: bank density, decision threshold on log Λ, bank-coverage draws."""
+
+    offsets_per_channel: int = 8
+    threshold: float = 0.0
+    fitting_factor_draws: int = 500
+
+    def __post_init__(self) -> None:
+        require_int("evaluate.optimal.offsets_per_channel", self.offsets_per_channel, ge=1)
+        object.__setattr__(self, "threshold", require_number("evaluate.optimal.threshold", self.threshold))
+        require_int("evaluate.optimal.fitting_factor_draws", self.fitting_factor_draws, ge=1)
 
 
-def probability(field: str, value: Any, *, open_ends: bool = False) -> float:
-    return real(field, value, 0.0, 1.0, low_open=open_ends, high_open=open_ends)
+@dataclass(frozen=True)
+class PeakSearchSettings:
+    """The peak search's threshold on max|x|, set on white noise for ``target_fpr``."""
+
+    target_fpr: float = 0.05
+
+    def __post_init__(self) -> None:
+        require_number("evaluate.peak_search.target_fpr", self.target_fpr, gt=0, lt=1)
 
 
-def _list(field: str, value: Any) -> list:
-    from omegaconf import ListConfig
+@dataclass(frozen=True)
+class EfficiencySettings:
+    """TPR at fixed FPRs against SNR from fresh analytic-level draws."""
 
-    if not isinstance(value, (list, tuple, ListConfig)) or len(value) == 0:
-        raise ConfigError(field, f"got {value!r}", "a non-empty list")
-    return list(value)
+    enabled: bool = True
+    definitions: tuple[str, ...] = ("peak", "matched")
+    snr_min: float = 0.0
+    snr_max: float = 8.0
+    snr_step: float = 0.5
+    n_signal_per_point: int = 200
+    n_null: int = 2000
+    fprs: tuple[float, ...] = (0.05, 0.01)
+
+    def __post_init__(self) -> None:
+        prefix = "evaluate.efficiency"
+        _flag(f"{prefix}.enabled", self.enabled)
+        if isinstance(self.definitions, str) or not self.definitions:
+            raise ConfigError(f"{prefix}.definitions", f"got {self.definitions!r}", f"a list among {SNR_DEFINITIONS}")
+        object.__setattr__(self, "definitions", tuple(require_choice(f"{prefix}.definitions", str(d), SNR_DEFINITIONS)
+                                                      for d in self.definitions))
+        low = require_number(f"{prefix}.snr_min", self.snr_min, ge=0)
+        require_number(f"{prefix}.snr_max", self.snr_max, ge=low)
+        require_number(f"{prefix}.snr_step", self.snr_step, gt=0)
+        require_int(f"{prefix}.n_signal_per_point", self.n_signal_per_point, ge=1)
+        require_int(f"{prefix}.n_null", self.n_null, ge=2)
+        if isinstance(self.fprs, (str, int, float)) or not self.fprs:
+            raise ConfigError(f"{prefix}.fprs", f"got {self.fprs!r}", "a list of rates in (0, 1)")
+        object.__setattr__(self, "fprs", tuple(require_number(f"{prefix}.fprs", f, gt=0, lt=1) for f in self.fprs))
+
+    def snr_values(self) -> np.ndarray:
+        """The SNR grid ``snr_min, snr_min + snr_step, … ≤ snr_max``."""
+        return np.round(np.arange(float(self.snr_min), float(self.snr_max) + 1e-9, float(self.snr_step)), 6)
 
 
-def check_evaluate_settings(ev: Any, *, with_network: bool = True) -> None:
-    """Validate the ``evaluate`` node (``cfg.evaluate``); :class:`ConfigError` names the first bad field.
+@dataclass(frozen=True)
+class NegativeControlSettings:
+    """Label-0 test curves with strong extra noise (paper §5.2); the verdict rule's bands."""
 
-    ``with_network=False`` (``bound_only``) skips the network-only parts (threshold, negative
-    control, ensemble) the run will not use.
+    enabled: bool = True
+    n_curves: int = 2000
+    extra_noise_sigma: float = 3.0
+    ambiguous_band: tuple[float, float] = (0.25, 0.75)
+    ambiguous_min_fraction: float = 0.5
+    null_max_positive_fraction: float = 0.10
+
+    def __post_init__(self) -> None:
+        _flag("evaluate.negative_control.enabled", self.enabled)
+        require_int("evaluate.negative_control.n_curves", self.n_curves, ge=1)
+        object.__setattr__(self, "ambiguous_band", tuple(self.ambiguous_band))
+
+    def rule(self, detection_fraction: float) -> NegativeControlRule:
+        """The verdict rule (:class:`NegativeControlRule` validates its numbers)."""
+        return NegativeControlRule(self.extra_noise_sigma, self.ambiguous_band, self.ambiguous_min_fraction,
+                                   self.null_max_positive_fraction, detection_fraction)
+
+
+@dataclass(frozen=True)
+class EnsembleSettings:
+    """The paper's ensemble rule, and the simulated null / signal ensembles it is tried on."""
+
+    enabled: bool = True
+    min_positive_fraction: float = 0.95
+    min_epochs: int = 1000
+    n_epochs: int = 1000
+    signal_snr: float | None = None
+    target_false_alarm: float = 1.0e-3
+
+    def __post_init__(self) -> None:
+        _flag("evaluate.ensemble.enabled", self.enabled)
+        self.rule()  # validates min_positive_fraction and min_epochs
+        require_int("evaluate.ensemble.n_epochs", self.n_epochs, ge=1)
+        require_number("evaluate.ensemble.signal_snr", self.signal_snr, gt=0, allow_none=True)
+        require_number("evaluate.ensemble.target_false_alarm", self.target_false_alarm, gt=0, lt=1)
+
+    def rule(self) -> EnsembleRule:
+        """The detection rule."""
+        return EnsembleRule(self.min_positive_fraction, self.min_epochs)
+
+
+@dataclass(frozen=True)
+class PredictSettings:
+    """``axionml predict``: decide "signal" when the network's P(signal) exceeds ``threshold``."""
+
+    threshold: float = 0.5
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "threshold", require_number("evaluate.predict.threshold", self.threshold,
+                                                             ge=0, le=1, hint="a probability"))
+
+
+@dataclass(frozen=True)
+class EvaluateSettings:
+    """Everything under ``evaluate.`` (see ``conf/evaluate/default.yaml`` for the meaning of each key).
+
+    Parameters
+    ----------
+    threshold
+        Operating threshold on the network's P(signal), in [0, 1].
+    bound_only
+        No checkpoint: score only the optimal detector and the peak search (the bound of a data config).
+    output_subdir
+        Folder under ``<paths.output_dir>/evaluate``; ``None`` = named after the checkpoint.
+    seed
+        Seed of the fresh draws (efficiency, controls, ensembles); integer >= 0.
+    optimal, peak_search, efficiency, negative_control, ensemble, predict
+        The sections, as mappings or as the dataclasses of this module.
+        (``axionml realdata`` has its own group, ``conf/realdata``: :mod:`axionml.realdata.settings`.)
     """
-    p = "evaluate"
-    bound_only = boolean(f"{p}.bound_only", _get(ev, "bound_only", f"{p}.bound_only"))
-    with_network = with_network and not bound_only
-    if with_network:
-        probability(f"{p}.threshold", _get(ev, "threshold", f"{p}.threshold"))
-    integer(f"{p}.seed", _get(ev, "seed", f"{p}.seed"), 0)
-    subdir = ev.get("output_subdir")
-    if subdir is not None:
-        from axionml.io.paths import check_relative_name
 
-        check_relative_name(f"{p}.output_subdir", str(subdir))
+    threshold: float = 0.5
+    bound_only: bool = False
+    output_subdir: str | None = None
+    seed: int = 0
+    optimal: OptimalSettings = field(default_factory=OptimalSettings)
+    peak_search: PeakSearchSettings = field(default_factory=PeakSearchSettings)
+    efficiency: EfficiencySettings = field(default_factory=EfficiencySettings)
+    negative_control: NegativeControlSettings = field(default_factory=NegativeControlSettings)
+    ensemble: EnsembleSettings = field(default_factory=EnsembleSettings)
+    predict: PredictSettings = field(default_factory=PredictSettings)
 
-    opt = _get(ev, "optimal", f"{p}.optimal")
-    integer(f"{p}.optimal.offsets_per_channel", _get(opt, "offsets_per_channel", f"{p}.optimal.offsets_per_channel"), 1)
-    real(f"{p}.optimal.threshold", _get(opt, "threshold", f"{p}.optimal.threshold"))
-    integer(f"{p}.optimal.fitting_factor_draws", _get(opt, "fitting_factor_draws",
-                                                      f"{p}.optimal.fitting_factor_draws"), 1)
-    peak = _get(ev, "peak_search", f"{p}.peak_search")
-    probability(f"{p}.peak_search.target_fpr", _get(peak, "target_fpr", f"{p}.peak_search.target_fpr"), open_ends=True)
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "threshold", require_number("evaluate.threshold", self.threshold, ge=0, le=1,
+                                                             hint="a probability"))
+        _flag("evaluate.bound_only", self.bound_only)
+        if self.output_subdir is not None and (not isinstance(self.output_subdir, str) or not self.output_subdir
+                                               or "/" in self.output_subdir or self.output_subdir in {".", ".."}):
+            raise ConfigError("evaluate.output_subdir", f"got {self.output_subdir!r}", "null or a plain folder name")
+        require_int("evaluate.seed", self.seed, ge=0)
+        for name, cls in SECTIONS.items():
+            object.__setattr__(self, name, _section(name, cls, getattr(self, name)))
+        self.negative_control.rule(self.ensemble.min_positive_fraction)  # its numbers, checked now
 
-    eff = _get(ev, "efficiency", f"{p}.efficiency")
-    q = f"{p}.efficiency"
-    if boolean(f"{q}.enabled", _get(eff, "enabled", f"{q}.enabled")):
-        for definition in _list(f"{q}.definitions", _get(eff, "definitions", f"{q}.definitions")):
-            if definition not in SNR_DEFINITIONS:
-                raise ConfigError(f"{q}.definitions", f"got {definition!r}", " | ".join(map(repr, SNR_DEFINITIONS)))
-        snr_min = real(f"{q}.snr_min", _get(eff, "snr_min", f"{q}.snr_min"), 0.0)
-        snr_max = real(f"{q}.snr_max", _get(eff, "snr_max", f"{q}.snr_max"), 0.0)
-        if snr_max < snr_min:
-            raise ConfigError(f"{q}.snr_max", f"{snr_max:g} < {q}.snr_min {snr_min:g}", f">= {q}.snr_min")
-        real(f"{q}.snr_step", _get(eff, "snr_step", f"{q}.snr_step"), 0.0, low_open=True)
-        integer(f"{q}.n_signal_per_point", _get(eff, "n_signal_per_point", f"{q}.n_signal_per_point"), 1)
-        integer(f"{q}.n_null", _get(eff, "n_null", f"{q}.n_null"), 2)
-        for fpr in _list(f"{q}.fprs", _get(eff, "fprs", f"{q}.fprs")):
-            probability(f"{q}.fprs", fpr, open_ends=True)
-    if not with_network:
-        return
 
-    nc = _get(ev, "negative_control", f"{p}.negative_control")
-    q = f"{p}.negative_control"
-    if boolean(f"{q}.enabled", _get(nc, "enabled", f"{q}.enabled")):
-        integer(f"{q}.n_curves", _get(nc, "n_curves", f"{q}.n_curves"), 1)
-        real(f"{q}.extra_noise_sigma", _get(nc, "extra_noise_sigma", f"{q}.extra_noise_sigma"), 0.0, low_open=True)
-        band = _list(f"{q}.ambiguous_band", _get(nc, "ambiguous_band", f"{q}.ambiguous_band"))
-        if len(band) != 2:
-            raise ConfigError(f"{q}.ambiguous_band", f"got {band!r}", "[low, high] with 0 <= low < high <= 1")
-        lo, hi = (probability(f"{q}.ambiguous_band", v) for v in band)
-        if not lo < hi:
-            raise ConfigError(f"{q}.ambiguous_band", f"got {band!r}", "[low, high] with 0 <= low < high <= 1")
-        for key in ("ambiguous_min_fraction", "null_max_positive_fraction"):
-            probability(f"{q}.{key}", _get(nc, key, f"{q}.{key}"))
-    ens = _get(ev, "ensemble", f"{p}.ensemble")
-    q = f"{p}.ensemble"
-    if boolean(f"{q}.enabled", _get(ens, "enabled", f"{q}.enabled")):
-        probability(f"{q}.min_positive_fraction", _get(ens, "min_positive_fraction", f"{q}.min_positive_fraction"))
-        integer(f"{q}.min_epochs", _get(ens, "min_epochs", f"{q}.min_epochs"), 1)
-        integer(f"{q}.n_epochs", _get(ens, "n_epochs", f"{q}.n_epochs"), 1)
-        snr = ens.get("signal_snr")
-        if snr is not None:
-            real(f"{q}.signal_snr", snr, 0.0, low_open=True)
-        probability(f"{q}.target_false_alarm", _get(ens, "target_false_alarm", f"{q}.target_false_alarm"),
-                    open_ends=True)
+#: The sections of :class:`EvaluateSettings` and the class each becomes.
+SECTIONS: dict[str, type] = {"optimal": OptimalSettings, "peak_search": PeakSearchSettings,
+                             "efficiency": EfficiencySettings, "negative_control": NegativeControlSettings,
+                             "ensemble": EnsembleSettings, "predict": PredictSettings}

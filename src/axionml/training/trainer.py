@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from axionml.exceptions import require_int
+
 
 def build_trainer(torch_threads: int | None = None, **trainer_kwargs: Any):
     """``lightning.pytorch.Trainer(**trainer_kwargs)`` after ``torch.set_num_threads(torch_threads)``.
@@ -21,13 +23,10 @@ def build_trainer(torch_threads: int | None = None, **trainer_kwargs: Any):
     import lightning as L
     import torch
 
-    from axionml.exceptions import ConfigError
     from axionml.training.checkpoint_io import AtomicCheckpointIO
 
     if torch_threads is not None:
-        if isinstance(torch_threads, bool) or not isinstance(torch_threads, int) or torch_threads < 1:
-            raise ConfigError("trainer.torch_threads", f"got {torch_threads!r}", "an integer >= 1 or null")
-        torch.set_num_threads(torch_threads)
+        torch.set_num_threads(require_int("trainer.torch_threads", torch_threads, ge=1, allow_none=True))
     plugins = list(trainer_kwargs.pop("plugins", None) or [])
     plugins.append(AtomicCheckpointIO())   # checkpoints renamed into place, never half-written
     return L.Trainer(plugins=plugins, **trainer_kwargs)
