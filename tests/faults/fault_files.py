@@ -45,6 +45,8 @@ def make_fault_files(folder: Path, ckpt: Path) -> dict[str, str]:
     binary = folder / "binary.par"
     binary.write_bytes(bytes(rng.integers(0, 256, 4096, dtype=np.uint8)))
     files["binary_file"] = str(binary)
+    files["b1855_par"] = str(_pint_example("B1855+09_NANOGrav_9yv1.gls.par"))
+    files["b1855_tim"] = str(_pint_example("B1855+09_NANOGrav_9yv1.tim"))
     tim = _pint_example("B1855+09_NANOGrav_9yv1.tim").read_bytes()
     cut = folder / "truncated.tim"
     cut.write_bytes(tim[: len(tim) // 3 + 17])  # ends in the middle of a TOA line

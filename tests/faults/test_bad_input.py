@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import run_command
+from fault_runner import run_command
 from fault_cases import BASE, Case, all_cases, generated_cases
 
 CASES = all_cases()

@@ -22,6 +22,7 @@ import numpy as np
 from axionml.config import instantiate_checked
 from axionml.evaluate import report
 from axionml.exceptions import AxionMLError, ConfigError, DataFileError
+from axionml.io.paths import check_output_dir
 from axionml.realdata.combine import combined_limits, combined_summary, three_masses
 from axionml.realdata.outputs import write_pulsar
 from axionml.realdata.pipeline import analyse, bank_templates, pulsar_limits
@@ -34,9 +35,10 @@ if TYPE_CHECKING:  # pragma: no cover
 log = logging.getLogger(__name__)
 
 
-def _network(cfg: DictConfig, result, settings: RealDataSettings, rng: np.random.Generator):
-    """Network scores of the real epochs and its threshold set on the fitted model's simulated nulls."""
-    from axionml.evaluate.scoring import check_grid, load_model, network_scores
+def _load_network(cfg: DictConfig, settings: RealDataSettings):
+    """The ``ckpt`` model, refused before any analysis unless it was trained on the ``realdata.grid``."""
+    from axionml.data.curves import check_same_grid
+    from axionml.evaluate.scoring import load_model
 
     try:
         module = load_model(cfg.get("ckpt"))
@@ -45,6 +47,15 @@ def _network(cfg: DictConfig, result, settings: RealDataSettings, rng: np.random
     except Exception as err:  # noqa: BLE001 - any loader failure means "not a usable axionml checkpoint"
         raise DataFileError("ckpt", f"{cfg.ckpt} could not be loaded ({type(err).__name__})",
                             "a checkpoint written by axionml training") from err
+    check_same_grid("ckpt", module.freqs_hz, settings.grid.freqs_hz, error=DataFileError,
+                    allowed="a model trained on the realdata.grid channels")
+    return module
+
+
+def _network(cfg: DictConfig, module, result, settings: RealDataSettings, rng: np.random.Generator):
+    """Network scores of the real epochs and its threshold set on the fitted model's simulated nulls."""
+    from axionml.evaluate.scoring import check_grid, network_scores
+
     check_grid(module.freqs_hz, result.curves.freqs_hz, "the realdata grid")
     null = result.noise.simulate(result.curves, settings.n_sim, rng)
     null_scores = network_scores(module, null["x"])
@@ -67,7 +78,9 @@ def run(cfg: DictConfig) -> list[Path]:
     folder = Path(str(cfg.get("output") or Path(str(cfg.paths.data_dir)) / "real"))
     if folder.suffix:
         raise ConfigError("output", f"got {str(folder)!r}", "a folder (the files are named after each pulsar)")
+    check_output_dir("output" if cfg.get("output") else "paths.data_dir", folder)
     pairs = settings.pairs()
+    module = _load_network(cfg, settings) if cfg.get("ckpt") else None   # before the analysis, not after
     datasets = [load_timing_data(par, tim) for par, tim in pairs]   # every file checked before any work
     rng = np.random.default_rng(settings.seed)
     results, skipped = [], []
@@ -80,7 +93,7 @@ def run(cfg: DictConfig) -> list[Path]:
             skipped.append({"psr": data.psr, "par": data.par, "reason": str(err)})
             log.warning("%s: skipped (%s)", data.psr, err)
             continue
-        network = _network(cfg, result, settings, rng) if cfg.get("ckpt") else None
+        network = _network(cfg, module, result, settings, rng) if module is not None else None
         score_fn = None
         if network is not None:
             from axionml.evaluate.scoring import network_scores

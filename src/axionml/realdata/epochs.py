@@ -50,16 +50,16 @@ class EpochGrid:
         for name in ("first_centre_hz", "channel_width_hz", "epoch_gap_days"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (np.isfinite(value) and value > 0):
-                raise ConfigError(f"realdata.{name}", f"got {value!r}", "a finite number > 0")
+                raise ConfigError(f"realdata.grid.{name}", f"got {value!r}", "a finite number > 0")
         for name, low in (("n_chan", 4), ("min_epochs", 1)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise ConfigError(f"realdata.{name}", f"got {value!r}", f"an integer >= {low}")
+                raise ConfigError(f"realdata.grid.{name}", f"got {value!r}", f"an integer >= {low}")
         value = self.min_coverage
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 < float(value) <= 1.0:
-            raise ConfigError("realdata.min_coverage", f"got {value!r}", "a fraction in (0, 1]")
+            raise ConfigError("realdata.grid.min_coverage", f"got {value!r}", "a fraction in (0, 1]")
         if not str(self.flag) or not str(self.flag_value):
-            raise ConfigError("realdata.flag", f"got {self.flag!r}={self.flag_value!r}", "a tim flag and its value")
+            raise ConfigError("realdata.grid.flag", f"got {self.flag!r}={self.flag_value!r}", "a tim flag and its value")
 
     @property
     def freqs_hz(self) -> np.ndarray:
@@ -106,7 +106,7 @@ def select_toas(flag_values: np.ndarray, grid: EpochGrid) -> np.ndarray:
     select = values == grid.flag_value
     if not select.any():
         found = sorted(set(values.tolist()) - {""})[:8]
-        raise ConfigError("realdata.flag_value", f"no TOA has -{grid.flag} {grid.flag_value!r}",
+        raise ConfigError("realdata.grid.flag_value", f"no TOA has -{grid.flag} {grid.flag_value!r}",
                           ", ".join(repr(v) for v in found) or f"(no TOA carries -{grid.flag})")
     return select
 
@@ -120,9 +120,9 @@ def bin_epochs(resid_s: np.ndarray, sigma_s: np.ndarray, freq_hz: np.ndarray, mj
     chan = np.rint((freq_hz - grid.first_centre_hz) / grid.channel_width_hz).astype(np.int64)
     inside = (chan >= 0) & (chan < grid.n_chan)
     if not inside.any():
-        raise DataFileError("realdata", f"no selected TOA lies on the grid {grid.freqs_hz[0] / 1e6:.1f}–"
+        raise DataFileError("realdata.grid", f"no selected TOA lies on the grid {grid.freqs_hz[0] / 1e6:.1f}–"
                             f"{grid.freqs_hz[-1] / 1e6:.1f} MHz (TOAs at {freq_hz.min() / 1e6:.1f}–"
-                            f"{freq_hz.max() / 1e6:.1f} MHz)", "realdata.first_centre_hz/n_chan covering the TOAs")
+                            f"{freq_hz.max() / 1e6:.1f} MHz)", "realdata.grid.first_centre_hz/n_chan covering the TOAs")
     resid_s, sigma_s, mjd, chan = resid_s[inside], sigma_s[inside], mjd[inside], chan[inside]
     epoch_id = np.concatenate([[0], np.cumsum(np.diff(mjd) > grid.epoch_gap_days)])
     n_epochs = int(epoch_id[-1]) + 1
