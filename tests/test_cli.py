@@ -24,9 +24,13 @@ def test_unknown_subcommand_lists_the_figures(capsys):
     assert "peak" in err and "sensitivity" in err
 
 
-def test_bad_override_is_a_config_error():
-    with pytest.raises(ConfigError, match="overrides"):
+def test_bad_override_is_a_config_error_naming_the_key():
+    with pytest.raises(ConfigError, match=r"^no_such_group: no such key"):
         compose_config(["no_such_group=foo"])
+    with pytest.raises(ConfigError, match=r"^model: no option 'nope' \(allowed: attention_inception, tiny\)"):
+        compose_config(["model=nope"])
+    with pytest.raises(ConfigError, match=r"^overrides: "):
+        compose_config(["physics.rho_gev_cm3=[1"])
 
 
 def test_help_prints_usage():

@@ -61,7 +61,7 @@ def test_worst_alignment_is_a_lower_bound_over_grid_phases(physics):
 
 def test_abs_average_refuses_masses_resonating_in_the_band():
     physics = PhysicsSettings(channel_response="average")
-    with pytest.raises(ConfigError, match="channel_width_hz"):
+    with pytest.raises(ConfigError, match="^physics.channel_response: 'average' with physics.shape='abs'"):
         max_delay_over_band(np.array([2.0 * hz_to_ev(1.5e9)]), SMALL_BAND, physics)
     assert np.isfinite(max_delay_over_band(np.array([1e-9, 1.0]), SMALL_BAND, physics)).all()
 
