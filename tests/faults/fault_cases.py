@@ -193,6 +193,8 @@ SPECIAL_CASES: tuple[Case, ...] = (
     Case("realdata", ("ckpt={ckpt}",), "ckpt", 3, note="a model on another grid, found after the analysis"),
     Case("train", ("model=no_such_model",), "model", 2, note="Hydra: missing config group option"),
     Case("train", ("no_such_key=1",), "no_such_key", 2, note="Hydra: unknown key"),
+    Case("train", ("model.dropout=0.3,0.5",), "model.dropout", 2, note="Hydra: a sweep without -m"),
+    Case("train", ("physics.rho_gev_cm3=[1",), "overrides", 2, note="Hydra: override grammar"),
     Case("train", ("trainer.no_such_arg=1",), "trainer", 2),
     Case("train", ("+trainer.no_such_arg=1",), "trainer", 2),
     Case("train", ("stage=no_such_stage",), "stage", 2),

@@ -121,11 +121,12 @@ def check_callbacks(callbacks_cfg: Any) -> None:
 _HYDRA_FLAGS_OK = ("-m", "--multirun")
 
 
-def first_of_sweeps(overrides: list[str]) -> list[str]:
+def first_of_sweeps(overrides: list[str], multirun: bool = True) -> list[str]:
     """``overrides`` with every sweep (``a=1,2``, ``range(...)``, ``choice(...)``) replaced by its first value.
 
-    Raises :class:`ConfigError` for an override Hydra's grammar cannot parse.  Sweeps without a
-    first value (``interval(...)`` of the Optuna sweeper) are dropped.
+    Raises :class:`ConfigError` for an override Hydra's grammar cannot parse, and for a sweep when
+    not ``multirun`` (Hydra refuses those without ``-m``).  Sweeps without a first value
+    (``interval(...)`` of the Optuna sweeper) are dropped.
     """
     from hydra.core.override_parser.overrides_parser import OverridesParser
     from hydra.errors import HydraException
@@ -141,6 +142,9 @@ def first_of_sweeps(overrides: list[str]) -> list[str]:
         if not override.is_sweep_override():
             out.append(override.input_line)
             continue
+        if not multirun:
+            raise ConfigError(override.get_key_element(), f"several values ({override.input_line}) without -m",
+                              "one value, or python train.py -m ... for a sweep")
         try:
             first = next(iter(override.sweep_string_iterator()))
         except Exception:  # noqa: BLE001 - interval sweeps have no first element
@@ -165,7 +169,8 @@ def check_train_argv(argv: list[str]) -> None:
     if any(flag not in _HYDRA_FLAGS_OK for flag in flags):
         return
     multirun = bool(flags)
-    cfg = compose_config(first_of_sweeps([a for a in argv if not a.startswith("-")]), return_hydra_config=True)
+    cfg = compose_config(first_of_sweeps([a for a in argv if not a.startswith("-")], multirun),
+                         return_hydra_config=True)
     key = "hydra.sweep.dir" if multirun else "hydra.run.dir"
     try:
         folder = OmegaConf.select(cfg, key, throw_on_resolution_failure=True)
