@@ -5,6 +5,7 @@ status where :attr:`Case.exit_codes` allows it), exactly one line on stderr that
 :attr:`Case.field`, and no new file anywhere under the test's folders (outputs, data, Hydra run
 folders).  ``klass`` is the class of issue 11 the case probes:
 
+1. code execution from a checkpoint (a ``_target_`` read from the file must never be called);
 2. tracebacks (files, paths, the environment: what a library raises deep inside);
 3. settings checked only after expensive work or after outputs are written;
 4. messages that must name the right field (ordinary value checks);
@@ -154,6 +155,9 @@ SPECIAL_CASES: tuple[Case, ...] = (
     # the dispatcher
     Case("", ("no-such-command",), "axionml", 2),
     Case("", ("figure", "nope"), "axionml figure", 2),
+    # class 1: a checkpoint that names a callable must not run it (it would create a file)
+    Case("predict", ("ckpt={crafted_ckpt}",), "ckpt", 1, note="crafted checkpoint"),
+    Case("evaluate", ("ckpt={crafted_ckpt}",), "ckpt", 1, note="crafted checkpoint"),
     # class 2: files, folders, the environment
     Case("build-data", ("paths.data_dir={file}/data",), "paths.data_dir", 2, note="under a regular file"),
     Case("figure peak", ("paths.figures_dir={file}/figs",), "paths.figures_dir", 2),

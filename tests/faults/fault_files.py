@@ -84,4 +84,10 @@ def make_fault_files(folder: Path, ckpt: Path) -> dict[str, str]:
     foreign = folder / "foreign.ckpt"
     torch.save({"state_dict": {"w": torch.zeros(3)}, "epoch": 1}, foreign)
     files["foreign_ckpt"] = str(foreign)
+    # loads with weights_only=True, but names a callable: opening (creating) a file when the model is built
+    crafted = torch.load(ckpt, map_location="cpu", weights_only=True)
+    marker = folder.parent / "crafted-checkpoint-ran.txt"   # an existing folder: open() would succeed
+    crafted["hyper_parameters"]["model"] = {"_target_": "builtins.open", "_args_": [str(marker), "w"]}
+    torch.save(crafted, folder / "crafted.ckpt")
+    files["crafted_ckpt"] = str(folder / "crafted.ckpt")
     return files
