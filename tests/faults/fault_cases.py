@@ -113,7 +113,7 @@ FIELD_ROWS: tuple[tuple[str, str, str, int], ...] = (
     ("evaluate", "evaluate.peak_search.target_fpr", "fraction", 3),
     ("evaluate", "evaluate.efficiency.snr_step", "pos_float", 3),
     ("evaluate", "evaluate.efficiency.n_null", "pos_int", 3),
-    ("evaluate", "evaluate.negative_control.extra_noise_sigma", "pos_float", 3),
+    ("evaluate", "evaluate.negative_control.extra_noise_sigma", "nonneg_float", 3),
     ("evaluate", "evaluate.ensemble.min_positive_fraction", "fraction", 3),
     ("evaluate", "evaluate.ensemble.n_epochs", "pos_int", 3),
     ("evaluate", "evaluate.seed", "nonneg_int", 3),
