@@ -58,20 +58,25 @@ def cli(argv: list[str] | None = None) -> int:
     """``python train.py [overrides]``: check the overrides on one line, then run Hydra; the exit status.
 
     Missing config options and unknown keys are reported as ``train.py: error: <key>: ...`` with exit
-    status 2 instead of Hydra's several lines; ``AXIONML_DEBUG=1`` shows tracebacks.
+    status 2 instead of Hydra's several lines; ``AXIONML_DEBUG=1`` shows tracebacks; SIGTERM (also
+    while Hydra sets up) exits with 143 after the work has unwound.
     """
-    from axionml.guard import run_guarded
+    from axionml.guard import EXIT_TERMINATED, Terminated, run_guarded, terminate_on_sigterm
     from axionml.training.preflight import check_train_argv
 
     argv = list(sys.argv[1:] if argv is None else argv)
-    status, _ = run_guarded("train.py", lambda: check_train_argv(argv))
-    if status:
-        return status
-    sys.argv = [sys.argv[0], *argv]
-    try:
-        main()
-    except SystemExit as err:
-        return err.code if isinstance(err.code, int) else (0 if err.code is None else 1)
+    with terminate_on_sigterm():
+        status, _ = run_guarded("train.py", lambda: check_train_argv(argv))
+        if status:
+            return status
+        sys.argv = [sys.argv[0], *argv]
+        try:
+            main()
+        except Terminated:
+            print("train.py: error: terminated (SIGTERM)", file=sys.stderr, flush=True)
+            return EXIT_TERMINATED
+        except SystemExit as err:
+            return err.code if isinstance(err.code, int) else (0 if err.code is None else 1)
     return 0
 
 

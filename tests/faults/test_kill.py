@@ -133,6 +133,8 @@ def evaluate_ckpt(tmp_path_factory) -> str:
     return f"ckpt={root}/run/checkpoints/final.ckpt"
 
 
+#: Range of the random kill time (s) of each command: start-up, config checks, building, training, writing.
+DELAYS_S = {"build-data": (1.0, 12.0), "train": (2.0, 40.0), "evaluate": (2.0, 25.0)}
 #: Where each command's writes happen that a mid-write kill should hit.
 WATCH = {"build-data": "data/curves", "train": "run/checkpoints", "evaluate": "outputs/evaluate"}
 KINDS = ["build-data", "train", "evaluate"]
@@ -147,11 +149,13 @@ def test_a_killed_command_leaves_only_complete_files_and_reruns(kind, point, sig
     extra = [request.getfixturevalue("evaluate_ckpt")] if kind == "evaluate" else []
     cmd = command(kind, tmp_path, extra)
     rng = random.Random(f"{kind}-{point}-{int(sig)}")
-    delay = rng.uniform(2.0, 25.0) if point == "random" else None
+    delay = rng.uniform(*DELAYS_S[kind]) if point == "random" else None
     status, err = kill_at(cmd, env, tmp_path, sig, delay, tmp_path / WATCH[kind])
     if status == 0:
         pytest.skip(f"{kind} finished before the kill at {delay:.1f} s")  # the machine was faster than the draw
-    if sig == signal.SIGTERM:
+    if sig == signal.SIGTERM and status == -signal.SIGTERM:   # arrived while Python itself was starting:
+        assert not [p for p in tmp_path.rglob("*") if p.is_file()], "killed at start-up, yet wrote files"
+    elif sig == signal.SIGTERM:
         assert status == 128 + signal.SIGTERM, err[-2000:]
         assert temporaries(tmp_path) == [], "SIGTERM left temporary files"
         assert len([line for line in err.splitlines() if "error:" in line]) == 1, err[-2000:]
