@@ -6,7 +6,9 @@ par: ${par}
 tim: ${tim}
 grid:
   flag: f                     # TOA flag that selects one receiver/backend ...
-  flag_value: L-wide_PUPPI    # ... (B1855+09: 430_ASP | 430_PUPPI | L-wide_ASP | L-wide_PUPPI)
+  flag_value: L-wide_PUPPI    # ... (B1855+09: 430_ASP | 430_PUPPI | L-wide_ASP | L-wide_PUPPI), or auto:
+                              # every backend on its own grid from its TOAs (axionml.realdata.grids;
+                              # first_centre_hz, channel_width_hz, n_chan are then derived, not read)
   first_centre_hz: 1.1495e+9  # evenly spaced grid: 1149.5 ... 1762.0 MHz (PUPPI's 12.5 MHz channels)
   channel_width_hz: 1.25e+7
   n_chan: 50
@@ -33,3 +35,4 @@ target_fpr: 0.05              # every detector's threshold is set on simulated n
 prior_snr: [3.0, 8.0]         # optimal detector: matched SNR prior per epoch
 bank_offsets_per_channel: 4
 seed: ${seed}
+skip_bad_pairs: false         # folder of pairs: true lists unreadable pairs as skipped instead of stopping

@@ -6,10 +6,11 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-from axionml.exceptions import ConfigError
+from axionml.exceptions import ConfigError, DataFileError
 from axionml.realdata.epochs import EpochGrid
 from axionml.realdata.noise import NoiseSettings
 from axionml.realdata.nuisance import Nuisance
+from axionml.realdata.toas import example_paths
 
 
 def _build(cls: type, node: Any, field_name: str):
@@ -83,6 +84,11 @@ class RealDataSettings:
         ``[low, high]`` matched SNR of the optimal detector's amplitude prior (per epoch, projected).
     seed
         Random stream of every simulation.
+    skip_bad_pairs
+        With a folder of pairs: ``false`` (default) — any unreadable pair or par PINT cannot build is an
+        error before anything runs; ``true`` — such pairs are listed under ``skipped`` in
+        ``combined.summary.json`` and the others are analysed (NANOGrav 9-year: J1713+0747 ships only a
+        Tempo2 ``BINARY T2`` par, which PINT cannot build).
     """
 
     par: str | None = None
@@ -96,6 +102,7 @@ class RealDataSettings:
     prior_snr: tuple[float, float] = (3.0, 8.0)
     bank_offsets_per_channel: int = 4
     seed: int = 0
+    skip_bad_pairs: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "grid", _build(EpochGrid, self.grid, "realdata.grid"))
@@ -108,6 +115,8 @@ class RealDataSettings:
             raise ConfigError("realdata.bank_offsets_per_channel", f"got {self.bank_offsets_per_channel}",
                               "an even integer (2, 4, 8, ...)")
         _positive_int("realdata.seed", self.seed, 0)
+        if not isinstance(self.skip_bad_pairs, bool):
+            raise ConfigError("realdata.skip_bad_pairs", f"got {self.skip_bad_pairs!r}", "true | false")
         _fraction("realdata.target_fpr", self.target_fpr)
         prior = tuple(self.prior_snr) if isinstance(self.prior_snr, (list, tuple)) else ()
         if len(prior) != 2 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in prior) \
@@ -121,9 +130,6 @@ class RealDataSettings:
 
     def pairs(self) -> list[tuple[Path, Path]]:
         """The par/tim pairs to analyse: one pair, PINT's example, or every ``X.par`` with an ``X*.tim`` in a folder."""
-        from axionml.exceptions import DataFileError
-        from axionml.realdata.toas import example_paths
-
         if self.par is None and self.tim is None:
             return [example_paths()]
         if self.par is not None and self.tim is None and Path(self.par).is_dir():
@@ -144,8 +150,6 @@ def folder_pairs(folder: Path) -> list[tuple[Path, Path]]:
     NANOGrav names them ``<PSR>_NANOGrav_9yv1.gls.par`` and ``<PSR>_NANOGrav_9yv1.tim``: the pair shares
     the part before the first ``.``.
     """
-    from axionml.exceptions import DataFileError
-
     pairs = []
     tims = {p.name.split(".")[0]: p for p in sorted(folder.glob("*.tim"))}
     for par in sorted(folder.glob("*.par")):
