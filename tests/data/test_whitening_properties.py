@@ -3,7 +3,8 @@
 Covered: the simulated block's whitened residual ``x = (y_k − y)/σ`` (analytic level, theory
 subtraction, with and without a signal), the injected templates scaled to a target SNR, the
 unit-SNR template bank, the real-data binning onto a channel grid (inverse-variance means, σ of the
-mean), and the negative control's re-whitened curves.
+mean), the real-data noise model's fit and whitening (and its simulated nulls), and the negative
+control's re-whitened curves.
 """
 
 from __future__ import annotations
@@ -16,7 +17,9 @@ from hypothesis import strategies as st
 from axionml.data.injection import SignalModel
 from axionml.evaluate.baselines import unit_snr_shapes
 from axionml.evaluate.controls import NegativeControlRule, control_curves
-from axionml.evaluate.realdata import RealDataSpec, bin_epochs
+from axionml.realdata.epochs import EpochGrid, bin_epochs
+from axionml.realdata.noise import fit_noise
+from axionml.realdata.nuisance import Nuisance
 from axionml.exceptions import DataFileError
 from axionml.physics import PhysicsSettings
 
@@ -78,32 +81,40 @@ def test_simulated_blocks_whiten_to_finite_curves(analytic_context, labels, snr,
 @st.composite
 def toa_sets(draw):
     """TOAs of a few epochs on a PUPPI-like grid: residuals up to ±1 ms, σ from 10 ns to 100 µs."""
-    n_chan = draw(st.integers(2, 32))
-    n_epochs = draw(st.integers(1, 5))
-    per_epoch = draw(st.integers(1, 3 * n_chan))
-    spec = RealDataSpec(first_centre_hz=1.162e9, channel_width_hz=12.5e6, n_chan=n_chan,
-                        min_coverage=draw(st.floats(0.05, 1.0)))
+    n_chan = draw(st.integers(4, 32))
+    n_epochs = draw(st.integers(2, 6))
+    per_epoch = draw(st.integers(n_chan, 3 * n_chan))
+    grid = EpochGrid(first_centre_hz=1.162e9, channel_width_hz=12.5e6, n_chan=n_chan,
+                     min_coverage=draw(st.floats(0.05, 1.0)), min_epochs=2)
     n = n_epochs * per_epoch
     rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
     chan = rng.integers(0, n_chan, n)
-    freq = spec.freqs_hz[chan] + rng.uniform(-0.45, 0.45, n) * spec.channel_width_hz
+    freq = grid.freqs_hz[chan] + rng.uniform(-0.45, 0.45, n) * grid.channel_width_hz
     mjd = np.repeat(50000.0 + 14.0 * np.arange(n_epochs), per_epoch) + rng.uniform(0, 0.01, n)
     resid = rng.uniform(-1e-3, 1e-3, n)
     sigma = 10.0 ** rng.uniform(-8, -4, n)
-    return resid, sigma, freq, mjd, spec
+    terms = draw(st.sampled_from([("offset",), ("offset", "dm")]))
+    return resid, sigma, freq, mjd, grid, terms
 
 
 @PROPERTY_SETTINGS
 @given(toa_sets())
-def test_real_toas_bin_to_finite_whitened_curves(data):
-    resid, sigma, freq, mjd, spec = data
+def test_real_toas_bin_fit_and_whiten_to_finite_curves(data):
+    """Binning onto the grid, the noise-model fit and its whitening (real epochs and simulated nulls)."""
+    resid, sigma, freq, mjd, grid, terms = data
     try:
-        x, sig, epoch_mjd, n_imputed = bin_epochs(resid, sigma, freq, mjd, spec)
-    except DataFileError as err:  # no epoch covers min_coverage: a named refusal, never NaN
+        curves = bin_epochs(resid, sigma, freq, mjd, grid)
+    except DataFileError as err:  # too few epochs cover min_coverage: a named refusal, never NaN
         assert "min_coverage" in str(err)
         assume(False)
-    assert np.all(np.isfinite(x)) and np.all(np.isfinite(sig)) and np.all(sig > 0)
-    assert np.all(np.isfinite(epoch_mjd)) and 0 <= n_imputed < x.size
+    assert np.all(np.isfinite(curves.resid_s)) and np.all(np.isfinite(curves.sigma_s)) and np.all(curves.sigma_s > 0)
+    nuisance = Nuisance(terms=terms)
+    assume(int(curves.mask.sum(axis=1).min()) > nuisance.n_params)   # each epoch keeps a channel after the fit
+    noise = fit_noise(curves, nuisance)
+    x, scale = noise.whiten(curves)
+    assert np.all(np.isfinite(x)) and np.all(np.isfinite(scale)) and np.all(scale > 0)
+    sim = noise.simulate(curves, 8, np.random.default_rng(0))
+    assert np.all(np.isfinite(sim["x"]))
 
 
 @PROPERTY_SETTINGS
