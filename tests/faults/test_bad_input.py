@@ -13,25 +13,19 @@ from pathlib import Path
 import pytest
 
 from fault_runner import run_command
-from fault_cases import BASE, Case, all_cases, generated_cases
+from fault_cases import BASE, Case, all_cases
 
 CASES = all_cases()
-#: train.py cases in the fast suite (each starts Hydra and torch; the other train rows are slow).
-FAST_TRAIN = {("model=no_such_model",), ("no_such_key=1",), ("trainer.accelerator=tpu",), ("trainer.torch_threads=0",),
-              ("ckpt_path={missing}/final.ckpt",), ("hydra.run.dir={file}/run",)}
+#: Rows that always run in the fast suite, besides the first row of every (command, class).
+FAST_ROWS = {("model=no_such_model",), ("trainer.accelerator=tpu",), ("ckpt={crafted_ckpt}",), ("input={huge_h5}",),
+             ("paths.data_dir={file}/data",), ("output={file}/scores.csv",), ("evaluate.efficiency.snr_step=0",)}
 
 
 def _fast(index: int, case: Case) -> bool:
-    """The fast suite runs every explicit row and the first bad value of every generated row; train.py
-    only the rows of :data:`FAST_TRAIN`.  ``-m slow`` runs the rest."""
-    if case.command == "train":
-        return case.overrides in FAST_TRAIN
-    previous = CASES[index - 1] if index else None
-    first_of_row = previous is None or previous.field != case.field or previous.command != case.command
-    return bool(case.note) or case not in GENERATED or first_of_row
-
-
-GENERATED = set(generated_cases())
+    """The fast suite runs the first row of every (command, class) and :data:`FAST_ROWS` (about 30 cases,
+    under a minute); ``-m slow`` runs the rest."""
+    first = all((c.command, c.klass) != (case.command, case.klass) for c in CASES[:index])
+    return first or case.overrides in FAST_ROWS
 
 
 def snapshot(folder: Path) -> dict[str, tuple[int, int]]:
