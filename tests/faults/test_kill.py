@@ -165,3 +165,28 @@ def test_a_killed_command_leaves_only_complete_files_and_reruns(kind, point, sig
     run_to_end(cmd, env, tmp_path)
     assert temporaries(tmp_path) == [], "the rerun did not remove the orphans"
     assert check_complete(tmp_path) > 0
+
+
+def test_a_killed_training_resumes_into_its_own_folder_and_leaves_no_empty_run_folder(tmp_path):
+    """SIGKILL a training after its first ``last.ckpt``; ``ckpt_path=<it>`` finishes the run in the same
+    folder, and Hydra's folder of the resume (``outputs/<date>/<time>``) does not stay behind."""
+    env = environment(tmp_path)
+    run = tmp_path / "outputs" / "first"
+    cmd = [sys.executable, str(ROOT / "train.py"), *TRAIN, f"hydra.run.dir={run}"]
+    proc = subprocess.Popen(cmd, env=env, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    start = time.monotonic()
+    while proc.poll() is None and not list((run / "checkpoints").rglob("last.ckpt")):
+        assert time.monotonic() - start < 900, "no last.ckpt appeared"
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.communicate(timeout=120)
+    if proc.returncode == 0:
+        pytest.skip("the training finished before the kill")
+    last = sorted((run / "checkpoints").rglob("last.ckpt"), key=lambda p: p.stat().st_mtime)[-1]
+    resume = [sys.executable, str(ROOT / "train.py"), *TRAIN, f"ckpt_path={last}"]   # Hydra's default run folder
+    run_to_end(resume, env, tmp_path)
+    assert (run / "checkpoints" / "final.ckpt").is_file()
+    assert sorted(p.name for p in (tmp_path / "outputs").iterdir()) == ["first"], "the resume left a run folder"
+    assert list(run.glob(".hydra-resume-*/overrides.yaml")), "the resume's config was not kept with the run"
+    assert temporaries(tmp_path) == []
+    check_complete(tmp_path)
