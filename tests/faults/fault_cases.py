@@ -213,6 +213,7 @@ SPECIAL_CASES: tuple[Case, ...] = (
     Case("train", ("trainer.precision=bogus",), "trainer.precision", 3),
     Case("train", ("trainer.devices=0",), "trainer.devices", 3),
     Case("train", ("callbacks.model_checkpoint.mode=sideways",), "callbacks.model_checkpoint", 3),
+    Case("train", ("+logger.no_such_argument=1",), "logger", 3),
     Case("train", ("stage.run=[pretrain,bogus]",), "stage.run", 3),
     Case("train", ("model.dropout=2",), "model.dropout", 3),
     Case("train", ("model.n_filters=0",), "model.n_filters", 3),

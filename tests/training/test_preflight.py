@@ -8,6 +8,7 @@ from axionml.config import compose_config
 from axionml.exceptions import ConfigError
 from axionml.training.preflight import (
     check_callbacks,
+    check_logger,
     check_train_argv,
     check_trainer,
     first_of_sweeps,
@@ -28,6 +29,9 @@ def test_the_shipped_trainer_and_callbacks_pass():
     cfg = compose_config(["experiment=smoke"])
     check_trainer(cfg.trainer)
     check_callbacks(cfg.callbacks)
+    check_logger(cfg.logger)
+    with pytest.raises(ConfigError, match="^logger: "):
+        check_logger(compose_config(["+logger.no_such_argument=1"]).logger)
 
 
 def test_sweeps_become_their_first_value_and_need_minus_m():

@@ -182,7 +182,7 @@ def check_train_argv(argv: list[str]) -> None:
 
 def check_train_config(cfg: Any) -> None:
     """Everything of a training config that is otherwise checked only after the curve sets are built:
-    the ``trainer``, the ``callbacks`` and the data folder."""
+    the ``trainer``, the ``callbacks``, the ``logger`` and the data folder."""
     from omegaconf import OmegaConf
 
     from axionml.io.paths import check_output_dir
@@ -193,6 +193,32 @@ def check_train_config(cfg: Any) -> None:
     check_output_dir("paths.data_dir", str(data_dir))
     check_trainer(cfg.get("trainer"))
     check_callbacks(cfg.get("callbacks"))
+    check_logger(cfg.get("logger"))
+
+
+def check_logger(logger_cfg: Any) -> None:
+    """Build the ``logger`` node and its writer once, in a throw-away folder; :class:`ConfigError` names ``logger``."""
+    import tempfile
+
+    from hydra.utils import instantiate
+
+    if not logger_cfg:
+        return
+    with tempfile.TemporaryDirectory() as scratch:
+        try:
+            with _quiet_lightning():
+                logger = instantiate(logger_cfg, save_dir=scratch)
+                experiment = getattr(logger, "experiment", None)   # TensorBoard passes kwargs on only here
+                close = getattr(experiment, "close", None)
+                if callable(close):
+                    close()
+        except Exception as err:  # noqa: BLE001
+            from axionml.guard import bad_input_of
+
+            if bad_input_of(err) is not None:
+                raise bad_input_of(err) from None
+            inner = _inner(err)
+            raise ConfigError("logger", _first_line(inner), "arguments the logger accepts") from inner
 
 
 def tidy_run_dir(hydra_dir: Any, resumed_run_dir: Any = None) -> None:
