@@ -134,7 +134,7 @@ def evaluate_ckpt(tmp_path_factory) -> str:
 
 
 #: Range of the random kill time (s) of each command: start-up, config checks, building, training, writing.
-DELAYS_S = {"build-data": (1.0, 12.0), "train": (2.0, 40.0), "evaluate": (2.0, 25.0)}
+DELAYS_S = {"build-data": (1.0, 6.0), "train": (2.0, 40.0), "evaluate": (2.0, 25.0)}
 #: Where each command's writes happen that a mid-write kill should hit.
 WATCH = {"build-data": "data/curves", "train": "run/checkpoints", "evaluate": "outputs/evaluate"}
 KINDS = ["build-data", "train", "evaluate"]
