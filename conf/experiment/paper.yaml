@@ -18,7 +18,9 @@ data:
   n_test_per_tier: 2000
   n_pretrain_pairs: 1000
 
-stage:
-  datamodule:
-    batch_size: 128
-    num_workers: 2
+datamodule:
+  batch_size: 128           # per GPU (per rank under trainer=ddp)
+  num_workers: 2            # persistent loader processes feeding the GPU from the in-memory set (more on big hosts)
+  pin_memory: null          # page-locked batches when CUDA is available
+# GPU-ready: trainer=gpu (bf16) or trainer=ddp; add trainer.compile=true for long runs.
+# benchmarks/gpu_check.sh runs this model through a reduced curriculum on one GPU.

@@ -17,7 +17,7 @@ def test_the_default_config_builds_the_settings_classes():
     assert isinstance(settings, EvaluateSettings)
     assert isinstance(settings.optimal, OptimalSettings)
     assert settings.efficiency.definitions == ("peak", "matched")
-    assert settings.predict.threshold == settings.threshold == 0.5
+    assert settings.predict.threshold is settings.threshold is None  # null: the checkpoint's operating point
     assert settings.efficiency.snr_values()[[0, -1]].tolist() == [0.0, 8.0]
 
 

@@ -8,7 +8,10 @@ from hydra.utils import instantiate
 from lightning.pytorch import Trainer
 
 from axionml.config import compose_config, conf_dir
-from axionml.training.curriculum import STAGES, model_grid_hz, parse_protocol
+from axionml.models.network import AttentionInceptionNet
+from axionml.models.spec import NetworkSpec
+from axionml.training.protocol import PAPER_STAGES
+from axionml.training.run import load_protocol, model_grid_hz
 
 
 def _options(group: str) -> list[str]:
@@ -17,72 +20,56 @@ def _options(group: str) -> list[str]:
 
 def test_groups_have_the_documented_options():
     assert {"attention_inception", "tiny"} <= set(_options("model"))
-    assert set(_options("stage")) == {"protocol", "curriculum", *STAGES}
-    assert set(_options("trainer")) == {"cpu", "gpu", "ddp"}
+    assert set(_options("stage")) == {"protocol", "curriculum", "mixed", *PAPER_STAGES}
+    assert _options("datamodule") == ["default"]
+    assert set(_options("trainer")) == {"cpu", "gpu", "ddp", "ddp_cpu"}
     assert {"smoke", "paper"} <= set(_options("experiment"))
 
 
 @pytest.mark.parametrize("option", _options("model"))
 def test_model_options_instantiate(option):
-    net = instantiate(compose_config([f"model={option}"]).model)
-    assert net(torch.randn(2, 1, 64)).shape == (2, 2)
+    spec = instantiate(compose_config([f"model={option}"]).model, _convert_="all")
+    assert isinstance(spec, NetworkSpec) and spec.latent_dim < 64
+    net = AttentionInceptionNet(spec, 64)
+    assert net(torch.randn(2, 1, 64)).shape == (2, 2) and net.reconstruct(torch.randn(2, 64)).shape == (2, 1, 64)
 
 
-@pytest.mark.parametrize("option", _options("stage"))
-def test_stage_options_parse(option):
-    overrides = [f"stage={option}"]
-    if option not in ("curriculum", "protocol", "pretrain"):
-        overrides.append("init_ckpt=some.ckpt")
-    cfg = compose_config(overrides)
-    specs = parse_protocol(cfg.stage)
-    names = [s.name for s in specs]
-    assert names == (list(STAGES) if option in ("curriculum", "protocol") else [option])
-    assert cfg.stage.datamodule._target_ == "axionml.data.datamodule.CurveDataModule"
+def test_datamodule_group_builds_the_curve_data_module():
+    cfg = compose_config([])
+    assert cfg.datamodule._target_ == "axionml.data.datamodule.CurveDataModule"
+    assert cfg.trainer.deterministic is True  # the CPU trainer resumes bit for bit
 
 
-def test_protocol_matches_the_paper():
-    specs = {s.name: s for s in parse_protocol(compose_config([]).stage)}
-    assert specs["pretrain"].mode == "autoencoder" and specs["pretrain"].stop == "sustained"
-    assert specs["pretrain"].threshold == 1.0 and specs["pretrain"].patience == 5
-    assert specs["high"].mode == "autoencoder" and specs["high"].optimizer == "adam" and specs["high"].lr == 1e-3
-    assert specs["high"].stop == "early_stopping" and specs["high"].patience == 5
-    assert (specs["medium"].mode, specs["medium"].optimizer, specs["medium"].weight_decay) == \
-        ("supervised", "adamw", 1e-4)
-    assert (specs["medium"].lr, specs["medium"].lr_end, specs["medium"].max_epochs) == (1e-3, 3e-4, 50)
-    for name in ("low", "extremely_low"):
-        assert (specs[name].lr, specs[name].lr_end, specs[name].max_epochs) == (1e-4, None, 50)
-
-
-@pytest.mark.parametrize("option", ["cpu", "gpu", "ddp"])
+@pytest.mark.parametrize("option", ["cpu", "gpu", "ddp", "ddp_cpu"])
 def test_trainer_options_instantiate(option, tmp_path):
     cfg = compose_config([f"trainer={option}"])
     assert cfg.trainer._target_ == "axionml.training.trainer.build_trainer"
-    overrides = {} if option == "cpu" else {"accelerator": "cpu", "devices": 1}  # no GPU on the test machine
+    overrides = {} if option in ("cpu", "ddp_cpu") else {"accelerator": "cpu", "devices": 1}  # no GPU here
     trainer = instantiate(cfg.trainer, max_epochs=1, logger=False, default_root_dir=str(tmp_path), **overrides)
     assert isinstance(trainer, Trainer) and trainer.max_epochs == 1
     if option == "gpu":
         assert cfg.trainer.precision == "bf16-mixed" and cfg.trainer.accelerator == "gpu"
-    if option == "ddp":
-        assert cfg.trainer.strategy.startswith("ddp")
+    if option.startswith("ddp"):
+        assert cfg.trainer.strategy._target_ == "lightning.pytorch.strategies.DDPStrategy"
+        assert trainer.num_devices == (2 if option == "ddp_cpu" else 1)
 
 
 def test_logger_and_callbacks_instantiate(tmp_path):
     cfg = compose_config([])
-    logger = instantiate(cfg.logger, save_dir=str(tmp_path), version="0_pretrain")
-    assert logger.log_dir.endswith("tensorboard/0_pretrain")
+    logger = instantiate(cfg.logger, save_dir=str(tmp_path))
+    assert logger.log_dir.rstrip("/").endswith("tensorboard")  # one TensorBoard run for the whole curriculum
     built = {name: instantiate(node, **({"dirpath": str(tmp_path)} if name == "model_checkpoint" else {}))
              for name, node in cfg.callbacks.items()}
-    assert set(built) == {"model_checkpoint", "lr_monitor", "early_stopping", "sustained"}
-    assert built["model_checkpoint"].monitor == "val/acc"
+    assert set(built) == {"model_checkpoint", "lr_monitor"}
+    assert built["model_checkpoint"].monitor is None and built["model_checkpoint"].filename == "last"
 
 
 @pytest.mark.parametrize("experiment,n_chan", [("smoke", 100), ("paper", 640)])
 def test_experiments_compose(experiment, n_chan):
     cfg = compose_config([f"experiment={experiment}"])
     assert model_grid_hz(cfg).shape == (n_chan,)
-    specs = parse_protocol(cfg.stage)
-    assert [s.name for s in specs] == list(STAGES)
-    net = instantiate(cfg.model).eval()
+    assert load_protocol(cfg).names == list(PAPER_STAGES)
+    net = AttentionInceptionNet(instantiate(cfg.model, _convert_="all"), n_chan).eval()
     assert net(torch.randn(1, 1, n_chan)).shape == (1, 2)
     if experiment == "smoke":
         assert cfg.data.snr_definition == "matched" and cfg.simulator._target_.endswith("AnalyticSimulator")
@@ -105,3 +92,35 @@ def test_optuna_sweeper_config_composes():
     sweeper = cfg.hydra.sweeper
     assert sweeper._target_.endswith("OptunaSweeper") and sweeper.direction == "maximize"
     assert "model.dropout" in sweeper.params
+
+
+@pytest.mark.parametrize("option", _options("ablation"))
+def test_ablation_variants_compose_into_their_protocol(option):
+    from omegaconf import OmegaConf
+
+    cfg = compose_config(["experiment=smoke", f"ablation={option}"])
+    names = load_protocol(cfg).names
+    fraction = cfg.stage.protocol.mixed.get("label_fraction", 1.0)
+    if option.startswith("pretrained_labels_"):
+        assert names == ["mixed"] and fraction == int(option.rsplit("_", 1)[1]) / 100
+        assert OmegaConf.to_container(cfg, resolve=False)["init_ckpt"].endswith("/full/checkpoints/1_high/stage_end.ckpt")
+    elif option.startswith("scratch_labels_"):
+        assert names == ["mixed"] and fraction == int(option.rsplit("_", 1)[1]) / 100 and cfg.init_ckpt is None
+    else:
+        assert names == {"full": list(PAPER_STAGES), "no_pretrain": ["medium", "low", "extremely_low"],
+                         "mixed": ["mixed"]}[option]
+
+
+def test_the_ablation_sweep_lists_every_variant_once():
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+            cfg = compose("config", overrides=["experiment=smoke_ablation"], return_hydra_config=True)
+    finally:
+        GlobalHydra.instance().clear()
+    swept = cfg.hydra.sweeper.params.ablation.split(",")
+    assert sorted(swept) == _options("ablation") and swept[0] == "full"  # the pretrained variants need it first
+    assert cfg.stage.protocol.mixed.max_epochs == 4  # 4 x 6,400 curves = 400 steps, as medium + low + extremely_low

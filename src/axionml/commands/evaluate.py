@@ -27,6 +27,7 @@ reference detectors only: the bound of a data configuration.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -39,16 +40,19 @@ from axionml.data.build import ensure_curve_set, load_spec
 from axionml.data.curves import CurveSet
 from axionml.evaluate import report
 from axionml.evaluate.scoring import (
+    FIXED_THRESHOLD,
     check_grid,
     fitting_factor,
     load_model,
     network_scores,
     null_whiteness,
+    operating_threshold,
     optimal_detector,
     signal_model_for,
 )
 from axionml.evaluate.settings import EvaluateSettings
 from axionml.evaluate.summary import (
+    NETWORK_FIXED,
     efficiency_table,
     ensemble_summary,
     negative_control_summary,
@@ -111,6 +115,10 @@ def run(cfg: DictConfig) -> list[Path]:
     ckpt = None if settings.bound_only else cfg.get("ckpt")
     _check_folders(cfg, settings, ckpt)
     module = None if settings.bound_only else load_model(ckpt)
+    threshold_source = ""
+    if module is not None:  # the network's operating point: evaluate.threshold, else the checkpoint's calibrated one
+        threshold, threshold_source = operating_threshold(settings.threshold, module)
+        settings = dataclasses.replace(settings, threshold=threshold)
     if module is not None:  # refuse a mismatched observation before building a test set for it
         check_grid(module.freqs_hz, instantiate_checked(cfg.observation, "observation").freqs_hz, "observation")
     test_path = ensure_curve_set(cfg, "test")
@@ -131,13 +139,16 @@ def run(cfg: DictConfig) -> list[Path]:
 
     log.info("scoring %d test curves", len(curves))
     net = network_scores(module, curves.x) if module is not None else None
-    detectors = DETECTORS if module is not None else DETECTORS[1:]
+    detectors = (DETECTORS[0], NETWORK_FIXED, *DETECTORS[1:]) if module is not None else DETECTORS[1:]
     rows, rocs = tier_table(curves, net, detector, tiers, settings)
     for row in rows:
         row["likelihood"] = detector.kind if row["detector"] == "optimal" else ""
     labels = {t: tier_label(t, lo, hi) for t, (lo, hi) in tiers.items()}
     table_md = (f"Test set {test_path.name} ({len(curves)} curves, {definition} SNR, simulator "
-                f"{curves.attrs.get('simulator')}); optimal detector: {detector.kind}.\n\n"
+                f"{curves.attrs.get('simulator')}); optimal detector: {detector.kind}."
+                + ("" if module is None else f" Network threshold {settings.threshold:.4g}: {threshold_source}; "
+                   f"`{NETWORK_FIXED}` is the same network at the fixed threshold {FIXED_THRESHOLD:g}.")
+                + "\n\n"
                 + report.markdown_table1(rows, detectors, labels)
                 + ("" if module is None else "\nThreshold-free comparison with the bound (ΔAUC = network − optimal):"
                    "\n\n" + report.markdown_bound_table(rows, labels)))
@@ -152,6 +163,7 @@ def run(cfg: DictConfig) -> list[Path]:
                      "optimal_likelihood": detector.kind, "bank_templates": detector.bank.n_templates,
                      **fitting_factor(detector.bank, model, settings.optimal.fitting_factor_draws, rng),
                      **null_whiteness(curves.x[null_mask]), "network_threshold": settings.threshold,
+                     "network_threshold_source": threshold_source,
                      "network_fpr_all_tiers": per_epoch_fpr, "table1": rows}
 
     if settings.efficiency.enabled:

@@ -25,8 +25,8 @@ import numpy as np
 from axionml.commands.common import evaluate_settings
 from axionml.config import instantiate_checked
 from axionml.evaluate import report
-from axionml.evaluate.scoring import check_grid, load_model, network_scores
 from axionml.data.curves import check_same_grid
+from axionml.evaluate.scoring import check_grid, load_model, network_scores, operating_threshold
 from axionml.exceptions import AxionMLError, ConfigError, DataFileError
 from axionml.io.paths import check_output_dir
 from axionml.realdata.combine import combined_limits, combined_summary, three_masses
@@ -53,10 +53,12 @@ def _load_network(cfg: DictConfig):
                             "a checkpoint written by axionml training") from err
 
 
-def _network(module, result, settings: RealDataSettings, fixed: float, rng: np.random.Generator):
+def _network(module, result, settings: RealDataSettings, fixed: float | None, rng: np.random.Generator):
     """Network scores of the real epochs and its threshold set on the fitted model's simulated nulls
-    (and, for comparison, what the fixed operating threshold ``fixed`` = ``evaluate.threshold`` gives)."""
+    (and, for comparison, what the operating threshold gives: ``evaluate.threshold``, or when that is
+    null the one calibrated on simulated validation noise and stored in the checkpoint)."""
     check_grid(module.freqs_hz, result.curves.freqs_hz, "the realdata grid")
+    fixed, fixed_source = operating_threshold(fixed, module)
     null = result.noise.simulate(result.curves, settings.n_sim, rng)
     null_scores = network_scores(module, null["x"])
     threshold = float(np.quantile(null_scores, 1.0 - settings.target_fpr))
@@ -64,7 +66,8 @@ def _network(module, result, settings: RealDataSettings, fixed: float, rng: np.r
     return {"scores": scores, "threshold": threshold, "null_fpr": float(np.mean(null_scores > threshold)),
             "threshold_source": f"{1 - settings.target_fpr:.0%} quantile of the network's scores on "
                                 f"{settings.n_sim} simulated nulls of the fitted noise model",
-            "fixed_threshold": fixed, "positive_fraction_at_fixed_threshold": float(np.mean(scores > fixed)),
+            "fixed_threshold": fixed, "fixed_threshold_source": fixed_source,
+            "positive_fraction_at_fixed_threshold": float(np.mean(scores > fixed)),
             "sim_null_fpr_at_fixed_threshold": float(np.mean(null_scores > fixed)),
             "input": "whitened x with masked channels set to 0 (the checkpoint's single input channel)",
             "_module": module}

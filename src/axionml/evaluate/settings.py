@@ -145,13 +145,15 @@ class EnsembleSettings:
 
 @dataclass(frozen=True)
 class PredictSettings:
-    """``axionml predict``: decide "signal" when the network's P(signal) exceeds ``threshold``."""
+    """``axionml predict``: decide "signal" when the network's P(signal) exceeds ``threshold``
+    (``None``: the operating point calibrated at the end of training, stored in the checkpoint)."""
 
-    threshold: float = 0.5
+    threshold: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "threshold", require_number("evaluate.predict.threshold", self.threshold,
-                                                             ge=0, le=1, hint="a probability"))
+                                                             ge=0, le=1, allow_none=True,
+                                                             hint="a probability (null: the checkpoint's)"))
 
 
 @dataclass(frozen=True)
@@ -161,7 +163,8 @@ class EvaluateSettings:
     Parameters
     ----------
     threshold
-        Operating threshold on the network's P(signal), in [0, 1].
+        Operating threshold on the network's P(signal), in [0, 1]; ``None`` = the operating point
+        calibrated at the end of training and stored in the checkpoint.
     bound_only
         No checkpoint: score only the optimal detector and the peak search (the bound of a data config).
     output_subdir
@@ -173,7 +176,7 @@ class EvaluateSettings:
         (``axionml realdata`` has its own group, ``conf/realdata``: :mod:`axionml.realdata.settings`.)
     """
 
-    threshold: float = 0.5
+    threshold: float | None = None
     bound_only: bool = False
     output_subdir: str | None = None
     seed: int = 0
@@ -186,7 +189,8 @@ class EvaluateSettings:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "threshold", require_number("evaluate.threshold", self.threshold, ge=0, le=1,
-                                                             hint="a probability"))
+                                                             allow_none=True, hint="a probability (null: the "
+                                                             "checkpoint's)"))
         _flag("evaluate.bound_only", self.bound_only)
         if self.output_subdir is not None and (not isinstance(self.output_subdir, str) or not self.output_subdir
                                                or "/" in self.output_subdir or self.output_subdir in {".", ".."}):

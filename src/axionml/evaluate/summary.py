@@ -18,7 +18,7 @@ import numpy as np
 from axionml.evaluate.baselines import OptimalDetector, peak_statistic, peak_threshold_white
 from axionml.evaluate.controls import control_curves, negative_control
 from axionml.evaluate.metrics import detection_metrics, roc_points, tpr_at_fpr
-from axionml.evaluate.scoring import draw_white_curves, network_scores, optimal_detector
+from axionml.evaluate.scoring import FIXED_THRESHOLD, draw_white_curves, network_scores, optimal_detector
 from axionml.evaluate.settings import EvaluateSettings
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -27,6 +27,8 @@ if TYPE_CHECKING:  # pragma: no cover
 
 log = logging.getLogger(__name__)
 
+#: Table-1 name of the network at the fixed threshold 0.5 (reported beside its operating point).
+NETWORK_FIXED = f"network @ {FIXED_THRESHOLD:g}"
 #: Tier name -> (low, high) SNR range.
 Tiers = Mapping[str, tuple[float, float]]
 
@@ -39,6 +41,9 @@ def tier_label(tier: str, low: float, high: float) -> str:
 def tier_table(curves: CurveSet, net: np.ndarray | None, detector: OptimalDetector, tiers: Tiers,
                settings: EvaluateSettings) -> tuple[list[dict], dict]:
     """Metrics rows and ROC curves per tier for the three detectors on the same curves.
+
+    The network is scored at ``settings.threshold`` (its operating point, resolved by the command)
+    as ``network`` and, labelled :data:`NETWORK_FIXED`, at the fixed 0.5 (same scores, no ROC of its own).
 
     Returns
     -------
@@ -59,7 +64,8 @@ def tier_table(curves: CurveSet, net: np.ndarray | None, detector: OptimalDetect
             continue
         labels = curves.label[mask]
         opt = detector.score(None, float(low), float(high), corr=corr[mask])
-        scored = {"network": (net[mask], settings.threshold)} if net is not None else {}
+        scored = {"network": (net[mask], settings.threshold), NETWORK_FIXED: (net[mask], FIXED_THRESHOLD)} \
+            if net is not None else {}
         scored.update({"optimal": (opt, settings.optimal.threshold), "peak search": (peak[mask], peak_thr)})
         label = tier_label(tier, low, high)
         rocs[label] = {}
@@ -67,8 +73,9 @@ def tier_table(curves: CurveSet, net: np.ndarray | None, detector: OptimalDetect
             m = detection_metrics(labels, scores, thr)
             rows.append({"tier": tier, "snr_low": float(low), "snr_high": float(high), "detector": name,
                          **m.as_dict()})
-            fpr, tpr = roc_points(labels, scores)
-            rocs[label][name] = (fpr, tpr, m.auc)
+            if name != NETWORK_FIXED:
+                fpr, tpr = roc_points(labels, scores)
+                rocs[label][name] = (fpr, tpr, m.auc)
     return rows, rocs
 
 
