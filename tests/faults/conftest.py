@@ -19,6 +19,7 @@ def fault_ckpt(tmp_path_factory):
 
     torch.set_num_threads(1)
     model_cfg = OmegaConf.to_container(OmegaConf.load(conf_dir() / "model" / "tiny.yaml"))
+    model_cfg.pop("_target_")  # the module takes the shape settings (a NetworkSpec's fields)
     rng = np.random.default_rng(0)
     n = 32
     x = rng.normal(size=(n, FREQS_HZ.size)).astype(np.float32)
@@ -26,7 +27,7 @@ def fault_ckpt(tmp_path_factory):
     x[n // 2:, 40:44] += 3.0
     data = torch.utils.data.TensorDataset(torch.from_numpy(x).unsqueeze(1), torch.from_numpy(y))
     loader = torch.utils.data.DataLoader(data, batch_size=16, shuffle=True)
-    module = AxionModule(model=model_cfg, freqs_hz=FREQS_HZ.tolist(), mode="supervised", max_epochs=1)
+    module = AxionModule(model=model_cfg, freqs_hz=FREQS_HZ.tolist())
     folder = tmp_path_factory.mktemp("fault_ckpt")
     trainer = L.Trainer(max_epochs=1, accelerator="cpu", devices=1, logger=False, enable_checkpointing=False,
                         enable_progress_bar=False, enable_model_summary=False, default_root_dir=str(folder))

@@ -40,7 +40,7 @@ EVALUATE_SMALL = ("evaluate.optimal.offsets_per_channel=2", "evaluate.optimal.fi
                   "evaluate.ensemble.n_epochs=40", "evaluate.ensemble.min_epochs=10")
 TRAIN_SMALL = ("experiment=smoke", "observation.channels_per_tile=4", "data.n_per_tier=48", "data.n_test_per_tier=16",
                "data.n_pretrain_pairs=24", "data.n_workers=1", "observation.epochs_per_block=16",
-               "stage.datamodule.batch_size=16", "trainer.limit_train_batches=2", "trainer.enable_progress_bar=false",
+               "datamodule.batch_size=16", "trainer.limit_train_batches=2", "trainer.enable_progress_bar=false",
                "stage=pretrain", "stage.protocol.pretrain.max_epochs=1")
 BASE: dict[str, tuple[str, ...]] = {
     "figure peak": (),
@@ -130,7 +130,7 @@ FIELD_ROWS: tuple[tuple[str, str, str, int], ...] = (
     ("train", "trainer.torch_threads", "pos_int", 3),
     ("train", "stage.protocol.pretrain.lr", "pos_float", 4),
     ("train", "stage.protocol.pretrain.max_epochs", "pos_int", 4),
-    ("train", "stage.datamodule.batch_size", "pos_int", 3),
+    ("train", "datamodule.batch_size", "pos_int", 3),
 )
 
 

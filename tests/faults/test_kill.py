@@ -33,7 +33,7 @@ pytestmark = pytest.mark.slow
 ROOT = Path(__file__).resolve().parents[2]
 SMALL_DATA = ["experiment=smoke", "data.n_per_tier=256", "data.n_test_per_tier=64", "data.n_pretrain_pairs=64",
               "data.n_workers=1", "observation.epochs_per_block=32"]
-TRAIN = [*SMALL_DATA, "observation.channels_per_tile=4", "stage.datamodule.batch_size=32",
+TRAIN = [*SMALL_DATA, "observation.channels_per_tile=4", "datamodule.batch_size=32",
          "trainer.enable_progress_bar=false", "trainer.limit_train_batches=4",
          *(f"stage.protocol.{s}.max_epochs=2" for s in ("pretrain", "high", "medium", "low", "extremely_low"))]
 EVALUATE = [*SMALL_DATA, "evaluate.optimal.offsets_per_channel=2", "evaluate.optimal.fitting_factor_draws=50",
@@ -125,7 +125,7 @@ def run_to_end(cmd, env, cwd) -> None:
 def evaluate_ckpt(tmp_path_factory) -> str:
     """A real checkpoint on the smoke grid to evaluate (one short training run)."""
     root = tmp_path_factory.mktemp("kill_ckpt")
-    cmd = [sys.executable, str(ROOT / "train.py"), *SMALL_DATA, "stage.datamodule.batch_size=32",
+    cmd = [sys.executable, str(ROOT / "train.py"), *SMALL_DATA, "datamodule.batch_size=32",
            "trainer.enable_progress_bar=false", "trainer.limit_train_batches=2",
            *(f"stage.protocol.{s}.max_epochs=1" for s in ("pretrain", "high", "medium", "low", "extremely_low")),
            f"hydra.run.dir={root}/run"]
