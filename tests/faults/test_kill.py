@@ -190,3 +190,9 @@ def test_a_killed_training_resumes_into_its_own_folder_and_leaves_no_empty_run_f
     assert list(run.glob(".hydra-resume-*/overrides.yaml")), "the resume's config was not kept with the run"
     assert temporaries(tmp_path) == []
     check_complete(tmp_path)
+    # the finished run's final.ckpt cannot be "resumed": one line on stderr, exit 2, nothing left behind
+    again = subprocess.run([sys.executable, str(ROOT / "train.py"), *TRAIN, f"ckpt_path={run}/checkpoints/final.ckpt"],
+                           env=env, cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert again.returncode == 2 and len(again.stderr.strip().splitlines()) == 1, again.stderr[-2000:]
+    assert again.stderr.startswith("train.py: error: ckpt_path: ")
+    assert sorted(p.name for p in (tmp_path / "outputs").iterdir()) == ["first"]

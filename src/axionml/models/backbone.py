@@ -58,7 +58,11 @@ class InceptionBackbone(nn.Module):
                  kernel_sizes: Sequence[int] | int = (39, 19, 9), bottleneck: bool = True,
                  residual: bool = True):
         super().__init__()
-        from tsai.models.InceptionTimePlus import InceptionBlockPlus  # lazy: tsai pulls in fastai
+        import warnings
+
+        with warnings.catch_warnings():  # fastai's import-time torch.jit.script deprecation: not ours, not the user's
+            warnings.filterwarnings("ignore", message=r".*torch\.jit\.script.*", category=FutureWarning)
+            from tsai.models.InceptionTimePlus import InceptionBlockPlus  # lazy: tsai pulls in fastai
 
         for name, value in (("model.in_channels", in_channels), ("model.n_filters", n_filters),
                             ("model.depth", depth)):
