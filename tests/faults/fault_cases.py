@@ -42,6 +42,8 @@ TRAIN_SMALL = ("experiment=smoke", "observation.channels_per_tile=4", "data.n_pe
                "data.n_pretrain_pairs=24", "data.n_workers=1", "observation.epochs_per_block=16",
                "datamodule.batch_size=16", "trainer.limit_train_batches=2", "trainer.enable_progress_bar=false",
                "stage=pretrain", "stage.protocol.pretrain.max_epochs=1")
+SMALL_DATA_ABLATION = ("experiment=smoke", "data.n_test_per_tier=16", "data.n_workers=1",
+                       "observation.epochs_per_block=16", "evaluate.optimal.offsets_per_channel=2")
 BASE: dict[str, tuple[str, ...]] = {
     "figure peak": (),
     "figure sensitivity": ("sensitivity.n_masses=8", "sensitivity.n_inv_fa=8"),
@@ -52,6 +54,7 @@ BASE: dict[str, tuple[str, ...]] = {
     "predict": ("experiment=smoke", "ckpt={ckpt}", "input={good_h5}", "output={tmp}/scores/out.csv"),
     "realdata": ("output={tmp}/real", "realdata.n_sim=200", "realdata.limits.enabled=false"),
     "train": TRAIN_SMALL,
+    "ablation": (*SMALL_DATA_ABLATION, "sweep_dir={sweep}"),
 }
 
 
@@ -126,6 +129,8 @@ FIELD_ROWS: tuple[tuple[str, str, str, int], ...] = (
     ("realdata", "realdata.target_fpr", "fraction", 3),
     ("realdata", "realdata.n_sim", "pos_int", 3),
     ("realdata", "realdata.limits.efficiency", "fraction", 3),
+    # ablation: the optimal detector's settings are used after the test set is built and scored
+    ("ablation", "evaluate.optimal.offsets_per_channel", "pos_int", 3),
     # training: trainer settings are used only after every curve set is built
     ("train", "trainer.torch_threads", "pos_int", 3),
     ("train", "stage.protocol.pretrain.lr", "pos_float", 4),
@@ -208,7 +213,16 @@ SPECIAL_CASES: tuple[Case, ...] = (
     Case("train", ("init_ckpt={ckpt}",), "init_ckpt", 2, note="a checkpoint on another grid"),
     Case("train", ("paths.data_dir={file}/data",), "paths.data_dir", 2),
     Case("train", ("hydra.run.dir={file}/run",), "hydra.run.dir", 2),
+    Case("ablation", ("sweep_dir=null",), "sweep_dir", 2),
+    Case("ablation", ("sweep_dir={missing}",), "sweep_dir", 2),
+    Case("ablation", ("sweep_dir={dir}",), "sweep_dir", 2, note="a folder without runs"),
+    Case("ablation", ("sweep_dir={file}",), "sweep_dir", 2, note="a regular file"),
+    Case("ablation", ("sweep_dir={sweep_garbage}",), "ckpt", 2, note="a variant's final.ckpt is not a checkpoint"),
+    Case("ablation", ("paths.data_dir={file}/data",), "paths.data_dir", 2),
     # class 3: checks after work
+    Case("ablation", ("sweep_dir={sweep_no_json}",), "curriculum.json", 3, note="read after the scoring"),
+    Case("ablation", ("observation.channels_per_tile=4",), "observation", 3,
+         note="variants on another grid, found after the test set was built"),
     Case("train", ("trainer.accelerator=tpu",), "trainer.accelerator", 3),
     Case("train", ("trainer.precision=bogus",), "trainer.precision", 3),
     Case("train", ("trainer.devices=0",), "trainer.devices", 3),

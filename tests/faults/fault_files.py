@@ -90,4 +90,17 @@ def make_fault_files(folder: Path, ckpt: Path) -> dict[str, str]:
     crafted["hyper_parameters"]["model"] = {"_target_": "builtins.open", "_args_": [str(marker), "w"]}
     torch.save(crafted, folder / "crafted.ckpt")
     files["crafted_ckpt"] = str(folder / "crafted.ckpt")
+    # ablation sweeps: <sweep>/<variant>/checkpoints/final.ckpt (+ curriculum.json)
+    summary = {"stages": {"pretrain": {"best": 0.5}}, "run": ["extremely_low"],
+               "settings": {"extremely_low": {"label_fraction": 1.0}}}
+    for name, ckpt_bytes, with_json in (("sweep", data, True), ("sweep_garbage", b"not a checkpoint", True),
+                                        ("sweep_no_json", data, False)):
+        variant = folder / name / "full"
+        (variant / "checkpoints").mkdir(parents=True, exist_ok=True)
+        (variant / "checkpoints" / "final.ckpt").write_bytes(ckpt_bytes)
+        if with_json:
+            import json
+
+            (variant / "curriculum.json").write_text(json.dumps(summary))
+        files[name] = str(folder / name)
     return files

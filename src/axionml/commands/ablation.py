@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from axionml.commands.common import evaluate_settings, physics_settings
+from axionml.config import instantiate_checked
 from axionml.data.build import ensure_curve_set, load_spec
 from axionml.data.curves import CurveSet
 from axionml.evaluate import report
@@ -33,6 +34,7 @@ from axionml.evaluate.scoring import (
 )
 from axionml.exceptions import ConfigError, DataFileError
 from axionml.figures.ablation import plot_ablation
+from axionml.io.paths import check_output_dir
 
 if TYPE_CHECKING:  # pragma: no cover
     from omegaconf import DictConfig
@@ -83,7 +85,13 @@ def run(cfg: DictConfig) -> list[Path]:
     sweep_dir = Path(str(raw))
     settings, spec, physics = evaluate_settings(cfg), load_spec(cfg.data), physics_settings(cfg)
     runs = find_runs(sweep_dir)
+    check_output_dir("sweep_dir", sweep_dir)   # the table and figure go there: writable before any work
+    check_output_dir("paths.data_dir", Path(str(cfg.paths.data_dir)) / "curves")
     modules = {name: load_model(str(path)) for name, path in runs.items()}  # every checkpoint checked first
+    info = {name: run_info(path.parent.parent) for name, path in runs.items()}   # and every curriculum.json
+    grid = instantiate_checked(cfg.observation, "observation").freqs_hz
+    for name, module in modules.items():   # a variant on another grid: refused before the test set is built
+        check_grid(module.freqs_hz, grid, f"observation (variant {name})")
     test_path = ensure_curve_set(cfg, "test")
     curves = CurveSet.load(test_path)
     for name, module in modules.items():
@@ -100,12 +108,11 @@ def run(cfg: DictConfig) -> list[Path]:
     for index, (low, high) in enumerate(tiers.values()):
         mask = curves.tier == index
         optimal[mask] = detector.score(None, low, high, corr=corr[mask])
-    scores, thresholds, info = {}, {}, {}
+    scores, thresholds = {}, {}
     for name, module in modules.items():
         log.info("scoring variant %s", name)
         scores[name] = network_scores(module, curves.x)
         thresholds[name] = operating_threshold(None, module)[0]
-        info[name] = run_info(runs[name].parent.parent)
     rows = ablation_rows(curves.tier, curves.label, tiers, scores, thresholds, optimal,
                          settings.optimal.threshold, info)
     variants = list(modules)
