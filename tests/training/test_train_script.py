@@ -50,13 +50,13 @@ def _command_line(monkeypatch, capsys, *args: str) -> tuple[int, list[str]]:
         root.handlers, root.level = handlers, level
     err = capsys.readouterr().err
     assert "Traceback" not in err
-    return exit_info.value.code, [line for line in err.splitlines() if line.startswith("error:")]
+    return exit_info.value.code, [line for line in err.splitlines() if line.startswith("train.py: error:")]
 
 
 def test_command_line_bad_input_is_one_line_and_exit_2(tmp_path, monkeypatch, capsys):
     code, errors = _command_line(monkeypatch, capsys, "stage=medium", f"hydra.run.dir={tmp_path / 'run'}")
     assert code == 2
-    assert errors == ["error: init_ckpt: required by stage=medium (allowed: a checkpoint written by train.py, "
+    assert errors == ["train.py: error: init_ckpt: required by stage=medium (allowed: a checkpoint written by train.py, "
                       "e.g. init_ckpt=outputs/<run>/checkpoints/final.ckpt)"]
 
 
@@ -65,7 +65,7 @@ def test_command_line_config_error_inside_hydra_instantiate_is_one_line_and_exit
     # in an InstantiationException: it used to escape as a traceback with exit status 1
     code, errors = _command_line(monkeypatch, capsys, *_torch_threads_zero(tmp_path))
     assert code == 2
-    assert errors == ["error: trainer.torch_threads: got 0 (allowed: null or an integer >= 1)"]
+    assert errors == ["train.py: error: trainer.torch_threads: got 0 (allowed: null or an integer >= 1)"]
 
 
 def _torch_threads_zero(tmp_path) -> list[str]:
@@ -81,6 +81,6 @@ def test_the_real_command_line_exits_2_with_one_error_line(tmp_path):
     proc = subprocess.run([sys.executable, str(repo_root() / "train.py"), *_torch_threads_zero(tmp_path)],
                           capture_output=True, text=True, env=env, cwd=tmp_path, timeout=300, check=False)
     assert proc.returncode == 2, proc.stderr[-2000:]
-    errors = [line for line in proc.stderr.splitlines() if line.startswith("error:")]
-    assert errors == ["error: trainer.torch_threads: got 0 (allowed: null or an integer >= 1)"]
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("train.py: error:")]
+    assert errors == ["train.py: error: trainer.torch_threads: got 0 (allowed: null or an integer >= 1)"]
     assert "Traceback" not in proc.stderr

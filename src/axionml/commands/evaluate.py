@@ -88,6 +88,19 @@ def output_dir(output_root: Path, settings: EvaluateSettings, ckpt: str | None) 
     return Path(output_root) / "evaluate" / name
 
 
+def _check_folders(cfg: DictConfig, settings: EvaluateSettings, ckpt: str | None) -> Path:
+    """The curve folder, the output folder and the checkpoint, checked before any work; the output folder."""
+    from axionml.io.paths import check_input_file, check_output_dir, check_relative_name
+
+    if settings.output_subdir:
+        check_relative_name("evaluate.output_subdir", str(settings.output_subdir))
+    check_output_dir("paths.data_dir", Path(str(cfg.paths.data_dir)) / "curves")
+    out = check_output_dir("paths.output_dir", output_dir(Path(str(cfg.paths.output_dir)), settings, ckpt))
+    if ckpt:
+        check_input_file("ckpt", str(ckpt), "an axionml checkpoint (.ckpt) written by train.py")
+    return out
+
+
 def run(cfg: DictConfig) -> list[Path]:
     """Evaluate ``cfg.ckpt`` on the test set; return the written paths.
 
@@ -100,6 +113,7 @@ def run(cfg: DictConfig) -> list[Path]:
     spec = load_spec(cfg.data)
     physics = physics_settings(cfg)
     ckpt = None if settings.bound_only else cfg.get("ckpt")
+    _check_folders(cfg, settings, ckpt)
     module = None if settings.bound_only else load_model(ckpt)
     threshold_source = ""
     if module is not None:  # the network's operating point: evaluate.threshold, else the checkpoint's calibrated one

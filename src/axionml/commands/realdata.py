@@ -25,8 +25,10 @@ import numpy as np
 from axionml.commands.common import evaluate_settings
 from axionml.config import instantiate_checked
 from axionml.evaluate import report
+from axionml.data.curves import check_same_grid
 from axionml.evaluate.scoring import check_grid, load_model, network_scores, operating_threshold
 from axionml.exceptions import AxionMLError, ConfigError, DataFileError
+from axionml.io.paths import check_output_dir
 from axionml.realdata.combine import combined_limits, combined_summary, three_masses
 from axionml.realdata.grids import backend_grids
 from axionml.realdata.outputs import staged_outputs, write_pulsar
@@ -40,17 +42,21 @@ if TYPE_CHECKING:  # pragma: no cover
 log = logging.getLogger(__name__)
 
 
-def _network(cfg: DictConfig, result, settings: RealDataSettings, fixed: float | None, rng: np.random.Generator):
-    """Network scores of the real epochs and its threshold set on the fitted model's simulated nulls
-    (and, for comparison, what the operating threshold gives: ``evaluate.threshold``, or when that is
-    null the one calibrated on simulated validation noise and stored in the checkpoint)."""
+def _load_network(cfg: DictConfig):
+    """The ``ckpt`` model, loaded before any TOA is read (a bad checkpoint is refused before the analysis)."""
     try:
-        module = load_model(cfg.get("ckpt"))
+        return load_model(cfg.get("ckpt"))
     except AxionMLError:
         raise
     except Exception as err:  # noqa: BLE001 - any loader failure means "not a usable axionml checkpoint"
         raise DataFileError("ckpt", f"{cfg.ckpt} could not be loaded ({type(err).__name__})",
                             "a checkpoint written by axionml training") from err
+
+
+def _network(module, result, settings: RealDataSettings, fixed: float | None, rng: np.random.Generator):
+    """Network scores of the real epochs and its threshold set on the fitted model's simulated nulls
+    (and, for comparison, what the operating threshold gives: ``evaluate.threshold``, or when that is
+    null the one calibrated on simulated validation noise and stored in the checkpoint)."""
     check_grid(module.freqs_hz, result.curves.freqs_hz, "the realdata grid")
     fixed, fixed_source = operating_threshold(fixed, module)
     null = result.noise.simulate(result.curves, settings.n_sim, rng)
@@ -75,7 +81,9 @@ def run(cfg: DictConfig) -> list[Path]:
     folder = Path(str(cfg.get("output") or Path(str(cfg.paths.data_dir)) / "real"))
     if folder.suffix:
         raise ConfigError("output", f"got {str(folder)!r}", "a folder (the files are named after each pulsar)")
+    check_output_dir("output" if cfg.get("output") else "paths.data_dir", folder)
     pairs = settings.pairs()
+    module = _load_network(cfg) if cfg.get("ckpt") else None    # before any TOA is read
     datasets, skipped = [], []
     for par, tim in pairs:                      # every file checked before any work
         try:
@@ -97,6 +105,9 @@ def run(cfg: DictConfig) -> list[Path]:
         if not any(d is data for d, _ in jobs):
             skipped.append({"psr": data.psr, "par": str(data.par), "reason": f"no TOA on the backends "
                             f"{', '.join(grids) or '(none with a usable grid)'}"})
+    if module is not None and len(jobs) == 1:   # one grid: a model trained on another is refused before the analysis
+        check_same_grid("ckpt", module.freqs_hz, jobs[0][1].grid.freqs_hz, error=DataFileError,
+                        allowed="a model trained on the realdata.grid channels")
     rng = np.random.default_rng(settings.seed)
     results = []
     for data, job in jobs:
@@ -109,9 +120,9 @@ def run(cfg: DictConfig) -> list[Path]:
             log.warning("%s %s: skipped (%s)", data.psr, job.grid.flag_value, err)
             continue
         network = None
-        if cfg.get("ckpt"):
+        if module is not None:
             try:
-                network = _network(cfg, result, job, evaluate.threshold, rng)
+                network = _network(module, result, job, evaluate.threshold, rng)
             except ConfigError as err:           # a checkpoint trained for another grid
                 if len(jobs) == 1:
                     raise

@@ -35,8 +35,6 @@ from __future__ import annotations
 import json
 import logging
 import os
-import shutil
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -54,20 +52,14 @@ DROPOUT_STREAM = 3
 
 
 def atomic_write(path: Path, data: bytes | None = None, source: Path | None = None) -> None:
-    """Write ``data`` (or copy ``source``) to ``path`` through a unique temporary file and ``os.replace``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            if source is not None:
-                with open(source, "rb") as src:
-                    shutil.copyfileobj(src, handle)
-            else:
-                handle.write(data or b"")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    """Write ``data`` (or copy ``source``) to ``path`` atomically (:mod:`axionml.io.atomic`: a unique
+    temporary file beside it, fsync, rename; orphans of killed runs in that folder are removed)."""
+    from axionml.io.atomic import copy_atomic, write_bytes_atomic
+
+    if source is not None:
+        copy_atomic(source, path)
+    else:
+        write_bytes_atomic(path, data or b"")
 
 
 class Curriculum(Callback):
