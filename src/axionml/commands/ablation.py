@@ -111,7 +111,7 @@ def run(cfg: DictConfig) -> list[Path]:
     scores, thresholds = {}, {}
     for name, module in modules.items():
         log.info("scoring variant %s", name)
-        scores[name] = network_scores(module, curves.x)
+        scores[name] = network_scores(module, curves.x, mask=curves.mask)
         thresholds[name] = operating_threshold(None, module)[0]
     rows = ablation_rows(curves.tier, curves.label, tiers, scores, thresholds, optimal,
                          settings.optimal.threshold, info)

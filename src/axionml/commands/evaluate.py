@@ -138,7 +138,7 @@ def run(cfg: DictConfig) -> list[Path]:
              f"{definition} SNR tiers · optimal: {detector.kind}")
 
     log.info("scoring %d test curves", len(curves))
-    net = network_scores(module, curves.x) if module is not None else None
+    net = network_scores(module, curves.x, mask=curves.mask) if module is not None else None
     detectors = (DETECTORS[0], NETWORK_FIXED, *DETECTORS[1:]) if module is not None else DETECTORS[1:]
     rows, rocs = tier_table(curves, net, detector, tiers, settings)
     for row in rows:

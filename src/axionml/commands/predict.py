@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 from axionml.commands.common import evaluate_settings
 from axionml.data.build import ensure_curve_set, load_spec
 from axionml.evaluate import report
-from axionml.evaluate.predict import read_curves_for_scoring
+from axionml.evaluate.predict import read_curves_for_scoring, read_mask_for_scoring
 from axionml.evaluate.scoring import check_grid, load_model, network_scores, operating_threshold
 from axionml.exceptions import AxionMLError, ConfigError, DataFileError
 
@@ -100,11 +100,12 @@ def run(cfg: DictConfig) -> Path:
     target = _output_path(cfg, str(cfg.input))
     source = resolve_input(cfg, str(cfg.input))
     x, freqs = read_curves_for_scoring(source)  # cheap checks before the model loads
+    mask = read_mask_for_scoring(source, x.shape)   # masked channels (real data): a 2-channel model's 2nd input
     module = _safe_load_model(cfg)
     check_grid(module.freqs_hz, freqs, str(source))
     threshold, source_of = operating_threshold(configured, module, "evaluate.predict.threshold")
     log.info("decision threshold %.4g (%s)", threshold, source_of)
-    scores = network_scores(module, x, f"{source}: x")
+    scores = network_scores(module, x, f"{source}: x", mask=mask)
     rows = [{"index": i, "score": float(s), "decision": int(s > threshold), "threshold": threshold}
             for i, s in enumerate(scores)]
     return report.write_csv_atomic(target, rows)

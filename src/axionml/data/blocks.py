@@ -130,21 +130,45 @@ def simulate_rows(ctx: BuildContext, plan_rows: dict[str, np.ndarray], seed_seq:
         out["snr_block"][sig_rows] = _block_snr(epoch_snr, n_sim) if persistent else epoch_snr
     sigma = ctx.signal.sigma_s
     x = np.empty((n, n_chan))
+    masked = hasattr(ctx.simulator, "noiseless_block")   # real-grid level: real masks, per-epoch σ
+    mask = np.ones((n, n_chan), dtype=bool) if masked else None
     if n_sim:
         block = ctx.simulator.simulate_block(signal[simulated], noise_rng)
         denoised = ctx.denoiser.denoise(block, ctx.pulsar)
         residual = np.asarray(denoised.residual_s, dtype=float)
         if residual.shape != (n_sim, n_chan):
             raise DataFileError("denoise", f"returned residuals of shape {residual.shape}", f"({n_sim}, {n_chan})")
-        x[simulated] = residual / sigma[None, :]
+        if masked:
+            x[simulated], mask[simulated] = _masked_white(ctx, denoised, (n_sim, n_chan))
+        else:
+            x[simulated] = residual / sigma[None, :]
     if noiseless.any():
-        x[noiseless] = ctx.project(signal[noiseless] / sigma[None, :])
+        if masked:   # the noiseless signal on drawn real masks and σ, through the same per-epoch fit
+            block = ctx.simulator.noiseless_block(signal[noiseless], noise_rng)
+            x[noiseless], mask[noiseless] = _masked_white(ctx, ctx.denoiser.denoise(block, ctx.pulsar),
+                                                          (int(noiseless.sum()), n_chan))
+        else:
+            x[noiseless] = ctx.project(signal[noiseless] / sigma[None, :])
     if not np.all(np.isfinite(x)):
         raise DataFileError("x", f"the {ctx.simulator.name} simulation + denoise produced NaN/inf",
                             "finite residuals (check the noise and denoise settings)")
     out["x"] = x.astype(np.float32)
     out["template"] = (signal / sigma[None, :]).astype(np.float32)
+    if mask is not None:
+        out["mask"] = mask
     return out
+
+
+def _masked_white(ctx: BuildContext, denoised, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """``(x, mask)`` of a denoiser that whitens per epoch itself (``DenoisedBlock.white``/``mask``)."""
+    white, mask = getattr(denoised, "white", None), getattr(denoised, "mask", None)
+    if white is None or mask is None:
+        raise ConfigError("denoise", f"{type(ctx.denoiser).__name__} with simulator {ctx.simulator.name!r}, which "
+                          "draws real masks and per-epoch σ", f"denoise={ctx.simulator.name}")
+    white, mask = np.asarray(white, dtype=float), np.asarray(mask, dtype=bool)
+    if white.shape != shape or mask.shape != shape:
+        raise DataFileError("denoise", f"returned curves of shape {white.shape}", f"{shape}")
+    return np.where(mask, white, 0.0), mask
 
 
 def leakage(ctx: BuildContext, plan_rows: dict[str, np.ndarray], seed_seq: np.random.SeedSequence) -> np.ndarray:

@@ -68,7 +68,20 @@ def relevant_config(cfg: DictConfig) -> dict[str, Any]:
         except Exception as err:  # omegaconf raises several types for unresolvable interpolations
             raise ConfigError(group, f"cannot be resolved ({err})", "a complete config group") from err
     out["seed"] = require_int("seed", cfg.get("seed", 0), ge=0)
+    _add_input_file_digests(out)
     return out
+
+
+def _add_input_file_digests(relevant: dict[str, Any]) -> None:
+    """A simulator that reads a file (``simulator.noise_model``, the real-grid level) has the file's SHA-256
+    in the hash, so an edited or re-fitted file never reuses a set simulated from the old one."""
+    path = (relevant.get("simulator") or {}).get("noise_model")
+    if not path:
+        return
+    try:
+        relevant["simulator_noise_model_sha256"] = hashlib.sha256(Path(str(path)).read_bytes()).hexdigest()
+    except OSError:
+        relevant["simulator_noise_model_sha256"] = None   # the simulator itself reports the missing file
 
 
 def _array_config(relevant: dict[str, Any]) -> dict[str, Any]:
@@ -175,6 +188,9 @@ def _likelihood(ctx: BuildContext) -> str:
     signals, or any per-epoch signal with a plain theory subtraction (no fit couples the epochs).
     """
     gaussian = bool(getattr(ctx.simulator, "gaussian_noise", False))
+    if hasattr(ctx.simulator, "noiseless_block"):    # per-epoch σ and masks: one shared bank is approximate
+        return "white-noise approximation"
+
     no_fit = ctx.nuisance_basis().shape[0] == 0 and not ctx.denoiser.removes_red_noise
     if gaussian and (ctx.injection.persistent or no_fit):
         return "exact"

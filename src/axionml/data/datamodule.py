@@ -16,8 +16,10 @@ Train/validation split: each set's ``split`` field (0 = train, 1 = validation) w
 otherwise a seeded ``val_fraction`` share of each label goes to validation.  Every set's channel grid
 must equal the model's (``expected_freqs_hz``), else :class:`ConfigError` before training.
 
-Batches are ``(x, label)``: ``x`` float32 ``(B, 1, n_chan)`` (the whitened residual of DESIGN §3),
-``label`` int64 ``(B,)``.
+Batches are ``(x, label)``: ``x`` float32 ``(B, C, n_chan)`` — ``C = 1``: the whitened residual of
+DESIGN §3; ``C = 2`` (``input_channels=2``, a model with ``model.in_channels=2``): the residual and the
+set's channel ``mask`` as 0/1 (all ones for a set without one) — and ``label`` int64 ``(B,)``.  A set
+with a mask needs a two-channel model (``ConfigError`` otherwise).
 """
 
 from __future__ import annotations
@@ -119,13 +121,16 @@ class CurveDataModule(L.LightningDataModule):
         Set name → curve-set file to use instead of building one (tests, hand-made sets).
     readout_max_curves
         Most training curves :meth:`readout_dataloader` yields (the K-Means read-out's fit set).
+    input_channels
+        1 or 2: the model's ``in_channels`` (module docstring).
     """
 
     def __init__(self, cfg=None, sets: Sequence[str] = ("high",), batch_size: int = 64, num_workers: int = 0,
                  val_fraction: float = 0.2, seed: int = 0, expected_freqs_hz: np.ndarray | None = None,
                  paths: Mapping[str, str | os.PathLike] | None = None, readout_max_curves: int = 2000,
-                 pin_memory: bool | None = None):
+                 pin_memory: bool | None = None, input_channels: int = 1):
         super().__init__()
+        self.input_channels = require_int("model.in_channels", input_channels, ge=1, le=2)
         if pin_memory is not None and not isinstance(pin_memory, bool):
             raise ConfigError("datamodule.pin_memory", f"got {pin_memory!r}", "true, false or null (auto)")
         self.pin_memory = torch.cuda.is_available() if pin_memory is None else pin_memory
@@ -179,10 +184,21 @@ class CurveDataModule(L.LightningDataModule):
                 train_idx, val_idx = np.flatnonzero(split == SPLIT_TRAIN), np.flatnonzero(split == SPLIT_VAL)
             else:
                 train_idx, val_idx = split_indices(curves.label, self.val_fraction, self.seed)
-            x = torch.from_numpy(np.ascontiguousarray(curves.x, dtype=np.float32)).unsqueeze(1)
+            x = torch.from_numpy(self._inputs(name, curves))
             y = torch.from_numpy(curves.label.astype(np.int64))
             self.parts[name] = {"x_train": x[train_idx], "y_train": y[train_idx], "x_val": x[val_idx],
                                 "y_val": y[val_idx]}
+
+    def _inputs(self, name: str, curves) -> np.ndarray:
+        """``(n, input_channels, n_chan)`` float32 network inputs of one set (module docstring)."""
+        x = np.ascontiguousarray(curves.x, dtype=np.float32)
+        if self.input_channels == 1:
+            if curves.mask is not None and not curves.mask.all():
+                raise ConfigError("model.in_channels", f"1, but set {name!r} ({self.paths[name]}) has masked channels",
+                                  "model.in_channels=2 (the mask as the second input channel)")
+            return x[:, None, :]
+        mask = np.ones(x.shape, dtype=np.float32) if curves.mask is None else curves.mask.astype(np.float32)
+        return np.ascontiguousarray(np.stack([x, mask], axis=1))
 
     # ---------------------------------------------------------------- the active set(s)
     def activate(self, data: Sequence[str] | str, label_fraction: float = 1.0) -> None:
@@ -259,7 +275,10 @@ class CurveDataModule(L.LightningDataModule):
                           generator=self._generator(0))
 
     def null_curves(self) -> np.ndarray:
-        """Every label-0 (pure-noise) validation curve of every loaded set, ``(n, n_chan)`` float32."""
+        """Every label-0 (pure-noise) validation curve of every loaded set: ``(n, n_chan)`` float32, or
+        ``(n, 2, n_chan)`` (curve and mask) for a two-channel model."""
         self._require_setup()
-        parts = [p["x_val"][p["y_val"] == 0, 0, :] for p in self.parts.values()]
+        parts = [p["x_val"][p["y_val"] == 0] for p in self.parts.values()]
+        if self.input_channels == 1:
+            parts = [p[:, 0, :] for p in parts]
         return torch.cat(parts).numpy()

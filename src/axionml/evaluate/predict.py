@@ -108,3 +108,18 @@ def read_curves_for_scoring(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     x = x.astype(np.float32)
     _finite("x (as float32)", x, source)   # float64 values beyond 3.4e38 overflow the network's input
     return x, freqs
+
+
+def read_mask_for_scoring(path: str | Path, shape: tuple[int, int]) -> np.ndarray | None:
+    """The optional ``mask`` dataset (bool, ``shape`` like ``x``) of a file :func:`read_curves_for_scoring`
+    accepted; ``None`` when the file has none (every channel has data)."""
+    import h5py
+
+    source = Path(path)
+    with h5py.File(source, "r") as h5:
+        if "mask" not in h5:
+            return None
+        mask = _read(h5, "mask", source)
+    if mask.shape != tuple(shape) or not (mask.dtype == np.bool_ or np.isin(mask, (0, 1)).all()):
+        raise DataFileError(f"{source}: mask", f"shape {mask.shape}, dtype {mask.dtype}", f"0/1 (or bool) of shape {shape}")
+    return mask.astype(bool)

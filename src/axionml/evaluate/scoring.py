@@ -134,20 +134,24 @@ def null_whiteness(x_null: np.ndarray) -> dict[str, float]:
     return {"null_mean": float(x.mean()), "null_var": float(x.var()), "null_lag1_corr": lag1}
 
 
-def network_scores(module, x: np.ndarray, source: str = "x") -> np.ndarray:
+def network_scores(module, x: np.ndarray, source: str = "x", mask: np.ndarray | None = None) -> np.ndarray:
     """The network's P(signal) (n,) for curves ``x`` (n, n_chan), via ``module.predict_proba``.
+
+    ``mask`` (n, n_chan), optional: True where a channel has data (a set's ``mask``); a two-channel
+    model gets it as its second input, a one-channel model sees the masked channels as 0.
 
     Non-finite scores are blamed on whichever is at fault: the curves ``source`` when the same
     weights score all-zero curves finitely (inputs far outside the whitened O(1) range), else the
     checkpoint (``ckpt``, e.g. NaN weights).
     """
     x = np.ascontiguousarray(x, dtype=np.float32)
-    scores = np.asarray(module.predict_proba(x), dtype=np.float64).ravel()
+    scores = np.asarray(module.predict_proba(x) if mask is None else module.predict_proba(x, mask),
+                        dtype=np.float64).ravel()
     if scores.shape != (x.shape[0],):
         raise ConfigError("ckpt", f"model returned {scores.shape} scores", f"({x.shape[0]},) probabilities")
     bad = ~np.isfinite(scores)
     if bad.any():
-        zeros = np.asarray(module.predict_proba(np.zeros((1, x.shape[1]), np.float32)), dtype=np.float64)
+        zeros = np.asarray(module.predict_proba(np.zeros((1, x.shape[-1]), np.float32)), dtype=np.float64)
         if np.all(np.isfinite(zeros)):
             raise ConfigError(source, f"the network's score is NaN/inf for {int(bad.sum())} of {bad.size} curves, "
                               f"whose largest |x| is {float(np.max(np.abs(x[bad]))):.3g}",

@@ -50,7 +50,7 @@ class AttentionInceptionNet(nn.Module):
         features = self.encoder.out_channels
         self.head = ClassificationHead(features, s.dropout, s.n_classes)
         self.latent = LatentProjection(features, s.latent_dim, s.latent_pool)
-        self.decoder = LatentDecoder(s.latent_dim, n_chan, s.decoder_hidden, out_channels=s.in_channels)
+        self.decoder = LatentDecoder(s.latent_dim, n_chan, s.decoder_hidden, out_channels=1)   # the curve; a mask channel is never rebuilt
         self.n_chan = n_chan
 
     @property
@@ -63,7 +63,7 @@ class AttentionInceptionNet(nn.Module):
         return getattr(self, name)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        """Class logits ``(B, 2)`` for curves ``(B, 1, L)`` or ``(B, L)``."""
+        """Class logits ``(B, 2)`` for curves ``(B, in_channels, L)`` (or ``(B, L)`` with one channel)."""
         return self.head(self.encoder(x))
 
     def embed(self, x: torch.Tensor) -> torch.Tensor:

@@ -47,8 +47,12 @@ class NetworkSpec:
         Bins the feature maps are average-pooled into before the latent projection (coarse position).
     decoder_hidden
         Hidden width of the decoder that rebuilds the curve from the latent vector alone.
-    n_classes, in_channels
-        2 logits; 1 input curve per sample.
+    n_classes
+        2 logits.
+    in_channels
+        1: the whitened curve alone; 2: the curve and its channel mask (1 = data, 0 = no TOA), for curve
+        sets with a ``mask`` (real-data grids, ``experiment=realdata``).  The decoder always rebuilds the
+        curve alone (one channel), scored on the channels that have data.
     """
 
     n_filters: int = 32
@@ -69,6 +73,7 @@ class NetworkSpec:
                      "in_channels"):
             require_int(f"model.{name}", getattr(self, name), ge=1)
         require_int("model.n_classes", self.n_classes, ge=2)
+        require_int("model.in_channels", self.in_channels, ge=1, le=2)
         for name in ("bottleneck", "residual"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"model.{name}", f"got {getattr(self, name)!r}", "true or false")

@@ -142,6 +142,13 @@ class FittedNoise:
         x = np.where(mask, y_perp / np.sqrt(np.clip(1.0 - lev, 1e-6, None)), 0.0)
         return x, scale
 
+    def whiten_arrays(self, resid_s: np.ndarray, sigma_s: np.ndarray, mask: np.ndarray,
+                      groups: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Whiten simulated epochs (residuals ``resid_s`` and binned σ ``sigma_s`` in s, ``mask``; (n, n_chan))
+        exactly as :meth:`simulate` does: no pattern, nuisance projection, leverage correction.
+        ``groups`` (n,): rows with equal values share mask and σ (one hat matrix per group)."""
+        return self._whiten(resid_s, sigma_s, np.asarray(mask, dtype=bool), subtract_pattern=False, groups=groups)
+
     def pattern_leverage(self, sigma_s: np.ndarray, mask: np.ndarray) -> np.ndarray:
         """``g_ek``: epoch ``e``'s share of the pattern estimate in channel ``k`` (0 without a pattern)."""
         if not (self.settings.pattern and self.settings.pattern_in_sample):

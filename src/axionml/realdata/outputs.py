@@ -25,6 +25,7 @@ from axionml.data.curves import SPLIT_TEST, CurveSet
 from axionml.evaluate import report
 from axionml.exceptions import ConfigError
 from axionml.realdata.figure import draw_curves
+from axionml.realdata.noisefile import noise_model_dict
 from axionml.realdata.pipeline import PulsarResult, clopper_pearson
 from axionml.realdata.toas import safe_name
 
@@ -120,7 +121,8 @@ def verdict(result: PulsarResult, min_positive_fraction: float = 0.95, min_epoch
 def write_pulsar(result: PulsarResult, folder: Path, convention: str, limits: list[dict[str, object]],
                  template_s: np.ndarray, network: dict[str, object] | None = None,
                  min_epochs: int = 1000) -> list[Path]:
-    """Write the curve set, scores CSV, limits CSV, summary JSON and the curves PNG for one pulsar/backend
+    """Write the curve set, scores CSV, limits CSV, summary JSON, the curves PNG and the noise-model file
+    (``.noise.json``, :mod:`axionml.realdata.noisefile`) for one pulsar/backend
     (``template_s``: the delay drawn in the figure's signal panel)."""
     stem = output_stem(folder, result.psr, result.flag_value)
     curves = curve_set(result, convention)          # validated before anything is written
@@ -133,6 +135,9 @@ def write_pulsar(result: PulsarResult, folder: Path, convention: str, limits: li
     if limits:
         paths.append(report.write_csv_atomic(stem.with_name(stem.name + ".limits.csv"), limits))
     paths.append(draw_curves(result, stem.with_name(stem.name + ".curves.png"), template_s))
+    # what `python train.py experiment=realdata` (simulator=realgrid) simulates from (axionml.realdata.noisefile)
+    paths.append(report.write_json_atomic(stem.with_name(stem.name + ".noise.json"),
+                                          noise_model_dict(result.psr, result.flag_value, result.curves, result.noise)))
     summary["files"] = [p.name for p in paths] + [stem.name + ".summary.json"]   # beside this file
     paths.append(report.write_json_atomic(stem.with_name(stem.name + ".summary.json"), summary))
     return paths

@@ -111,10 +111,54 @@ class AxionModule(L.LightningModule):
         """Class logits ``(B, 2)`` for curves ``(B, 1, L)`` or ``(B, L)``."""
         return self.net(x)
 
+    @property
+    def in_channels(self) -> int:
+        """Input channels per curve: 1 (the curve) or 2 (the curve and its 0/1 channel mask)."""
+        return int(self.net.spec.in_channels)
+
+    @staticmethod
+    def reconstruction_loss(recon: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
+        """MSE of the rebuilt curve ``(B, 1, L)`` against channel 0 of ``x``; with a mask channel
+        (``x[:, 1]``), only over the channels that have data (a missing channel is not a zero)."""
+        x = x.unsqueeze(1) if x.ndim == 2 else x
+        if x.shape[1] == 1:
+            return F.mse_loss(recon, x)
+        mask = x[:, 1:2]
+        return torch.sum(mask * (recon - x[:, :1]) ** 2) / torch.clamp(torch.sum(mask), min=1.0)
+
+    def network_input(self, x: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
+        """``(n, in_channels, n_chan)`` float32 network input from curves ``x``.
+
+        ``x`` is ``(n, n_chan)`` (with an optional ``mask`` of that shape, True/1 where the channel has
+        data; ``x`` is set to 0 elsewhere) or already ``(n, in_channels, n_chan)``.  A two-channel model
+        gets ``[x, mask]`` (mask all ones when none is given); a one-channel model gets ``x`` alone
+        (masked channels 0: how single-channel checkpoints always saw masked curves).
+        """
+        arr = np.asarray(x, dtype=np.float32)
+        if arr.ndim == 1:
+            arr = arr[None, :]
+        n_chan = self.freqs_hz.size
+        if arr.ndim == 3:
+            if mask is not None or arr.shape[1] != self.in_channels or arr.shape[2] != n_chan:
+                raise ConfigError("x", f"shape {arr.shape}", f"(n, {self.in_channels}, {n_chan}) inputs or (n, {n_chan}) "
+                                  "curves with an optional mask")
+            return arr
+        if arr.ndim != 2 or arr.shape[1] != n_chan:
+            raise ConfigError("x", f"shape {np.shape(x)}", f"(n, {n_chan}) curves on the model's grid")
+        if mask is None:
+            m = np.ones(arr.shape, dtype=np.float32)
+        else:
+            m = np.asarray(mask)
+            if m.shape != arr.shape:
+                raise ConfigError("mask", f"shape {m.shape}", f"{arr.shape} like x")
+            m = (m != 0).astype(np.float32)
+            arr = arr * m
+        return arr[:, None, :] if self.in_channels == 1 else np.stack([arr, m], axis=1)
+
     def training_step(self, batch: tuple[torch.Tensor, torch.Tensor], batch_idx: int) -> torch.Tensor:
         x, y = batch
         if self.mode == "autoencoder":
-            loss = F.mse_loss(self.net.reconstruct(x), x)
+            loss = self.reconstruction_loss(self.net.reconstruct(x), x)
         else:
             logits = self.net(x)
             loss = F.cross_entropy(logits, y)
@@ -132,7 +176,7 @@ class AxionModule(L.LightningModule):
         x, y = batch
         if self.mode == "autoencoder":
             latent = self.net.embed(x)
-            loss = F.mse_loss(self.net.decode(latent), x)
+            loss = self.reconstruction_loss(self.net.decode(latent), x)
             self._val_latents.append(latent.detach().float())
             self._val_labels.append(y.detach())
         else:
@@ -210,20 +254,19 @@ class AxionModule(L.LightningModule):
 
     # ------------------------------------------------------------------ inference
     @torch.no_grad()
-    def predict_proba(self, x: np.ndarray) -> np.ndarray:
+    def predict_proba(self, x: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
         """Probability of an axion signal for each curve, ``(n, n_chan) -> (n,)`` float64.
+
+        ``mask`` (n, n_chan), optional: True where a channel has data (:meth:`network_input`; a
+        two-channel model gets it as its second input channel).  ``x`` may also be the network input
+        ``(n, in_channels, n_chan)`` itself.
 
         Supervised checkpoints: softmax probability of class 1.  Autoencoder-only checkpoints
         (after the ``pretrain``/``high`` stages): the soft K-Means assignment of the latent vectors
         to the cluster(s) mapped to label 1 (:meth:`ClusterReadout.proba`).
         Runs in eval mode, without gradients, in batches of :data:`PREDICT_BATCH` curves.
         """
-        arr = np.asarray(x, dtype=np.float32)
-        if arr.ndim == 1:
-            arr = arr[None, :]
-        n_chan = self.freqs_hz.size
-        if arr.ndim != 2 or arr.shape[1] != n_chan:
-            raise ConfigError("x", f"shape {np.shape(x)}", f"(n, {n_chan}) curves on the model's grid")
+        arr = self.network_input(x, mask)
         if not np.all(np.isfinite(arr)):
             raise ConfigError("x", "contains NaN or inf", "finite values")
         if self.mode == "autoencoder" and self.readout is None:
@@ -234,7 +277,7 @@ class AxionModule(L.LightningModule):
         try:
             out = []
             for start in range(0, arr.shape[0], PREDICT_BATCH):
-                batch = torch.from_numpy(arr[start:start + PREDICT_BATCH]).to(self.device).unsqueeze(1)
+                batch = torch.from_numpy(arr[start:start + PREDICT_BATCH]).to(self.device)
                 if self.mode == "autoencoder":
                     out.append(self.readout.proba(self.net.embed(batch).float().cpu().numpy()))
                 else:
@@ -244,6 +287,7 @@ class AxionModule(L.LightningModule):
         return np.concatenate(out).astype(np.float64) if out else np.zeros(0)
 
     def calibrate(self, null_x: np.ndarray, target_fpr: float) -> OperatingPoint:
-        """Set (and return) the operating threshold for ``target_fpr`` on noise curves ``null_x`` ``(n, n_chan)``."""
+        """Set (and return) the operating threshold for ``target_fpr`` on noise curves ``null_x``
+        (``(n, n_chan)``, or the network input ``(n, in_channels, n_chan)`` with their masks)."""
         self.operating_point = OperatingPoint.calibrate(self.predict_proba(null_x), target_fpr)
         return self.operating_point

@@ -142,7 +142,7 @@ def plan_run(cfg: Any, run_dir: str | os.PathLike | None = None) -> RunPlan:
         module.on_load_checkpoint(checkpoint)
     make_datamodule = instantiate(cfg.datamodule, _partial_=True)  # cfg itself must not be instantiated
     datamodule = make_datamodule(cfg=cfg, sets=sets, expected_freqs_hz=grid, seed=seed,
-                                 readout_max_curves=protocol.readout_max_curves)
+                                 readout_max_curves=protocol.readout_max_curves, input_channels=spec.in_channels)
     datamodule.prepare_data()
     datamodule.setup("fit")  # loads every set and checks its grid against the model's
     return RunPlan(protocol=protocol, module=module, datamodule=datamodule,
