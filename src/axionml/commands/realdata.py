@@ -32,7 +32,7 @@ from axionml.io.paths import check_output_dir
 from axionml.realdata.combine import combined_limits, combined_summary, three_masses
 from axionml.realdata.grids import backend_grids
 from axionml.realdata.outputs import staged_outputs, write_pulsar
-from axionml.realdata.pipeline import analyse, bank_templates, pulsar_limits
+from axionml.realdata.pipeline import analyse, bank_templates, clopper_pearson, pulsar_limits
 from axionml.realdata.settings import RealDataSettings
 from axionml.realdata.toas import load_timing_data
 
@@ -54,22 +54,30 @@ def _load_network(cfg: DictConfig):
 
 
 def _network(module, result, settings: RealDataSettings, fixed: float | None, rng: np.random.Generator):
-    """Network scores of the real epochs and its threshold set on the fitted model's simulated nulls
-    (and, for comparison, what the operating threshold gives: ``evaluate.threshold``, or when that is
-    null the one calibrated on simulated validation noise and stored in the checkpoint)."""
+    """Network scores of the real epochs at the checkpoint's calibrated operating threshold (issue 9:
+    set on the validation noise curves of its training sets; ``evaluate.threshold`` overrides it), the
+    fraction of real epochs above it beside the fraction of ``realdata.n_sim`` fresh simulated nulls of
+    the fitted noise model (the real σ and masks) above it, both with 95% binomial intervals; and, for
+    comparison, the threshold set on those nulls for ``realdata.target_fpr``.  A two-channel model gets
+    the mask as its second input; a one-channel one sees masked channels as 0."""
     check_grid(module.freqs_hz, result.curves.freqs_hz, "the realdata grid")
-    fixed, fixed_source = operating_threshold(fixed, module)
+    threshold, source = operating_threshold(fixed, module)
     null = result.noise.simulate(result.curves, settings.n_sim, rng)
-    null_scores = network_scores(module, null["x"])
-    threshold = float(np.quantile(null_scores, 1.0 - settings.target_fpr))
-    scores = network_scores(module, np.where(result.curves.mask, result.x, 0.0))
-    return {"scores": scores, "threshold": threshold, "null_fpr": float(np.mean(null_scores > threshold)),
-            "threshold_source": f"{1 - settings.target_fpr:.0%} quantile of the network's scores on "
-                                f"{settings.n_sim} simulated nulls of the fitted noise model",
-            "fixed_threshold": fixed, "fixed_threshold_source": fixed_source,
-            "positive_fraction_at_fixed_threshold": float(np.mean(scores > fixed)),
-            "sim_null_fpr_at_fixed_threshold": float(np.mean(null_scores > fixed)),
-            "input": "whitened x with masked channels set to 0 (the checkpoint's single input channel)",
+    null_scores = network_scores(module, null["x"], "simulated nulls: x", mask=null["mask"])
+    scores = network_scores(module, np.where(result.curves.mask, result.x, 0.0), "realdata: x",
+                            mask=result.curves.mask)
+    k_null, n_null = int(np.sum(null_scores > threshold)), int(null_scores.size)
+    k, n = int(np.sum(scores > threshold)), int(scores.size)
+    own = float(np.quantile(null_scores, 1.0 - settings.target_fpr))
+    channels = int(getattr(module, "in_channels", 1))
+    return {"scores": scores, "threshold": float(threshold), "threshold_source": source,
+            "positive": k, "n_epochs": n, "positive_fraction": k / n, "positive_fraction_95ci": clopper_pearson(k, n),
+            "null_fpr": k_null / n_null, "null_fpr_95ci": clopper_pearson(k_null, n_null), "n_null": n_null,
+            "null_source": f"{n_null} simulated null epochs of the fitted noise model (real masks and sigma)",
+            "threshold_set_on_these_nulls": own, "threshold_set_on_these_nulls_target_fpr": settings.target_fpr,
+            "positive_fraction_at_that_threshold": float(np.mean(scores > own)),
+            "input": ("whitened x and the 0/1 channel mask (two input channels)" if channels == 2 else
+                      "whitened x with masked channels set to 0 (one input channel)"),
             "_module": module}
 
 
@@ -130,7 +138,7 @@ def run(cfg: DictConfig) -> list[Path]:
         score_fn = None
         if network is not None:
             module = network.pop("_module")
-            score_fn = (lambda sim, m=module: network_scores(m, sim["x"]), network["threshold"])
+            score_fn = (lambda sim, m=module: network_scores(m, sim["x"], mask=sim["mask"]), network["threshold"])
         limits = pulsar_limits(result, job, physics, rng, score_fn) if job.limits.enabled else []
         result.summary["limits_at_three_masses"] = three_masses(limits, job.limits.report_positions)
         results.append((result, network, limits))

@@ -103,14 +103,18 @@ def verdict(result: PulsarResult, min_positive_fraction: float = 0.95, min_epoch
 
     out = {}
     detectors = {name: (result.scores[name], result.thresholds[name],
-                        float(np.mean(result.null_scores[name] > result.thresholds[name]))) for name in result.scores}
+                        int(np.sum(result.null_scores[name] > result.thresholds[name])),
+                        int(result.null_scores[name].size)) for name in result.scores}
     if network is not None:
-        detectors["network"] = (np.asarray(network["scores"]), float(network["threshold"]), float(network["null_fpr"]))
-    for name, (scores, threshold, null_fpr) in detectors.items():
+        detectors["network"] = (np.asarray(network["scores"]), float(network["threshold"]),
+                                int(round(network["null_fpr"] * network["n_null"])), int(network["n_null"]))
+    for name, (scores, threshold, k_null, n_null) in detectors.items():
+        null_fpr = k_null / n_null
         k, n = int(np.sum(scores > threshold)), int(scores.size)
         rule = n >= min_epochs and k / n > min_positive_fraction
         out[name] = {"threshold": threshold, "positive": k, "n_epochs": n, "positive_fraction": k / n,
                      "positive_fraction_95ci": clopper_pearson(k, n), "sim_null_fpr": null_fpr,
+                     "sim_null_fpr_95ci": clopper_pearson(k_null, n_null), "n_sim_null": n_null,
                      "false_alarm_probability_of_count": float(binom.sf(k - 1, n, null_fpr)),
                      "ensemble_rule": "detection" if rule else (
                          f"no detection ({n} epochs < {min_epochs} required)" if n < min_epochs
