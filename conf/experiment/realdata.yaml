@@ -5,7 +5,7 @@
 # <PSR>_<backend>.noise.json file `axionml realdata` writes), persistent signals per simulated pulsar
 # (injection.per=pulsar) in the matched-SNR tiers, and the mask as the network's second input channel.
 #   axionml realdata                       # B1855+09 L-wide_PUPPI: writes data/real/*.noise.json
-#   python train.py experiment=realdata    # this file: ~tens of minutes on 2 CPU cores
+#   python train.py experiment=realdata    # this file: ~10 minutes on 2 shared CPU cores
 #   axionml realdata ckpt=outputs/<run>/checkpoints/final.ckpt
 # For any other par/tim, `axionml realdata-train par=... tim=...` fits the noise model and sets the
 # grid (observation.*) and simulator.noise_model below from it.  GPU-sized: experiment=realdata_paper.
@@ -28,8 +28,8 @@ model:
   in_channels: 2              # the whitened curve and its 0/1 channel mask
 
 data:
-  n_per_tier: 2000            # per tier set, half with a signal; 80/20 split by simulated pulsar
-  n_test_per_tier: 500
+  n_per_tier: 4000            # per tier set, half with a signal; 80/20 split by simulated pulsar
+  n_test_per_tier: 1000
   n_pretrain_pairs: 1000
 
 datamodule:

@@ -8,6 +8,7 @@ Usage::
     axionml evaluate ckpt=path/to/model.ckpt
     axionml predict ckpt=... input=curves.h5 output=scores.csv
     axionml ablation experiment=smoke sweep_dir=outputs/ablation/smoke
+    axionml realdata-train par=psr.par tim=psr.tim   # fit the noise model, train on its grid
     axionml --config-dir ~/my_conf evaluate experiment=mine ckpt=...
 
 Every command composes ``conf/config.yaml`` (the tree shipped in the package, see
@@ -41,8 +42,13 @@ COMMANDS: dict[str | tuple[str, str], str] = {
     "evaluate": "axionml.commands.evaluate:run",
     "predict": "axionml.commands.predict:run",
     "realdata": "axionml.commands.realdata:run",
+    "realdata-train": "axionml.commands.realdata_train:run",
     "ablation": "axionml.commands.ablation:run",
 }
+
+
+#: Overrides composed before the user's for a command (``experiment=...`` given by the user replaces them).
+PRESET_OVERRIDES: dict[str, tuple[str, ...]] = {"axionml.commands.realdata_train:run": ("experiment=realdata",)}
 
 
 #: Option that adds a config folder in front of the packaged tree (as ``python train.py --config-dir``).
@@ -99,7 +105,9 @@ def _run(argv: list[str]):
     config_dirs, argv = _split_options(argv)
     target, overrides = _resolve(argv)
     module_name, func_name = target.split(":")
-    cfg = compose_config(overrides, config_dirs=config_dirs)
+    presets = [p for p in PRESET_OVERRIDES.get(target, ())
+               if not any(o.split("=", 1)[0].lstrip("+~") == p.split("=", 1)[0] for o in overrides)]
+    cfg = compose_config([*presets, *overrides], config_dirs=config_dirs)
     return getattr(importlib.import_module(module_name), func_name)(cfg)
 
 

@@ -44,6 +44,10 @@ TRAIN_SMALL = ("experiment=smoke", "observation.channels_per_tile=4", "data.n_pe
                "stage=pretrain", "stage.protocol.pretrain.max_epochs=1")
 SMALL_DATA_ABLATION = ("experiment=smoke", "data.n_test_per_tier=16", "data.n_workers=1",
                        "observation.epochs_per_block=16", "evaluate.optimal.offsets_per_channel=2")
+TRAIN_REALDATA_SMALL = ("experiment=realdata", "simulator.noise_model={noise_json}", "data.n_per_tier=48",
+                        "data.n_test_per_tier=16", "data.n_pretrain_pairs=24", "data.n_workers=1",
+                        "datamodule.batch_size=16", "trainer.limit_train_batches=2",
+                        "trainer.enable_progress_bar=false", "stage=pretrain", "stage.protocol.pretrain.max_epochs=1")
 BASE: dict[str, tuple[str, ...]] = {
     "figure peak": (),
     "figure sensitivity": ("sensitivity.n_masses=8", "sensitivity.n_inv_fa=8"),
@@ -54,6 +58,8 @@ BASE: dict[str, tuple[str, ...]] = {
     "predict": ("experiment=smoke", "ckpt={ckpt}", "input={good_h5}", "output={tmp}/scores/out.csv"),
     "realdata": ("output={tmp}/real", "realdata.n_sim=200", "realdata.limits.enabled=false"),
     "train": TRAIN_SMALL,
+    "train realdata": TRAIN_REALDATA_SMALL,     # python train.py experiment=realdata ... (simulator=realgrid)
+    "realdata-train": ("paths.output_dir={tmp}/out", *TRAIN_REALDATA_SMALL[2:]),
     "ablation": (*SMALL_DATA_ABLATION, "sweep_dir={sweep}"),
 }
 
@@ -200,6 +206,23 @@ SPECIAL_CASES: tuple[Case, ...] = (
     Case("realdata", ("output={file}/real",), "output", 2, note="under a regular file"),
     Case("realdata", ("ckpt={garbage_ckpt}",), "ckpt", 3, note="a bad checkpoint, read after the analysis"),
     Case("realdata", ("ckpt={ckpt}",), "ckpt", 3, note="a model on another grid, found after the analysis"),
+    Case("train realdata", ("simulator.noise_model={missing}/x.noise.json",), "simulator.noise_model", 2,
+         note="the noise-model file `axionml realdata` writes is not there"),
+    Case("train realdata", ("simulator.noise_model={garbled_noise_json}",), "simulator.noise_model", 2,
+         note="a noise-model file cut short"),
+    Case("train realdata", ("simulator.noise_model={noise_json_bad_format}",), "format", 2),
+    Case("train realdata", ("simulator.noise_model={noise_json_bad_sigma}",), "sigma_s", 2),
+    Case("train realdata", ("simulator.noise_model={noise_json_bad_term}",), "nuisance_terms", 2,
+         note="a name read from the file is only ever compared, never imported"),
+    Case("train realdata", ("simulator.noise_model={noise_json_other_grid}",), "observation", 2,
+         note="a noise model of another grid than the experiment's"),
+    Case("train realdata", ("model.in_channels=1",), "model.in_channels", 3,
+         note="masked curves need the mask channel; refused before any set is built"),
+    Case("train realdata", ("model.in_channels=3",), "model.in_channels", 4),
+    Case("realdata-train", ("par={missing}/x.par", "tim={b1855_tim}"), "par", 2),
+    Case("realdata-train", ("par={b1855_par}", "tim={truncated_tim}"), "tim", 2),
+    Case("realdata-train", ("trainer.accelerator=tpu",), "trainer.accelerator", 3, note="checked before the fit"),
+    Case("realdata-train", ("realdata.grid.flag_value=nope",), "realdata.grid.flag_value", 4),
     Case("train", ("model=no_such_model",), "model", 2, note="Hydra: missing config group option"),
     Case("train", ("no_such_key=1",), "no_such_key", 2, note="Hydra: unknown key"),
     Case("train", ("model.dropout=0.3,0.5",), "model.dropout", 2, note="Hydra: a sweep without -m"),

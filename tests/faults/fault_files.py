@@ -72,6 +72,28 @@ def make_fault_files(folder: Path, ckpt: Path) -> dict[str, str]:
     not_h5.write_text("this is not an HDF5 file\n")
     files["not_h5"] = str(not_h5)
 
+    # real-grid noise-model files (axionml.realdata.noisefile) on the realdata experiment's 50-channel grid
+    import json
+
+    grid = (1.1495e9 + 1.25e7 * np.arange(50)).tolist()
+    mask = np.ones((8, 50), dtype=int)
+    mask[np.arange(8), rng.integers(0, 50, 8)] = 0
+    good = {"format": "axionml-realgrid-noise-1", "psr": "FAKE", "backend": "L", "freqs_hz": grid,
+            "mask": mask.tolist(), "sigma_s": np.full((8, 50), 1e-6).tolist(), "mjd": list(range(55000, 55008)),
+            "efac": 1.1, "equad_s": 1e-8, "student_t_dof": 8.0, "nuisance_terms": ["offset", "dm"], "fd_order": 1,
+            "pattern_rms_s": 0.0}
+    variants = {"noise_json": good, "noise_json_bad_format": {**good, "format": "something-else"},
+                "noise_json_bad_sigma": {**good, "sigma_s": np.full((8, 50), -1e-6).tolist()},
+                "noise_json_other_grid": {**good, "freqs_hz": grid[:40], "mask": mask[:, :40].tolist(),
+                                          "sigma_s": np.full((8, 40), 1e-6).tolist()},
+                "noise_json_bad_term": {**good, "nuisance_terms": ["offset", "_target_"]}}
+    for name, doc in variants.items():
+        (folder / f"{name}.json").write_text(json.dumps(doc))
+        files[name] = str(folder / f"{name}.json")
+    garbled = folder / "garbled.noise.json"
+    garbled.write_text(json.dumps(good)[:500])   # cut short: not JSON
+    files["garbled_noise_json"] = str(garbled)
+
     garbage = folder / "garbage.ckpt"
     garbage.write_bytes(bytes(rng.integers(0, 256, 2048, dtype=np.uint8)))
     files["garbage_ckpt"] = str(garbage)

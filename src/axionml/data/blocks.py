@@ -130,7 +130,7 @@ def simulate_rows(ctx: BuildContext, plan_rows: dict[str, np.ndarray], seed_seq:
         out["snr_block"][sig_rows] = _block_snr(epoch_snr, n_sim) if persistent else epoch_snr
     sigma = ctx.signal.sigma_s
     x = np.empty((n, n_chan))
-    masked = hasattr(ctx.simulator, "noiseless_block")   # real-grid level: real masks, per-epoch σ
+    masked = bool(getattr(ctx.simulator, "draws_masks", False))   # real-grid level: real masks, per-epoch σ
     mask = np.ones((n, n_chan), dtype=bool) if masked else None
     if n_sim:
         block = ctx.simulator.simulate_block(signal[simulated], noise_rng)

@@ -188,7 +188,7 @@ def _likelihood(ctx: BuildContext) -> str:
     signals, or any per-epoch signal with a plain theory subtraction (no fit couples the epochs).
     """
     gaussian = bool(getattr(ctx.simulator, "gaussian_noise", False))
-    if hasattr(ctx.simulator, "noiseless_block"):    # per-epoch σ and masks: one shared bank is approximate
+    if getattr(ctx.simulator, "draws_masks", False):    # per-epoch σ and masks: one shared bank is approximate
         return "white-noise approximation"
 
     no_fit = ctx.nuisance_basis().shape[0] == 0 and not ctx.denoiser.removes_red_noise

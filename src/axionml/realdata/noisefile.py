@@ -141,7 +141,8 @@ def read_noise_model(path: str | Path, field: str = "simulator.noise_model") -> 
     try:
         nuisance = Nuisance(tuple(terms), fd_order)
     except ConfigError as err:
-        raise DataFileError(_field(path, err.field.rsplit(".", 1)[-1]), err.problem, err.allowed) from None
+        key = "fd_order" if err.field.endswith("fd_order") else "nuisance_terms"
+        raise DataFileError(_field(path, key), err.problem, err.allowed) from None
     mask = mask_f.astype(bool)
     if np.any(mask.sum(axis=1) <= nuisance.n_params):
         raise DataFileError(_field(path, "mask"), f"an epoch with {int(mask.sum(axis=1).min())} channels",

@@ -61,6 +61,8 @@ class RealGridSimulator:
     name = "realgrid"
     #: Its curves must go through :class:`RealGridProjection` (the builder checks the denoiser fits).
     needs_denoise = True
+    #: Its curves carry masks (the builder stores them; the model needs ``model.in_channels=2``).
+    draws_masks = True
     dispersion_constant = "physical"
 
     def __post_init__(self) -> None:

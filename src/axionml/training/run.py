@@ -104,6 +104,22 @@ def _check_stage_data(protocol, cfg: Any) -> list[str]:
     return used
 
 
+def check_input_channels(cfg: Any, spec) -> None:
+    """A simulator whose curves carry masks (``draws_masks``, e.g. ``simulator=realgrid``) needs a model
+    with the mask as its second input channel; :class:`ConfigError` naming ``model.in_channels`` otherwise."""
+    from hydra.utils import get_class
+    from omegaconf import OmegaConf
+
+    target = OmegaConf.select(cfg, "simulator._target_", default=None)
+    try:
+        draws_masks = bool(getattr(get_class(str(target)), "draws_masks", False)) if target else False
+    except Exception:  # noqa: BLE001 - an unknown simulator is reported when it is built
+        return
+    if draws_masks and spec.in_channels != 2:
+        raise ConfigError("model.in_channels", f"{spec.in_channels}, but simulator {target.rsplit('.', 1)[-1]} "
+                          "writes curves with masked channels", "model.in_channels=2 (the mask as the second input)")
+
+
 def plan_run(cfg: Any, run_dir: str | os.PathLike | None = None) -> RunPlan:
     """Validate the whole run (stages, checkpoints, data grids) and build the module and data."""
     import lightning as L
@@ -124,6 +140,7 @@ def plan_run(cfg: Any, run_dir: str | os.PathLike | None = None) -> RunPlan:
     seed = require_int("seed", cfg.get("seed", 0), ge=0)
     grid = model_grid_hz(cfg)
     spec = instantiate_checked(cfg.get("model"), "model", NetworkSpec, _convert_="all")
+    check_input_channels(cfg, spec)   # before any curve set is built
     L.seed_everything(seed, workers=True, verbose=False)  # the network's initial weights come from here
     module = AxionModule(model=spec, freqs_hz=grid, seed=seed, n_clusters=protocol.n_clusters)
     if resume_ckpt:

@@ -1,0 +1,101 @@
+"""``axionml realdata-train [par=FILE tim=FILE] [overrides...]``: a network matched to one real data set.
+
+The one-command form of ``axionml realdata`` + ``python train.py experiment=realdata`` (issue 13):
+
+1. the par/tim pair (default: PINT's bundled B1855+09) is read and checked, its TOAs of the
+   ``realdata.grid`` backend are cut into masked epochs and the noise model is fitted to them
+   (:func:`axionml.realdata.noise.fit_noise`; no simulation, no limits);
+2. the noise-model file ``<paths.data_dir>/real/<PSR>_<backend>.noise.json`` is written
+   (:mod:`axionml.realdata.noisefile`);
+3. the config (``experiment=realdata`` unless the user names another experiment,
+   :data:`axionml.cli.PRESET_OVERRIDES`, then the user's overrides) gets the
+   file's channel grid as ``observation.*`` and the file as ``simulator.noise_model``, and the whole
+   curriculum runs (:func:`axionml.training.run.run_curriculum`) in ``<paths.output_dir>/train/<time>``.
+
+It prints the noise-model file and the final checkpoint, which ``axionml realdata ckpt=...`` (same
+par/tim) then uses.  ``realdata.grid.flag_value=auto`` works only when the pair has one backend grid.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from axionml.config import instantiate_checked
+from axionml.exceptions import ConfigError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from omegaconf import DictConfig
+
+log = logging.getLogger(__name__)
+
+def fit_noise_model(cfg: DictConfig) -> Path:
+    """Steps 1–2 of the module docstring; the path of the written noise-model file."""
+    from axionml.evaluate import report
+    from axionml.io.paths import check_output_dir
+    from axionml.realdata.epochs import bin_epochs, select_toas
+    from axionml.realdata.grids import backend_grids
+    from axionml.realdata.noise import fit_noise
+    from axionml.realdata.noisefile import noise_model_dict
+    from axionml.realdata.outputs import output_stem
+    from axionml.realdata.settings import RealDataSettings
+    from axionml.realdata.toas import load_timing_data
+
+    settings = instantiate_checked(cfg.realdata, "realdata", RealDataSettings, _convert_="all")
+    pairs = settings.pairs()
+    if len(pairs) != 1:
+        raise ConfigError("par", f"a folder of {len(pairs)} pairs", "one par/tim pair (one matched model per grid)")
+    folder = Path(str(cfg.paths.data_dir)) / "real"
+    check_output_dir("paths.data_dir", folder)
+    data = load_timing_data(*pairs[0])
+    grids, _ = backend_grids([data], settings.grid)
+    if len(grids) != 1:
+        raise ConfigError("realdata.grid.flag_value", f"{len(grids)} backend grids ({', '.join(grids) or 'none'})",
+                          "one backend, e.g. realdata.grid.flag_value=" + (next(iter(grids), "L-wide_PUPPI")))
+    grid = next(iter(grids.values()))
+    select = select_toas(data.flag_values(grid.flag), grid)
+    curves = bin_epochs(data.resid_s[select], data.sigma_s[select], data.freq_hz[select], data.mjd[select], grid)
+    noise = fit_noise(curves, settings.nuisance, settings.noise)
+    stem = output_stem(folder, data.psr, grid.flag_value)
+    path = report.write_json_atomic(stem.with_name(stem.name + ".noise.json"),
+                                    noise_model_dict(data.psr, grid.flag_value, curves, noise))
+    log.info("%s %s: %d epochs x %d channels, %.1f%% masked; noise model %s", data.psr, grid.flag_value,
+             curves.n_epochs, grid.n_chan, 100 * curves.masked_fraction, path)
+    return path
+
+
+def grid_overrides(path: Path) -> dict[str, object]:
+    """``observation.*`` values giving the noise-model file's grid (one channel per tile)."""
+    from axionml.realdata.noisefile import read_noise_model
+
+    freqs = read_noise_model(path).freqs_hz
+    width = float(freqs[1] - freqs[0])
+    if not np.allclose(np.diff(freqs), width, rtol=1e-9, atol=0.0):
+        raise ConfigError("realdata.grid", f"{path.name} has unevenly spaced channels", "an evenly spaced grid")
+    low = float(freqs[0]) - 0.5 * width
+    return {"observation.band_low_hz": low, "observation.band_high_hz": low + freqs.size * width,
+            "observation.tile_width_hz": width, "observation.channels_per_tile": 1}
+
+
+def run(cfg: DictConfig) -> list[Path]:
+    """Fit, write, train (module docstring); returns the noise-model file and the final checkpoint."""
+    from omegaconf import OmegaConf, open_dict
+
+    from axionml.training.preflight import check_train_config
+    from axionml.training.run import run_curriculum
+
+    check_train_config(cfg)            # trainer, callbacks, logger, data folder: before any work
+    path = fit_noise_model(cfg)
+    with open_dict(cfg):
+        for key, value in grid_overrides(path).items():
+            OmegaConf.update(cfg, key, value, merge=False)
+        OmegaConf.update(cfg, "simulator.noise_model", str(path), merge=False)
+    result = run_curriculum(cfg)
+    point = result.operating_point
+    if point is not None:
+        log.info("operating threshold %.4g (FPR %g on %d validation noise curves)", point.threshold,
+                 point.target_fpr, point.n_null)
+    return [path, result.final_ckpt]
