@@ -74,8 +74,9 @@ def test_simulated_blocks_whiten_to_finite_curves(analytic_context, labels, snr,
     rows = {"label": label, "snr_low": np.full(label.size, snr), "snr_high": np.full(label.size, snr * 1.01),
             "noiseless": np.zeros(label.size, dtype=bool)}
     out = simulate_rows(analytic_context, rows, np.random.SeedSequence(seed))
-    assert np.all(np.isfinite(out["x"])) and np.all(np.isfinite(out["sigma_s"])) and np.all(out["sigma_s"] > 0)
-    assert np.all(np.isfinite(out["template"]))
+    sigma_s = analytic_context.signal.sigma_s          # one radiometer σ per channel, shared by the block
+    assert np.all(np.isfinite(out["x"])) and np.all(np.isfinite(sigma_s)) and np.all(sigma_s > 0)
+    assert np.all(np.isfinite(out["template"])) and np.all(np.isfinite(out["snr_block"]))
 
 
 @st.composite

@@ -28,13 +28,16 @@ def _damage_value(path: str) -> None:
 
 
 def _damage_bytes(path: str) -> None:
-    """Flip bytes in the middle of the file (inside x's compressed chunks)."""
+    """Flip 64 bytes inside the stored bytes of ``x`` (where HDF5 keeps them on disk), not through h5py."""
+    with h5py.File(path, "r") as h5:
+        x = h5["x"]
+        offset = x.id.get_offset() if x.chunks is None else x.id.get_chunk_info(0).byte_offset
+        length = x.id.get_storage_size() if x.chunks is None else x.id.get_chunk_info(0).size
+    assert offset is not None and length >= 128
     with open(path, "r+b") as f:
-        f.seek(0, 2)
-        size = f.tell()
-        f.seek(size // 2)
+        f.seek(offset + length // 2)
         chunk = bytearray(f.read(64))
-        f.seek(size // 2)
+        f.seek(offset + length // 2)
         f.write(bytes(b ^ 0xFF for b in chunk))
 
 

@@ -50,7 +50,7 @@ def test_malformed_limit_file_exits_2_naming_it(physics_conf, tmp_path, capsys):
     ("sensitivity.alignment=best", "sensitivity.alignment"),
     ("sensitivity.n_masses=0", "sensitivity.n_masses"),
     ("sensitivity.scenarios.current.dt_min_s=-1e-8", "dt_min_s"),
-    ("physics.channel_response=average", "channel_width_hz"),  # abs + average: resonance inside a channel
+    ("physics.channel_response=average", "physics.channel_response"),  # abs + average: resonance inside a channel
 ])
 def test_bad_sensitivity_config_exits_2(physics_conf, tmp_path, capsys, override, word):
     assert main(["figure", "sensitivity", f"paths.figures_dir={tmp_path}", *FAST, override]) == 2
