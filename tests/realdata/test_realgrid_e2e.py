@@ -39,6 +39,13 @@ def test_train_on_the_real_grid_and_score_b1855(tmp_path, capsys):
     assert "two input channels" in summary["network"]["input"]
     rows = list(csv.DictReader((out / "B1855+09_L-wide_PUPPI.scores.csv").open()))
     assert len(rows) == 32 and all(0.0 <= float(r["network_score"]) <= 1.0 for r in rows)
+    # predict honours the real curve set's mask (the model's second input channel)
+    status = main(["predict", f"ckpt={ckpt}", f"input={out / 'B1855+09_L-wide_PUPPI.h5'}",
+                   f"output={tmp_path / 'scores.csv'}"])
+    cap = capsys.readouterr()
+    assert status == 0, cap.err
+    predicted = [float(r["score"]) for r in csv.DictReader((tmp_path / "scores.csv").open())]
+    assert predicted == pytest.approx([float(r["network_score"]) for r in rows], abs=1e-6)
     # a model trained on another grid is refused before the analysis: one line, exit 2
     status = main(["realdata", f"ckpt={ckpt}", f"output={tmp_path / 'other'}", "realdata.grid.n_chan=40",
                    "realdata.limits.enabled=false"])
