@@ -40,13 +40,16 @@ EVALUATE = [*SMALL_DATA, "evaluate.optimal.offsets_per_channel=2", "evaluate.opt
             "evaluate.efficiency.n_signal_per_point=50", "evaluate.efficiency.n_null=200",
             "evaluate.negative_control.n_curves=100", "evaluate.ensemble.n_epochs=200",
             "evaluate.ensemble.min_epochs=100"]
+#: build-data writes larger sets: the analytic level is fast enough that a small set's write (a few ms)
+#: ends between two polls of the mid-write kill.
+BUILD = [*SMALL_DATA, "data.which=all", "data.n_per_tier=16384", "data.n_test_per_tier=4096"]
 SKIPPED_NAMES = ("events.out.tfevents", ".log")
 
 
 def command(kind: str, root: Path, extra: list[str]) -> list[str]:
     if kind == "train":
         return [sys.executable, str(ROOT / "train.py"), *TRAIN, f"hydra.run.dir={root}/run", *extra]
-    args = {"build-data": ["build-data", *SMALL_DATA, "data.which=all"], "evaluate": ["evaluate", *EVALUATE]}[kind]
+    args = {"build-data": ["build-data", *BUILD], "evaluate": ["evaluate", *EVALUATE]}[kind]
     return [sys.executable, "-m", "axionml.cli", *args, *extra]
 
 
@@ -111,7 +114,7 @@ def kill_at(cmd: list[str], env: dict, cwd: Path, sig: int, delay_s: float | Non
         if elapsed > 600:
             proc.kill()
             pytest.fail(f"{cmd[:4]} never reached the kill point")
-        time.sleep(0.01 if delay_s is None else 0.05)
+        time.sleep(0.002 if delay_s is None else 0.05)
     _, err = proc.communicate(timeout=300)
     return proc.returncode, err.decode(errors="replace")
 
@@ -152,7 +155,8 @@ def test_a_killed_command_leaves_only_complete_files_and_reruns(kind, point, sig
     delay = rng.uniform(*DELAYS_S[kind]) if point == "random" else None
     status, err = kill_at(cmd, env, tmp_path, sig, delay, tmp_path / WATCH[kind])
     if status == 0:
-        pytest.skip(f"{kind} finished before the kill at {delay:.1f} s")  # the machine was faster than the draw
+        when = "the first temporary file appeared" if delay is None else f"the kill at {delay:.1f} s"
+        pytest.skip(f"{kind} finished before {when}")  # the machine was faster than the draw
     if sig == signal.SIGTERM and status == -signal.SIGTERM:   # arrived while Python itself was starting:
         assert not [p for p in tmp_path.rglob("*") if p.is_file()], "killed at start-up, yet wrote files"
     elif sig == signal.SIGTERM:
