@@ -28,7 +28,7 @@ def run_command(command: str, overrides: list[str]) -> int:
     handlers, level = root.handlers[:], root.level
     argv = sys.argv[:]
     try:
-        if command.split()[0] == "train":  # exactly `python train.py <overrides>`, in this process
+        if command.split()[:1] == ["train"]:  # exactly `python train.py <overrides>`, in this process
             import runpy
 
             sys.argv = [str(ROOT / "train.py"), *overrides]

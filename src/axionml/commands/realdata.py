@@ -143,6 +143,13 @@ def run(cfg: DictConfig) -> list[Path]:
         result.summary["limits_at_three_masses"] = three_masses(limits, job.limits.report_positions)
         results.append((result, network, limits))
         log.info("%s %s: %d epochs analysed", result.psr, result.flag_value, result.curves.n_epochs)
+        if network is not None:
+            low, high = network["positive_fraction_95ci"]
+            nlow, nhigh = network["null_fpr_95ci"]
+            log.info("network at its calibrated threshold %.4g: %d/%d real epochs positive (%.1f%% [%.1f, %.1f]) vs "
+                     "%.1f%% [%.1f, %.1f] of %d simulated nulls", network["threshold"], network["positive"],
+                     network["n_epochs"], 100 * network["positive_fraction"], 100 * low, 100 * high,
+                     100 * network["null_fpr"], 100 * nlow, 100 * nhigh, network["n_null"])
     if not results:
         raise DataFileError("par", f"no pulsar has usable {settings.grid.flag_value} epochs",
                             "realdata.grid.flag_value=auto or a backend the pulsars share")
