@@ -23,6 +23,10 @@ noise:
   floor: true                 # EFAC and EQUAD of the binned channels, maximum likelihood
   tails: true                 # Student-t tails, dof by maximum likelihood
   n_iter: 4
+check:                        # keep non-white analyses out of the verdict (axionml.realdata.robust)
+  outlier_sigma: 10.0         # drop epochs with a whitened channel beyond this many sigma, refit (null = off)
+  max_rounds: 3
+  max_var_ratio: 1.5          # whitened real / simulated-null variance outside [1/r, r]: out of the combined verdict
 limits:
   enabled: true
   per_epoch: true             # false: only the persistent (stacked) limit, which costs no simulation
@@ -36,3 +40,4 @@ prior_snr: [3.0, 8.0]         # optimal detector: matched SNR prior per epoch
 bank_offsets_per_channel: 4
 seed: ${seed}
 skip_bad_pairs: false         # folder of pairs: true lists unreadable pairs as skipped instead of stopping
+n_workers: null               # processes reading pairs and analysing pulsar/backends (null = every core, 1 = here)

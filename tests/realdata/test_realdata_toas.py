@@ -74,3 +74,23 @@ def test_safe_name_and_distance():
     assert d == pytest.approx(3.0856775814913673e19) and "parallax" in how
     d, how = pulsar_distance_m(0.29, 0.22, 13.3)       # insignificant parallax -> DM estimate
     assert "DM" in how and d == pytest.approx(13.3 / 0.03 * 3.0856775814913673e16)
+
+
+def test_a_parallax_far_from_the_dm_estimate_is_not_used():
+    d, how = pulsar_distance_m(14.6, 4.5, 61.25)      # J0218+4232: 3.2 sigma, 68 pc vs ~2 kpc from DM
+    assert d == pytest.approx(61.25 / 0.03 * 3.0856775814913673e16) and "not used" in how
+    d, how = pulsar_distance_m(14.6, 4.5, float("nan"))   # no DM: the parallax is all there is
+    assert "parallax" in how and "not used" not in how
+
+
+@pytest.mark.parametrize("orbit, binary", [
+    ("PB 10.0\nA1 5.0\nT0 55000\nECC 0.1\nOM 10\n", "BinaryDD"),          # Keplerian elements
+    ("PB 10.0\nA1 5.0\nTASC 55000\nEPS1 1e-5\nEPS2 1e-5\n", "BinaryELL1"),  # Laplace-Lagrange elements
+])
+def test_a_tempo2_t2_binary_par_is_converted(write_pair, orbit, binary):
+    # NANOGrav 9-year J1713+0747 ships only a 'BINARY T2' par: PINT picks the model its parameters imply
+    data = load_timing_data(*write_pair(par=PAR + "BINARY T2\n" + orbit))
+    assert data.resid_s.size == 12 and np.all(np.isfinite(data.resid_s))
+    from axionml.realdata.toas import load_model
+
+    assert binary in load_model(write_pair(par=PAR + "BINARY T2\n" + orbit)[0]).components

@@ -10,7 +10,8 @@ and the 95% limits on 1/f_a are computed in both conventions.  Written into ``ou
 ``<paths.data_dir>/real``), per pulsar ``<PSR>_<backend>.{h5,scores.csv,limits.csv,summary.json,curves.png}``;
 with several pulsars or backends also ``combined.limits.csv`` and ``combined.summary.json`` (the
 persistent amplitude shared by all pulsars of a backend grid, each scaled by its distance; the pooled
-per-epoch verdict).  The whole set is written all-or-nothing (:func:`~axionml.realdata.outputs.staged_outputs`).
+per-epoch verdict).  Pairs are read and analyses run on ``realdata.n_workers`` local processes
+(:mod:`axionml.realdata.jobs`; the numbers do not depend on it).  The whole set is written all-or-nothing (:func:`~axionml.realdata.outputs.staged_outputs`).
 """
 
 from __future__ import annotations
@@ -29,12 +30,12 @@ from axionml.data.curves import check_same_grid
 from axionml.evaluate.scoring import check_grid, load_model, network_scores, operating_threshold
 from axionml.exceptions import AxionMLError, ConfigError, DataFileError
 from axionml.io.paths import check_output_dir
-from axionml.realdata.combine import combined_limits, combined_summary, three_masses
+from axionml.realdata.combine import combined_limits, combined_summary, split_by_whiteness, three_masses
 from axionml.realdata.grids import backend_grids
 from axionml.realdata.outputs import staged_outputs, write_pulsar
-from axionml.realdata.pipeline import analyse, bank_templates, pulsar_limits
+from axionml.realdata.jobs import Failed, analyse_job, job_seeds, load_pair, run_all
+from axionml.realdata.pipeline import bank_templates, pulsar_limits
 from axionml.realdata.settings import RealDataSettings
-from axionml.realdata.toas import load_timing_data
 
 if TYPE_CHECKING:  # pragma: no cover
     from omegaconf import DictConfig
@@ -85,14 +86,14 @@ def run(cfg: DictConfig) -> list[Path]:
     pairs = settings.pairs()
     module = _load_network(cfg) if cfg.get("ckpt") else None    # before any TOA is read
     datasets, skipped = [], []
-    for par, tim in pairs:                      # every file checked before any work
-        try:
-            datasets.append(load_timing_data(par, tim))
-        except DataFileError as err:
+    for (par, tim), data in zip(pairs, run_all(load_pair, pairs, settings.n_workers)):   # all checked first
+        if isinstance(data, Failed):
             if len(pairs) == 1 or not settings.skip_bad_pairs:
-                raise
-            skipped.append({"par": str(par), "tim": str(tim), "reason": str(err)})
-            log.warning("%s: skipped (%s)", par.name, err)
+                raise data.error
+            skipped.append({"par": str(par), "tim": str(tim), "reason": str(data.error)})
+            log.warning("%s: skipped (%s)", par.name, data.error)
+        else:
+            datasets.append(data)
     if not datasets:
         raise DataFileError("par", f"no readable par/tim pair in {settings.par}", "a folder with usable pairs")
     grids, no_grid = backend_grids(datasets, settings.grid)
@@ -108,17 +109,19 @@ def run(cfg: DictConfig) -> list[Path]:
     if module is not None and len(jobs) == 1:   # one grid: a model trained on another is refused before the analysis
         check_same_grid("ckpt", module.freqs_hz, jobs[0][1].grid.freqs_hz, error=DataFileError,
                         allowed="a model trained on the realdata.grid channels")
-    rng = np.random.default_rng(settings.seed)
+    seeds = job_seeds(settings.seed, len(jobs))     # per-job streams: the same numbers on any n_workers
+    done = run_all(analyse_job, [(data, job, physics, seed, module is None and job.limits.enabled)
+                                 for (data, job), seed in zip(jobs, seeds)], settings.n_workers)
     results = []
-    for data, job in jobs:
-        try:
-            result = analyse(data, job, physics, rng)
-        except (ConfigError, DataFileError) as err:
+    for (data, job), outcome in zip(jobs, done):
+        if isinstance(outcome, Failed):
             if len(jobs) == 1:
-                raise
-            skipped.append({"psr": data.psr, "backend": job.grid.flag_value, "par": str(data.par), "reason": str(err)})
-            log.warning("%s %s: skipped (%s)", data.psr, job.grid.flag_value, err)
+                raise outcome.error
+            skipped.append({"psr": data.psr, "backend": job.grid.flag_value, "par": str(data.par),
+                            "reason": str(outcome.error)})
+            log.warning("%s %s: skipped (%s)", data.psr, job.grid.flag_value, outcome.error)
             continue
+        result, limits, rng = outcome
         network = None
         if module is not None:
             try:
@@ -131,7 +134,8 @@ def run(cfg: DictConfig) -> list[Path]:
         if network is not None:
             module = network.pop("_module")
             score_fn = (lambda sim, m=module: network_scores(m, sim["x"]), network["threshold"])
-        limits = pulsar_limits(result, job, physics, rng, score_fn) if job.limits.enabled else []
+        if limits is None:                  # with a network (scored here) or without limits
+            limits = pulsar_limits(result, job, physics, rng, score_fn) if job.limits.enabled else []
         result.summary["limits_at_three_masses"] = three_masses(limits, job.limits.report_positions)
         results.append((result, network, limits))
         log.info("%s %s: %d epochs analysed", result.psr, result.flag_value, result.curves.n_epochs)
@@ -145,11 +149,11 @@ def run(cfg: DictConfig) -> list[Path]:
             write_pulsar(result, stage, str(physics.convention), limits, mid[mid.shape[0] // 2], network,
                          evaluate.ensemble.min_epochs)
         if len(results) > 1 or skipped:
-            rows = combined_limits([r for r, _, _ in results], settings, physics) if settings.limits.enabled else []
+            white, excluded = split_by_whiteness([r for r, _, _ in results], settings.check)   # realdata.robust
+            rows = combined_limits(white, settings, physics) if settings.limits.enabled and white else []
             if rows:
                 report.write_csv_atomic(stage / "combined.limits.csv", rows)
-            summary = combined_summary([r for r, _, _ in results], rows, skipped, settings,
-                                       evaluate.ensemble.min_epochs)
+            summary = combined_summary(white, rows, skipped, settings, evaluate.ensemble.min_epochs, excluded)
             report.write_json_atomic(stage / "combined.summary.json", summary)
     log.info("realdata: %d pulsar/backend analyses, %d skipped", len(results), len(skipped))
     return written

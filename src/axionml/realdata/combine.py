@@ -8,11 +8,13 @@ variance (:meth:`~axionml.realdata.limits.Stacked.combine`) into one ``â`` per 
 limit.  With ``realdata.grid.flag_value=auto`` every backend has one grid shared by all its pulsars
 (:func:`~axionml.realdata.grids.backend_grids`), so the combination runs per backend grid, mass by
 mass; grids of different backends have different masses and get their own rows.  The per-epoch
-verdict pools every epoch of every pulsar and backend (each at its own calibrated threshold).
+verdict pools every epoch of every pulsar and backend (each at its own calibrated threshold) that passed
+the whiteness gate (:func:`split_by_whiteness`); the others are listed with their reason.
 """
 
 from __future__ import annotations
 
+import logging
 from dataclasses import replace
 
 import numpy as np
@@ -20,6 +22,9 @@ import numpy as np
 from axionml.physics.delay import resonance_frequency_hz
 from axionml.realdata.limits import stacked_amplitude, upper_limit
 from axionml.realdata.pipeline import CONVENTIONS, bank_templates, clopper_pearson
+from axionml.realdata.robust import whiteness_gate
+
+log = logging.getLogger(__name__)
 
 #: One kiloparsec in metres.
 KPC_M = 3.0856775814913673e19
@@ -98,17 +103,40 @@ def pooled_verdict(results, name: str, min_epochs: int, min_positive_fraction: f
                 else f"no detection ({k / n:.1%} <= {min_positive_fraction:.0%} positive)")}
 
 
-def combined_summary(results, rows, skipped, settings, min_epochs: int) -> dict[str, object]:
+def split_by_whiteness(results, check) -> tuple[list, list[dict[str, object]]]:
+    """``(included, excluded)``: the results that pass :func:`~axionml.realdata.robust.whiteness_gate`, and
+    one ``{psr, backend, n_epochs, reason}`` per result that does not (logged; its reason also goes into
+    its own summary as ``excluded_from_combined``)."""
+    included, excluded = [], []
+    for r in results:
+        reason = whiteness_gate(r.summary, check)
+        r.summary["excluded_from_combined"] = reason
+        if reason is None:
+            included.append(r)
+        else:
+            excluded.append({"psr": r.psr, "backend": r.flag_value, "n_epochs": r.curves.n_epochs, "reason": reason})
+            log.warning("%s %s: excluded from the combined verdict (%s)", r.psr, r.flag_value, reason)
+    return included, excluded
+
+
+def combined_summary(results, rows, skipped, settings, min_epochs: int, excluded=()) -> dict[str, object]:
     """Epoch counts, the pooled per-epoch verdict of each detector, and the combined limit at three masses
-    per backend grid (the grid with the most epochs first)."""
+    per backend grid (the grid with the most epochs first), over ``results`` (the analyses that passed the
+    whiteness gate); ``excluded`` lists the others with their reason."""
     groups = backend_groups(results)
     order = sorted(groups, key=lambda b: -sum(r.curves.n_epochs for r in groups[b]))
+    if not results:
+        return {"pulsars": [], "skipped": skipped, "excluded_from_verdict": list(excluded), "n_pulsars": 0,
+                "n_analyses": 0, "n_epochs_total": 0, "pooled_verdict": None, "combined_limits_at_three_masses": {}}
     return {"pulsars": [{"psr": r.psr, "backend": r.flag_value, "n_epochs": r.curves.n_epochs,
                          "n_chan": int(r.curves.freqs_hz.size),
                          "channels_per_epoch_median": float(np.median(r.curves.mask.sum(1))),
                          "masked_fraction": r.curves.masked_fraction, "distance_kpc": r.distance_m / KPC_M,
-                         "distance_source": r.distance_source} for r in results],
-            "skipped": skipped, "n_pulsars": len({r.psr for r in results}), "n_analyses": len(results),
+                         "distance_source": r.distance_source,
+                         "n_outlier_epochs_dropped": r.summary.get("outlier_epochs", {}).get("n_dropped", 0),
+                         "whitened_var": r.summary["after_fitted_noise_model"]["whiteness_real"]["var"]}
+                        for r in results],
+            "skipped": skipped, "excluded_from_verdict": list(excluded), "n_pulsars": len({r.psr for r in results}), "n_analyses": len(results),
             "n_epochs_total": sum(r.curves.n_epochs for r in results),
             "masked_fraction": float(sum((~r.curves.mask).sum() for r in results)
                                      / sum(r.curves.mask.size for r in results)),

@@ -1,7 +1,7 @@
 """One receiver/backend of one pulsar, from par/tim to whitened curves, verdict numbers and limits.
 
 :func:`analyse` runs, in order: PINT residuals (:mod:`~axionml.realdata.toas`) → epochs and masks
-(:mod:`~axionml.realdata.epochs`) → the noise model fitted to them (:mod:`~axionml.realdata.noise`) →
+(:mod:`~axionml.realdata.epochs`) → outlier epochs dropped (:mod:`~axionml.realdata.robust`) → the noise model fitted to them (:mod:`~axionml.realdata.noise`) →
 whitened real curves and simulated nulls on the same masks and σ → the peak search and the optimal
 detector on both, before (the simulation's white-noise assumption) and after (the fitted model) →
 the per-epoch and persistent limits on 1/f_a (:mod:`~axionml.realdata.limits`) in both conventions.
@@ -22,6 +22,7 @@ from axionml.realdata.epochs import EpochCurves, bin_epochs, select_toas
 from axionml.realdata.limits import per_epoch_limit, stacked_amplitude, upper_limit
 from axionml.realdata.noise import FittedNoise, NoiseSettings, fit_noise
 from axionml.realdata.nuisance import Nuisance
+from axionml.realdata.robust import drop_outlier_epochs, whiteness_gate
 from axionml.realdata.settings import RealDataSettings
 from axionml.realdata.toas import TimingData, pulsar_distance_m
 
@@ -157,6 +158,8 @@ def analyse(data: TimingData, settings: RealDataSettings, physics, rng: np.rando
     grid = settings.grid
     select = select_toas(data.flag_values(grid.flag), grid)
     curves = bin_epochs(data.resid_s[select], data.sigma_s[select], data.freq_hz[select], data.mjd[select], grid)
+    n_binned = curves.n_epochs
+    curves, outliers = drop_outlier_epochs(curves, settings.nuisance, settings.noise, settings.check, grid.min_epochs)
     distance_m, distance_source = pulsar_distance_m(data.px_mas, data.px_err_mas, data.dm_pc_cm3)
     masses, templates = bank_templates(physics, curves.freqs_hz, settings.bank_offsets_per_channel)
     detectors = Detectors(ProjectedOptimalDetector(settings.nuisance, curves.freqs_hz, templates, "matched"),
@@ -186,7 +189,7 @@ def analyse(data: TimingData, settings: RealDataSettings, physics, rng: np.rando
     result.x_unsubtracted = noise.whiten(curves, subtract_pattern=False)[0]
     result.summary = {
         "psr": data.psr, "backend": grid.flag_value, "n_toa_selected": int(select.sum()),
-        "n_epochs": curves.n_epochs, "n_chan": grid.n_chan,
+        "n_epochs": curves.n_epochs, "n_epochs_binned": n_binned, "outlier_epochs": outliers, "n_chan": grid.n_chan,
         "grid_mhz": [float(curves.freqs_hz[0] / 1e6), float(curves.freqs_hz[-1] / 1e6), grid.channel_width_hz / 1e6],
         "channels_per_epoch": {"min": int(curves.mask.sum(1).min()), "median": float(np.median(curves.mask.sum(1))),
                                "max": int(curves.mask.sum(1).max())},
@@ -196,6 +199,7 @@ def analyse(data: TimingData, settings: RealDataSettings, physics, rng: np.rando
         "before_simulation_assumption": before, "after_fitted_noise_model": after,
         "held_out_check": held_out_check(curves, settings, detectors, rng),
     }
+    result.summary["whiteness_gate"] = whiteness_gate(result.summary, settings.check) or "pass"
     return result
 
 

@@ -10,6 +10,7 @@ from axionml.exceptions import ConfigError, DataFileError
 from axionml.realdata.epochs import EpochGrid
 from axionml.realdata.noise import NoiseSettings
 from axionml.realdata.nuisance import Nuisance
+from axionml.realdata.robust import NoiseCheck
 from axionml.realdata.toas import example_paths
 
 
@@ -73,9 +74,10 @@ class RealDataSettings:
     par, tim
         One par/tim pair (``None``: PINT's bundled B1855+09), or ``tim=None`` and ``par`` a *folder* of
         ``*.par``/``*.tim`` pairs (a pulsar timing array).
-    grid, nuisance, noise, limits
+    grid, nuisance, noise, limits, check
         :class:`~axionml.realdata.epochs.EpochGrid`, :class:`~axionml.realdata.nuisance.Nuisance`,
-        :class:`~axionml.realdata.noise.NoiseSettings`, :class:`LimitSettings` (mappings in the config).
+        :class:`~axionml.realdata.noise.NoiseSettings`, :class:`LimitSettings`,
+        :class:`~axionml.realdata.robust.NoiseCheck` (mappings in the config).
     n_sim
         Simulated null epochs of the fitted model (thresholds and the simulated-null FPR).
     target_fpr
@@ -88,7 +90,11 @@ class RealDataSettings:
         With a folder of pairs: ``false`` (default) — any unreadable pair or par PINT cannot build is an
         error before anything runs; ``true`` — such pairs are listed under ``skipped`` in
         ``combined.summary.json`` and the others are analysed (NANOGrav 9-year: J1713+0747 ships only a
-        Tempo2 ``BINARY T2`` par, which PINT cannot build).
+        Tempo2 ``BINARY T2`` par, which PINT converts with ``allow_T2``).
+    n_workers
+        Local processes that read the pairs and run the pulsar/backend analyses
+        (:mod:`axionml.realdata.jobs`); ``None``: every core, 1: in this process.  The numbers do not
+        depend on it.
     """
 
     par: str | None = None
@@ -97,24 +103,29 @@ class RealDataSettings:
     nuisance: Nuisance = field(default_factory=Nuisance)
     noise: NoiseSettings = field(default_factory=NoiseSettings)
     limits: LimitSettings = field(default_factory=LimitSettings)
+    check: NoiseCheck = field(default_factory=NoiseCheck)
     n_sim: int = 4000
     target_fpr: float = 0.05
     prior_snr: tuple[float, float] = (3.0, 8.0)
     bank_offsets_per_channel: int = 4
     seed: int = 0
     skip_bad_pairs: bool = False
+    n_workers: int | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "grid", _build(EpochGrid, self.grid, "realdata.grid"))
         object.__setattr__(self, "nuisance", _build(Nuisance, self.nuisance, "realdata.nuisance"))
         object.__setattr__(self, "noise", _build(NoiseSettings, self.noise, "realdata.noise"))
         object.__setattr__(self, "limits", _build(LimitSettings, self.limits, "realdata.limits"))
+        object.__setattr__(self, "check", _build(NoiseCheck, self.check, "realdata.check"))
         _positive_int("realdata.n_sim", self.n_sim, 100)
         _positive_int("realdata.bank_offsets_per_channel", self.bank_offsets_per_channel)
         if self.bank_offsets_per_channel % 2:   # an odd midpoint grid puts resonances on channel centres (Δt = ∞)
             raise ConfigError("realdata.bank_offsets_per_channel", f"got {self.bank_offsets_per_channel}",
                               "an even integer (2, 4, 8, ...)")
         _positive_int("realdata.seed", self.seed, 0)
+        if self.n_workers is not None:
+            _positive_int("realdata.n_workers", self.n_workers)
         if not isinstance(self.skip_bad_pairs, bool):
             raise ConfigError("realdata.skip_bad_pairs", f"got {self.skip_bad_pairs!r}", "true | false")
         _fraction("realdata.target_fpr", self.target_fpr)

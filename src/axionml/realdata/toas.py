@@ -19,7 +19,8 @@ TOAs of one epoch shift together — so the per-epoch offset that every epoch fi
 
 The pulsar's distance for the axion delay (:func:`pulsar_distance_m`): ``1/PX`` when the par's parallax
 is measured at ≥ 3σ, else a DM-based estimate ``DM/⟨n_e⟩`` with a mean Galactic electron density
-``⟨n_e⟩ = 0.03 cm⁻³`` (a rough, documented stand-in for NE2001/YMW16: good to a factor ~2).
+``⟨n_e⟩ = 0.03 cm⁻³`` (a rough, documented stand-in for NE2001/YMW16: good to a factor ~2); a
+significant parallax more than a factor ``PX_DM_MAX_RATIO`` = 5 away from that estimate is not used.
 """
 
 from __future__ import annotations
@@ -40,6 +41,8 @@ DEFAULT_TIM = "B1855+09_NANOGrav_9yv1.tim"
 MEAN_NE_CM3 = 0.03
 #: Parallax significance (PX/σ_PX) above which 1/PX is used as the distance.
 PX_MIN_SIGNIFICANCE = 3.0
+#: A significant parallax is used only when its distance is within this factor of the DM estimate.
+PX_DM_MAX_RATIO = 5.0
 #: Metres per parsec.
 PARSEC_M = 3.0856775814913673e16
 
@@ -159,7 +162,9 @@ def load_model(par: Path):
 
     try:
         with iers.conf.set_temp("auto_download", False):
-            model = get_model(str(par))
+            # a Tempo2 ``BINARY T2`` par (NANOGrav 9-year J1713+0747) is converted by PINT to the binary
+            # model its parameters imply (DD/ELL1/BT...); any other binary name PINT does not know is refused
+            model = get_model(str(par), allow_T2=True)
     except Exception as err:  # noqa: BLE001 - PINT raises a dozen types (TimingModelError, AssertionError, ...)
         raise DataFileError("par", f"PINT cannot build a timing model from {par.name} "
                             f"({type(err).__name__}: {str(err).splitlines()[0][:120] if str(err) else ''})",
@@ -225,12 +230,25 @@ def load_timing_data(par: Path, tim: Path) -> TimingData:
 
 
 def pulsar_distance_m(px_mas: float, px_err_mas: float, dm_pc_cm3: float) -> tuple[float, str]:
-    """Distance (m) and how it was obtained: ``1/PX`` at ≥ 3σ parallax, else ``DM/⟨n_e⟩`` (module docstring)."""
+    """Distance (m) and how it was obtained: ``1/PX`` at ≥ 3σ parallax, else ``DM/⟨n_e⟩`` (module docstring).
+
+    A ≥ 3σ parallax whose distance differs from the DM estimate by more than ``PX_DM_MAX_RATIO`` (×/÷)
+    is not used (a marginal parallax biased high, e.g. J0218+4232's 14.6 ± 4.5 mas = 68 pc against
+    ~2 kpc from its DM); the DM estimate is used and the reason is given.
+    """
+    dm_ok = math.isfinite(dm_pc_cm3) and dm_pc_cm3 > 0
+    dm_m = dm_pc_cm3 / MEAN_NE_CM3 * PARSEC_M if dm_ok else float("nan")
+    dm_how = f"DM {dm_pc_cm3:.4g} pc cm^-3 / <n_e> {MEAN_NE_CM3} cm^-3"
+    note = ""
     if math.isfinite(px_mas) and px_mas > 0 and math.isfinite(px_err_mas) and px_err_mas > 0 \
             and px_mas / px_err_mas >= PX_MIN_SIGNIFICANCE:
-        return 1e3 / px_mas * PARSEC_M, f"parallax {px_mas:.3g} ± {px_err_mas:.2g} mas"
-    if math.isfinite(dm_pc_cm3) and dm_pc_cm3 > 0:
-        return dm_pc_cm3 / MEAN_NE_CM3 * PARSEC_M, f"DM {dm_pc_cm3:.4g} pc cm^-3 / <n_e> {MEAN_NE_CM3} cm^-3"
+        px_m = 1e3 / px_mas * PARSEC_M
+        if not dm_ok or 1.0 / PX_DM_MAX_RATIO <= px_m / dm_m <= PX_DM_MAX_RATIO:
+            return px_m, f"parallax {px_mas:.3g} ± {px_err_mas:.2g} mas"
+        note = (f" (parallax {px_mas:.3g} ± {px_err_mas:.2g} mas = {px_m / PARSEC_M:.3g} pc not used: more than "
+                f"x{PX_DM_MAX_RATIO:g} from the DM estimate)")
+    if dm_ok:
+        return dm_m, dm_how + note
     raise DataFileError("par", f"neither a significant parallax (PX = {px_mas}) nor a DM > 0", "PX or DM in the par")
 
 
