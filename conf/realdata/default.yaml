@@ -26,7 +26,8 @@ noise:
 check:                        # keep non-white analyses out of the verdict (axionml.realdata.robust)
   outlier_sigma: 10.0         # drop epochs with a whitened channel beyond this many sigma, refit (null = off)
   max_rounds: 3
-  max_var_ratio: 1.5          # whitened real / simulated-null variance outside [1/r, r]: out of the combined verdict
+  max_var_ratio: 1.5          # whitened real variance outside [1/r, r] ...
+  min_dof: 3.0                # ... or Student-t dof below this: out of the combined verdict, with the reason
 limits:
   enabled: true
   per_epoch: true             # false: only the persistent (stacked) limit, which costs no simulation

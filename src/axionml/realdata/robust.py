@@ -13,11 +13,13 @@ documented rules, settings ``realdata.check`` (:class:`NoiseCheck`):
    ``null_drop_probability``; it is ≪ 1% for ν ≳ 4, so the thresholds set on simulated nulls stay
    valid.  A per-epoch axion delay of more than ``outlier_sigma`` in one channel would be dropped
    too: such an epoch is listed, so a detection that large cannot vanish unseen.
-2. **Whiteness gate** (:func:`whiteness_gate`).  After the fit, the real epochs' whitened variance is
-   compared with that of the model's own simulated nulls; an analysis whose ratio lies outside
-   ``[1/max_var_ratio, max_var_ratio]`` (default 1.5) is excluded from the combined verdict and the
-   combined limits, with the reason in ``combined.summary.json`` and the log.  Its own files are still
-   written.
+2. **Whiteness gate** (:func:`whiteness_gate`).  After the fit, the real epochs' whitened ``x`` must be
+   what the model says it is: variance within ``[1/max_var_ratio, max_var_ratio]`` (default 1.5) of 1,
+   and fitted Student-t ``ν ≥ min_dof`` (default 3; the fit's lower bound is 2.2: a ``ν`` near 2 means
+   one or two residuals carry the variance — the fit absorbed them instead of describing the noise).
+   An analysis that fails is excluded from the combined verdict and the combined limits, with the
+   reason in ``combined.summary.json``, its own ``summary.json`` (``whiteness_gate``) and the log; its
+   own files are still written.
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ class NoiseCheck:
     outlier_sigma: float | None = 10.0
     max_rounds: int = 3
     max_var_ratio: float = 1.5
+    min_dof: float = 3.0
 
     def __post_init__(self) -> None:
         if self.outlier_sigma is not None and (isinstance(self.outlier_sigma, bool) or not isinstance(
@@ -49,6 +52,9 @@ class NoiseCheck:
         if isinstance(self.max_var_ratio, bool) or not isinstance(self.max_var_ratio, (int, float)) \
                 or not float(self.max_var_ratio) > 1.0:
             raise ConfigError("realdata.check.max_var_ratio", f"got {self.max_var_ratio!r}", "a number > 1")
+        if isinstance(self.min_dof, bool) or not isinstance(self.min_dof, (int, float)) \
+                or not 2.0 < float(self.min_dof) <= 100.0:
+            raise ConfigError("realdata.check.min_dof", f"got {self.min_dof!r}", "a number in (2, 100]")
 
 
 def subset(curves: EpochCurves, keep: np.ndarray) -> EpochCurves:
@@ -105,10 +111,13 @@ def drop_outlier_epochs(curves: EpochCurves, nuisance: Nuisance, noise: NoiseSet
 def whiteness_gate(summary: dict, check: NoiseCheck) -> str | None:
     """Rule 2 of the module docstring: ``None`` when the analysis enters the verdict, else the reason."""
     after = summary["after_fitted_noise_model"]
-    real, sim = after["whiteness_real"]["var"], after["whiteness_sim"]["var"]
-    ratio = real / sim
-    if 1.0 / check.max_var_ratio <= ratio <= check.max_var_ratio:
-        return None
-    return (f"whitened variance {real:.3g} on the real epochs vs {sim:.3g} on its simulated nulls (ratio "
-            f"{ratio:.3g} outside [{1 / check.max_var_ratio:.3g}, {check.max_var_ratio:g}]): the noise model "
-            "does not describe these residuals")
+    real = after["whiteness_real"]["var"]
+    dof = after["noise_model"]["student_t_dof"]
+    if not 1.0 / check.max_var_ratio <= real <= check.max_var_ratio:
+        return (f"whitened variance {real:.3g} on the real epochs, outside [{1 / check.max_var_ratio:.3g}, "
+                f"{check.max_var_ratio:g}] (max |x| {after['whiteness_real']['max_abs']:.3g}): the noise model "
+                "does not describe these residuals")
+    if dof is not None and dof < check.min_dof:
+        return (f"fitted Student-t dof {dof:.3g} < {check.min_dof:g} (max |x| {after['whiteness_real']['max_abs']:.3g}):"
+                " a few extreme residuals dominate the variance, the noise model does not describe them")
+    return None
