@@ -109,7 +109,7 @@ def test_a_bad_pair_in_a_folder_stops_before_anything_unless_skipped_is_asked(tm
     (pta_folder / "A0000+0000.par").write_text(PAR.replace("F0 100.0 1\n", ""))
     (pta_folder / "A0000+0000.tim").write_text(tim_text())
     out = tmp_path / "out"
-    assert main(["realdata", f"par={pta_folder}", f"output={out}", *FAST]) == 2
+    assert main(["realdata", f"par={pta_folder}", f"output={out}", *FAST, "realdata.n_workers=1"]) == 2
     err = capsys.readouterr().err.strip()
     assert "A0000+0000.par" in err and "F0" in err and len(err.splitlines()) == 1 and not out.exists()
     assert main(["realdata", f"par={pta_folder}", f"output={out}", "realdata.skip_bad_pairs=maybe"]) == 2
@@ -121,7 +121,8 @@ def test_two_pulsars_two_backends_combined_limits_and_summary(tmp_path, capsys, 
     (pta_folder / "A0000+0000.par").write_text(PAR.replace("F0 100.0 1\n", ""))   # PINT cannot build it
     (pta_folder / "A0000+0000.tim").write_text(tim_text())
     out = tmp_path / "out"
-    status = main(["realdata", f"par={pta_folder}", f"output={out}", "realdata.skip_bad_pairs=true", *FAST])
+    status = main(["realdata", f"par={pta_folder}", f"output={out}", "realdata.skip_bad_pairs=true", *FAST,
+                   "realdata.n_workers=2"])                  # pairs read and analysed on two processes
     assert status == 0, capsys.readouterr().err
     names = sorted(f.name for f in out.iterdir())
     assert {f"{p}_{b}.summary.json" for p in ("J1000+1000", "J1100+1100") for b in "LS"} <= set(names)
@@ -129,6 +130,7 @@ def test_two_pulsars_two_backends_combined_limits_and_summary(tmp_path, capsys, 
     summary = json.loads((out / "combined.summary.json").read_text())
     assert summary["n_pulsars"] == 2 and summary["n_analyses"] == 4 and summary["n_epochs_total"] == 22
     assert [s["par"].endswith("A0000+0000.par") and "F0" in s["reason"] for s in summary["skipped"]] == [True]
+    assert summary["excluded_from_verdict"] == [] and all(p["whitened_var"] > 0 for p in summary["pulsars"])
     assert {(p["psr"], p["backend"], p["n_chan"]) for p in summary["pulsars"]} == {
         ("J1000+1000", "L", 6), ("J1000+1000", "S", 5), ("J1100+1100", "L", 6), ("J1100+1100", "S", 5)}
     distances = {p["psr"]: p["distance_kpc"] for p in summary["pulsars"]}
@@ -170,6 +172,6 @@ def test_a_failure_while_writing_leaves_no_partial_set(tmp_path, capsys, pta_fol
         return real(*args, **kwargs)
 
     monkeypatch.setattr(outputs, "draw_curves", fails_on_the_first)
-    assert main(["realdata", f"par={pta_folder}", f"output={out}", *FAST]) == 2
+    assert main(["realdata", f"par={pta_folder}", f"output={out}", *FAST, "realdata.n_workers=1"]) == 2
     assert "disk full" in capsys.readouterr().err and len(calls) == 1
     assert sorted(f.name for f in out.iterdir()) == ["keep.txt"]
