@@ -162,7 +162,7 @@ def load_model(par: Path):
 
     try:
         with iers.conf.set_temp("auto_download", False):
-            # a Tempo2 ``BINARY T2`` par (NANOGrav 9-year J1713+0747) is converted by PINT to the binary
+            # a Tempo2 ``BINARY T2`` par (NANOGrav 9-year J1713+0747, to DDK) is converted by PINT to the binary
             # model its parameters imply (DD/ELL1/BT...); any other binary name PINT does not know is refused
             model = get_model(str(par), allow_T2=True)
     except Exception as err:  # noqa: BLE001 - PINT raises a dozen types (TimingModelError, AssertionError, ...)
