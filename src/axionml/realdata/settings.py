@@ -89,8 +89,8 @@ class RealDataSettings:
     skip_bad_pairs
         With a folder of pairs: ``false`` (default) — any unreadable pair or par PINT cannot build is an
         error before anything runs; ``true`` — such pairs are listed under ``skipped`` in
-        ``combined.summary.json`` and the others are analysed (NANOGrav 9-year: J1713+0747 ships only a
-        Tempo2 ``BINARY T2`` par, which PINT converts with ``allow_T2``).
+        ``combined.summary.json`` and the others are analysed (a Tempo2 ``BINARY T2`` par, like the
+        9-year J1713+0747's, is converted by PINT, not skipped: :func:`~axionml.realdata.toas.load_model`).
     n_workers
         Local processes that read the pairs and run the pulsar/backend analyses
         (:mod:`axionml.realdata.jobs`); ``None``: every core, 1: in this process.  The numbers do not
