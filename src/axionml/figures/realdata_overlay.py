@@ -46,7 +46,9 @@ def _label(rows: list[dict[str, str]], path: Path) -> str:
     if first.get("psr"):
         return f"{first['psr']} {first.get('backend', '')}".strip()
     if first.get("n_pulsars"):
-        return f"{max(int(float(r['n_pulsars'])) for r in rows)} pulsars combined"
+        grids = {r.get("backend", "") for r in rows}
+        most = max(int(float(r["n_pulsars"])) for r in rows)
+        return f"{most} pulsars combined" if len(grids) <= 1 else f"combined, {len(grids)} backends (≤ {most} pulsars each)"
     return path.stem
 
 
