@@ -91,6 +91,18 @@ def test_realdata_limits_are_read_in_the_figures_convention(tmp_path):
     assert y_range_with(limits, 1e-18, 1e-4) == (1e-18, pytest.approx(260.0))
 
 
+def test_a_combined_limits_csv_is_labelled_by_its_pulsars_and_grids(tmp_path):
+    from axionml.figures.realdata_overlay import read_realdata_limits
+
+    header = "backend,convention,m_a_ev,resonance_hz,n_pulsars,persistent_inv_fa_95_gev"
+    one = tmp_path / "one.limits.csv"
+    one.write_text(f"{header}\nL,physical,1.1e-5,1.3e9,2,3.0\nL,physical,1.2e-5,1.4e9,2,4.0\n")
+    assert read_realdata_limits(one, "physical")[0].label == "2 pulsars combined"
+    two = tmp_path / "two.limits.csv"
+    two.write_text(f"{header}\nL,physical,1.1e-5,1.3e9,20,3.0\nS,physical,1.9e-5,2.3e9,5,4.0\n")
+    assert read_realdata_limits(two, "physical")[0].label == "combined, 2 backends (≤ 20 pulsars each)"
+
+
 @pytest.mark.parametrize("convention", ["physical", "paper"])
 def test_sensitivity_figure_draws_realdata_overlays(physics_conf, tmp_path, convention, png_ok):
     from PIL import Image
