@@ -3,7 +3,8 @@
 The one-command form of ``axionml realdata`` + ``python train.py experiment=realdata`` (issue 13):
 
 1. the par/tim pair (default: PINT's bundled B1855+09) is read and checked, its TOAs of the
-   ``realdata.grid`` backend are cut into masked epochs and the noise model is fitted to them
+   ``realdata.grid`` backend are cut into masked epochs, outlier epochs are dropped by the same rule as
+   ``axionml realdata`` (:mod:`axionml.realdata.robust`), and the noise model is fitted to them
    (:func:`axionml.realdata.noise.fit_noise`; no simulation, no limits);
 2. the noise-model file ``<paths.data_dir>/real/<PSR>_<backend>.noise.json`` is written
    (:mod:`axionml.realdata.noisefile`);
@@ -41,6 +42,7 @@ def fit_noise_model(cfg: DictConfig) -> Path:
     from axionml.realdata.noise import fit_noise
     from axionml.realdata.noisefile import noise_model_dict
     from axionml.realdata.outputs import output_stem
+    from axionml.realdata.robust import drop_outlier_epochs
     from axionml.realdata.settings import RealDataSettings
     from axionml.realdata.toas import load_timing_data
 
@@ -58,6 +60,11 @@ def fit_noise_model(cfg: DictConfig) -> Path:
     grid = next(iter(grids.values()))
     select = select_toas(data.flag_values(grid.flag), grid)
     curves = bin_epochs(data.resid_s[select], data.sigma_s[select], data.freq_hz[select], data.mjd[select], grid)
+    # the same outlier-epoch rule as `axionml realdata` (realdata.check), so both see the same epochs
+    curves, outliers = drop_outlier_epochs(curves, settings.nuisance, settings.noise, settings.check, grid.min_epochs)
+    if outliers["n_dropped"]:
+        log.info("%s %s: %d outlier epochs dropped (MJD %s)", data.psr, grid.flag_value, outliers["n_dropped"],
+                 outliers["dropped_mjd"])
     noise = fit_noise(curves, settings.nuisance, settings.noise)
     stem = output_stem(folder, data.psr, grid.flag_value)
     path = report.write_json_atomic(stem.with_name(stem.name + ".noise.json"),
