@@ -12,9 +12,11 @@ folder can also be put *in front of* that tree (``axionml --config-dir DIR ...``
 
 from __future__ import annotations
 
-import copy
 import hashlib
+import logging
 import os
+import pickle
+import sys
 from collections.abc import Sequence
 from functools import lru_cache
 from importlib import resources
@@ -26,6 +28,15 @@ from axionml.exceptions import ConfigError
 
 #: Environment variable that points at another ``conf/`` folder.
 CONF_DIR_ENV = "AXIONML_CONF_DIR"
+#: Environment variable: folder of the on-disk composition cache, or ``off`` (also ``0``/``false``) for none.
+COMPOSE_CACHE_ENV = "AXIONML_COMPOSE_CACHE"
+#: Interpolations whose resolvers only Hydra registers: a composition holding them is never cached on disk
+#: (on a cache hit Hydra is not imported).
+_HYDRA_RESOLVERS = (b"${hydra:", b"${now:")
+#: Compositions kept on disk (~30 kB each); the oldest beyond this are removed on write.
+MAX_CACHED_COMPOSITIONS = 256
+
+log = logging.getLogger(__name__)
 
 
 def repo_root() -> Path:
@@ -81,9 +92,87 @@ def _tree_stamp(folders: Sequence[Path]) -> str:
     return digest.hexdigest()
 
 
+def compose_cache_dir() -> Path | None:
+    """Folder of the on-disk composition cache: ``$AXIONML_COMPOSE_CACHE``, else
+    ``$XDG_CACHE_HOME/axionml/compose`` (``~/.cache/axionml/compose``); ``None`` when switched off."""
+    configured = os.environ.get(COMPOSE_CACHE_ENV, "").strip()
+    if configured.lower() in ("off", "0", "false", "no", "none"):
+        return None
+    if configured:
+        return Path(configured).expanduser()
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "axionml" / "compose"
+
+
+def _library_stamp() -> str:
+    """What else a composition depends on: Python, axionml, and the installed Hydra/OmegaConf (the
+    modification time and size of their ``__init__.py``, found without importing them)."""
+    from importlib.util import find_spec
+
+    from axionml import __version__
+
+    parts = [sys.version, __version__]
+    for name in ("hydra", "omegaconf"):
+        spec = find_spec(name)
+        origin = spec.origin if spec is not None else None
+        stat = os.stat(origin) if origin else None
+        parts.append(f"{name}:{origin}:{stat.st_mtime_ns if stat else 0}:{stat.st_size if stat else 0}")
+    return "|".join(parts)
+
+
+def _trusted(path: Path) -> bool:
+    """A cache file is read only if this user owns it and nobody else may write it or its folder
+    (the trust model of Python's own ``__pycache__``)."""
+    try:
+        for item in (path, path.parent):
+            st = item.stat()
+            if (hasattr(os, "getuid") and st.st_uid != os.getuid()) or st.st_mode & 0o022:
+                return False
+    except OSError:
+        return False
+    return True
+
+
+def _read_disk_cache(path: Path | None) -> bytes | None:
+    if path is None or not path.is_file() or not _trusted(path):
+        return None
+    try:
+        data = path.read_bytes()
+        pickle.loads(data)   # a truncated or foreign file: compose again (and overwrite it)
+    except Exception:  # noqa: BLE001 - any unreadable cache entry is a miss
+        return None
+    return data
+
+
+def _write_disk_cache(path: Path | None, data: bytes) -> None:
+    if path is None or any(marker in data for marker in _HYDRA_RESOLVERS):
+        return
+    try:
+        path.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
+        os.replace(tmp, path)   # atomic: a reader sees the old entry, the new one or none
+        entries = sorted(path.parent.glob("*.pkl"), key=lambda p: p.stat().st_mtime)
+        for old in entries[:-MAX_CACHED_COMPOSITIONS]:   # keep the newest ones
+            old.unlink(missing_ok=True)
+    except OSError as err:   # a read-only home, a full disk: the cache is an optimisation only
+        log.debug("composition cache not written (%s)", err)
+
+
 @lru_cache(maxsize=64)
 def _compose_cached(primary: str, config_name: str, overrides: tuple[str, ...], stamp: str,
-                    return_hydra_config: bool = False) -> DictConfig:
+                    return_hydra_config: bool = False) -> bytes:
+    """The pickled composition (memoised per process; on disk across processes, :func:`compose_config`)."""
+    folder = None if return_hydra_config else compose_cache_dir()
+    path = None
+    if folder is not None:
+        key = repr((primary, config_name, overrides, stamp, _library_stamp()))
+        path = folder / f"{hashlib.sha256(key.encode()).hexdigest()[:32]}.pkl"
+        data = _read_disk_cache(path)
+        if data is not None:
+            return data
     from hydra import compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
     from hydra.errors import HydraException
@@ -92,11 +181,14 @@ def _compose_cached(primary: str, config_name: str, overrides: tuple[str, ...], 
     GlobalHydra.instance().clear()
     try:
         with initialize_config_dir(config_dir=primary, version_base="1.3"):
-            return compose(config_name=config_name, overrides=list(overrides), return_hydra_config=return_hydra_config)
+            cfg = compose(config_name=config_name, overrides=list(overrides), return_hydra_config=return_hydra_config)
     except (HydraException, OmegaConfBaseException, ValueError) as err:
         raise override_error(err, overrides) from err
     finally:
         GlobalHydra.instance().clear()
+    data = pickle.dumps(cfg, protocol=pickle.HIGHEST_PROTOCOL)
+    _write_disk_cache(path, data)
+    return data
 
 
 def compose_config(overrides: Sequence[str] = (), config_name: str = "config",
@@ -118,19 +210,22 @@ def compose_config(overrides: Sequence[str] = (), config_name: str = "config",
     Returns
     -------
     DictConfig
-        A fresh copy, free to modify.  Compositions are memoised per process on the arguments and
-        on the content of every config file involved (a composition costs ~0.5 s of CPU;
-        interpolations such as ``${oc.env:...}`` stay unresolved, so the copy sees the environment
-        of the moment it is read).
+        A fresh copy, free to modify.  A composition costs ~0.5–0.7 s of CPU (most of a short
+        command's start-up), so it is cached on the arguments and on the content of every config
+        file involved: per process, and on disk (:func:`compose_cache_dir`, one pickle per
+        composition, ~30 kB; ``AXIONML_COMPOSE_CACHE=off`` switches it off), where a hit costs
+        ~5 ms and imports no Hydra.  Not cached on disk: ``return_hydra_config=True`` and
+        compositions holding ``${hydra:...}``/``${now:...}``.  Interpolations such as
+        ``${oc.env:...}`` stay unresolved, so the copy sees the environment of the moment it is read.
 
     Unknown groups, options or keys raise :class:`ConfigError` with Hydra's explanation.
     """
     primary = conf_dir()
     search = search_path_override(config_dirs)
     folders = [primary, *(Path(folder).expanduser().resolve() for folder in config_dirs)]
-    cfg = _compose_cached(str(primary), config_name, tuple(search + list(overrides)), _tree_stamp(folders),
-                          return_hydra_config)
-    return copy.deepcopy(cfg)
+    data = _compose_cached(str(primary), config_name, tuple(search + list(overrides)), _tree_stamp(folders),
+                           return_hydra_config)
+    return pickle.loads(data)
 
 
 def override_error(err: BaseException, overrides: Sequence[str] = ()) -> ConfigError:
