@@ -206,6 +206,7 @@ class StructuredGls:
     spectral_index: float
     names: tuple[str, ...] = ()
     _normal: tuple = field(default=(None, None, None), init=False, repr=False)
+    _chol: tuple = field(default=(None, None, None), init=False, repr=False)
 
     def __post_init__(self) -> None:
         self.epoch = np.hstack([self.timing_epoch, self.noise_epoch]).astype(float)
@@ -277,9 +278,9 @@ class StructuredGls:
     def model(self, x: np.ndarray) -> np.ndarray:
         """``M x`` ``(n_real, n_epochs, n_chan)`` for coefficients ``x`` ``(n_real, p)``."""
         a, c = self.epoch.shape[1], self.channel.shape[1]
-        out = (x[:, :a] @ self.epoch.T)[:, :, None] + (x[:, a:a + c] @ self.channel.T)[:, None, :]
+        out = np.add((x[:, :a] @ self.epoch.T)[:, :, None], (x[:, a:a + c] @ self.channel.T)[:, None, :])
         if self.dmx is not None:
-            out = out + x[:, a + c:, None] * self.dmx[None, None, :]
+            out += x[:, a + c:, None] * self.dmx[None, None, :]
         return out
 
     def _factor(self, normal: np.ndarray, log10_amplitude: float, spectral_index: float):
@@ -295,20 +296,29 @@ class StructuredGls:
                               f"({err})", "terms the TOAs constrain (e.g. >= 2 epochs for F0, DM xor DMX)") from err
         return chol, scale
 
+    def _cached_factor(self, normal: np.ndarray, log10_amplitude: float, spectral_index: float):
+        """:meth:`_factor`, kept for the last ``(MᵀWM, hyperparameters)``: every block of a set with fixed
+        hyperparameters and the same σ shares one factorisation (the same numbers as a fresh one)."""
+        key = (float(log10_amplitude), float(spectral_index))
+        if self._chol[0] is not normal or self._chol[1] != key:
+            self._chol = (normal, key, self._factor(normal, *key))
+        return self._chol[2]
+
     def coefficients(self, r: np.ndarray, sigma_s: np.ndarray, log10_amplitude: float | None = None,
                      spectral_index: float | None = None) -> np.ndarray:
         """GLS coefficients ``x̂`` ``(n_real, p)`` of residuals ``r`` ``(n_real, n_epochs, n_chan)``."""
         amp = self.log10_amplitude if log10_amplitude is None else log10_amplitude
         gam = self.spectral_index if spectral_index is None else spectral_index
         w, normal = self._prepared(sigma_s)
-        chol, scale = self._factor(normal, amp, gam)
+        chol, scale = self._cached_factor(normal, amp, gam)
         return _cho_solve(chol, (self._rhs(r, w) * scale).T).T * scale
 
     def residual(self, r: np.ndarray, sigma_s: np.ndarray, log10_amplitude: float | None = None,
                  spectral_index: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``(r − M x̂, red noise A_noise x̂_noise)``: residuals ``(n_real, E, K)`` and fitted red noise ``(n_real, E)``."""
         x = self.coefficients(r, sigma_s, log10_amplitude, spectral_index)
-        out = r - self.model(x)            # zero σ⁻²-weighted mean: the offset column is unpenalised
+        out = self.model(x)
+        np.subtract(r, out, out=out)       # r − M x̂; zero σ⁻²-weighted mean: the offset column is unpenalised
         t, n = self.n_timing_epoch, self.n_noise
         return out, x[:, t:t + n] @ self.noise_epoch.T
 
@@ -317,9 +327,12 @@ class StructuredGls:
                             spectral_index: float) -> float:
         """``−2 ln L`` (up to a constant) for one block from ``rᵀWr``, ``b`` ``(p,)`` and ``MᵀWM``.
 
-        ``bᵀA⁻¹b = ‖L⁻¹ b‖²`` with one triangular solve (this runs ~100 times per block in the refit).
+        ``bᵀA⁻¹b = ‖L⁻¹ b‖²`` with one triangular solve (this runs ~60 times per block in the refit).
+        LAPACK's ``potrf``/``trtrs`` are called directly, as ``scipy.linalg.cholesky(lower=True)`` and
+        ``solve_triangular(lower=True)`` call them (the same numbers without their ~0.1 ms of
+        per-call argument handling).
         """
-        import scipy.linalg
+        from scipy.linalg.lapack import dpotrf, dtrtrs
 
         phi = self.noise_weights_s2(log10_amplitude, spectral_index)
         a = normal.copy()
@@ -327,11 +340,12 @@ class StructuredGls:
         idx = np.arange(t, t + self.n_noise)
         a[idx, idx] += 1.0 / phi
         scale = 1.0 / np.sqrt(np.diag(a))
-        try:
-            lower = scipy.linalg.cholesky(a * scale[:, None] * scale[None, :], lower=True, check_finite=False)
-        except (np.linalg.LinAlgError, ValueError):
+        lower, info = dpotrf(a * scale[:, None] * scale[None, :], lower=1, clean=1)
+        if info != 0:   # not positive definite
             return np.inf
-        z = scipy.linalg.solve_triangular(lower, b * scale, lower=True, check_finite=False)
+        z, info = dtrtrs(lower, b * scale, lower=1)
+        if info != 0:
+            return np.inf
         logdet = 2.0 * np.sum(np.log(np.diag(lower))) - 2.0 * np.sum(np.log(scale))
         return float(rwr - z @ z + logdet + np.sum(np.log(phi)))
 

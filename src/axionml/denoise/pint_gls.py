@@ -38,17 +38,20 @@ import os
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from axionml.denoise.base import DenoisedBlock, check_block
 from axionml.denoise.linear_fit import LinearFitDenoiser
-from axionml.denoise.linear_gls import LinearGlsOperator
 from axionml.denoise.nuisance import HYPERPARAMETER_BOUNDS, NuisanceTerms, check_hyperparameters
 from axionml.denoise.pint_setup import PintSite, block_toas, load_model, par_text, pulse_anchor_shifts_s
 from axionml.exceptions import ConfigError, DataFileError, require_choice, require_int
 from axionml.physics.delay import DISPERSION_CONSTANTS, PINT_DISPERSION_CONSTANT_S_HZ2, dispersion_delay_s
 from axionml.simulate.base import TimingBlock
+
+if TYPE_CHECKING:  # pragma: no cover - scipy.optimize and PINT are imported where the PINT operator is built
+    from axionml.denoise.linear_gls import LinearGlsOperator
 
 logger = logging.getLogger(__name__)
 
@@ -258,6 +261,8 @@ class PintGlsDenoiser:
         freqs = np.asarray(block.freqs_hz, dtype=float)
         reference = np.broadcast_to(dispersion_delay_s(freqs, dm, constant="pint"), (block.n_epochs, block.n_chan)).copy()
         model, toas, _ = self._model_and_toas(block, pulsar, reference, red_noise=red_noise)
+        from axionml.denoise.linear_gls import LinearGlsOperator
+
         return LinearGlsOperator.from_pint(model, toas, (block.n_epochs, block.n_chan), reference)
 
     # ------------------------------------------------------------------ internals
@@ -323,6 +328,8 @@ class PintGlsDenoiser:
         op = self._operators.get(key)
         path = Path(self.operator_dir) / f"pint-gls-{key}.npz" if self.operator_dir else None
         if op is None and path is not None and path.is_file():
+            from axionml.denoise.linear_gls import LinearGlsOperator
+
             try:
                 op = LinearGlsOperator.load(path)
             except DataFileError as err:

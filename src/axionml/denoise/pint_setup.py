@@ -33,11 +33,10 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
-from astropy import units as u
 
 from axionml.exceptions import ConfigError, DataFileError
 
-_SECONDS_PER_DAY = float((1 * u.day).to_value(u.s))
+_SECONDS_PER_DAY = 86_400.0   # astropy's 1 d in s; astropy (and PINT) are imported only where TOAs are built
 #: Site name under which :class:`PintSite` registers a clock-less simulation observatory.
 SIMULATION_SITE = "axionml_sim"
 
@@ -193,6 +192,7 @@ def load_model(text: str | None = None, *, par_file: str | None = None):
 
 def _toas_from_parts(model, site: PintSite, mjd_int: np.ndarray, day_frac: np.ndarray,
                      freqs_mhz: np.ndarray, errors_us: np.ndarray):
+    from astropy import units as u
     from pint.toa import get_TOAs_array
 
     try:
