@@ -5,7 +5,7 @@ from __future__ import annotations
 import h5py
 import numpy as np
 
-from axionml.io.checksum import CHECKSUM_ATTR, array_sha256, store_checksums, verify_checksums
+from axionml.io.checksum import CHECKSUM_ATTR, BackgroundDigests, array_sha256, store_checksums, verify_checksums
 
 
 def test_digest_depends_on_values_dtype_and_shape_only():
@@ -42,3 +42,24 @@ def test_missing_checksums_are_reported_unless_optional(tmp_path):
         assert verify_checksums(h5) == "x: no checksum"
         assert verify_checksums(h5, required=False) is None
         assert verify_checksums(h5, ["x", "label"], required=False) == "label: missing"
+
+
+def test_digests_from_memory_equal_the_read_back_ones(tmp_path):
+    rng = np.random.default_rng(0)
+    arrays = {"x": rng.standard_normal((300, 64)).astype(np.float32), "label": np.arange(300) % 2,
+              "mask": rng.random((300, 64)) > 0.5, "widened": np.arange(5, dtype=np.int8)}
+    with h5py.File(tmp_path / "a.h5", "w") as h5, BackgroundDigests(arrays) as known:
+        h5.create_dataset("x", data=arrays["x"], chunks=True, compression="lzf")
+        h5.create_dataset("label", data=arrays["label"])
+        h5.create_dataset("mask", data=arrays["mask"], chunks=True, compression="lzf")
+        h5.create_dataset("widened", data=arrays["widened"], dtype=np.int64)   # stored as another dtype
+        h5.create_dataset("other", data=np.zeros(3))                            # not known: read back
+        from_memory = store_checksums(h5, known=known)
+    with h5py.File(tmp_path / "b.h5", "w") as h5:
+        for name in ("x", "label", "mask", "other"):
+            h5.create_dataset(name, data=arrays.get(name, np.zeros(3)))
+        h5.create_dataset("widened", data=arrays["widened"], dtype=np.int64)
+        read_back = store_checksums(h5)
+    assert from_memory == read_back
+    with h5py.File(tmp_path / "a.h5", "r") as h5:
+        assert verify_checksums(h5) is None

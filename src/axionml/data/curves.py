@@ -301,10 +301,14 @@ class CurveSet:
         if missing:
             raise DataFileError("attrs", f"missing {missing}", ", ".join(REQUIRED_ATTRS))
         from axionml.io.atomic import atomic_path
-        from axionml.io.checksum import store_checksums
+        from axionml.io.checksum import BackgroundDigests, store_checksums
 
         target = Path(path)
-        with atomic_path(target) as tmp:   # unique temporary name, fsync, orphans of killed writers removed
+        written = {"freqs_hz": self.freqs_hz, "sigma_s": self.sigma_s, "template": self.template, "mask": self.mask,
+                   **{name: getattr(self, name) for name in (*PER_CURVE_DTYPES, *OPTIONAL_PER_CURVE_DTYPES,
+                                                             "nuisance_basis")}}
+        # the digests are computed from memory while the file is written (not read back)
+        with atomic_path(target) as tmp, BackgroundDigests({k: v for k, v in written.items() if v is not None}) as known:
             with h5py.File(tmp, "w") as h5:
                 h5.create_dataset("freqs_hz", data=self.freqs_hz)
                 h5.create_dataset("sigma_s", data=self.sigma_s)
@@ -323,7 +327,7 @@ class CurveSet:
                         h5.create_dataset(name, data=getattr(self, name))
                 for key, value in self.attrs.items():
                     h5.attrs[key] = _to_attr(value)
-                store_checksums(h5)   # per-dataset SHA-256 (axionml.io.checksum), verified on load and reuse
+                store_checksums(h5, known=known)   # per-dataset SHA-256 (axionml.io.checksum), verified on load and reuse
         return target
 
     @classmethod
