@@ -113,6 +113,8 @@ def simulate_rows(ctx: BuildContext, plan_rows: dict[str, np.ndarray], seed_seq:
     definition = ctx.spec.snr_definition
     sig_rows = np.flatnonzero(label == 1)
     signal = np.zeros((n, n_chan))
+    sigma = ctx.signal.sigma_s
+    template = np.zeros((n, n_chan), dtype=np.float32)   # s/σ; 0 for label 0
     out = {"snr_peak": np.zeros(n), "snr_matched": np.zeros(n), "snr_block": np.zeros(n),
            "m_a_ev": np.full(n, np.nan), "inv_fa_gev": np.full(n, np.nan)}
     if sig_rows.size:
@@ -124,26 +126,30 @@ def simulate_rows(ctx: BuildContext, plan_rows: dict[str, np.ndarray], seed_seq:
         inj = ctx.signal.inject(draws, target, definition, rng)
         take = np.zeros(sig_rows.size, dtype=int) if persistent else np.arange(sig_rows.size)
         signal[sig_rows] = inj["signal_s"][take]
+        # one whitened row per draw, then repeated: the same numbers as whitening every row
+        template[sig_rows] = (inj["signal_s"] / sigma[None, :]).astype(np.float32)[take]
         for key in ("snr_peak", "snr_matched", "m_a_ev", "inv_fa_gev"):
             out[key][sig_rows] = inj[key][take]
         epoch_snr = out["snr_peak" if definition == "peak" else "snr_matched"][sig_rows]
         out["snr_block"][sig_rows] = _block_snr(epoch_snr, n_sim) if persistent else epoch_snr
-    sigma = ctx.signal.sigma_s
-    x = np.empty((n, n_chan))
+    x = np.empty((n, n_chan)) if n_sim < n else None
     if n_sim:
-        block = ctx.simulator.simulate_block(signal[simulated], noise_rng)
+        block = ctx.simulator.simulate_block(signal if x is None else signal[simulated], noise_rng)
         denoised = ctx.denoiser.denoise(block, ctx.pulsar)
         residual = np.asarray(denoised.residual_s, dtype=float)
         if residual.shape != (n_sim, n_chan):
             raise DataFileError("denoise", f"returned residuals of shape {residual.shape}", f"({n_sim}, {n_chan})")
-        x[simulated] = residual / sigma[None, :]
+        if x is None:   # every row simulated (tier and test sets)
+            x = residual / sigma[None, :]
+        else:
+            x[simulated] = residual / sigma[None, :]
     if noiseless.any():
         x[noiseless] = ctx.project(signal[noiseless] / sigma[None, :])
-    if not np.all(np.isfinite(x)):
+    out["x"] = x.astype(np.float32)
+    if not np.all(np.isfinite(out["x"])):
         raise DataFileError("x", f"the {ctx.simulator.name} simulation + denoise produced NaN/inf",
                             "finite residuals (check the noise and denoise settings)")
-    out["x"] = x.astype(np.float32)
-    out["template"] = (signal / sigma[None, :]).astype(np.float32)
+    out["template"] = template
     return out
 
 

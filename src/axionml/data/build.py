@@ -76,9 +76,10 @@ def _array_config(relevant: dict[str, Any]) -> dict[str, Any]:
     return {**relevant, "data": {k: v for k, v in relevant["data"].items() if k not in HASH_EXCLUDED_DATA_KEYS}}
 
 
-def config_hash(cfg: DictConfig, which: str) -> str:
-    """12-hex-digit SHA-256 of everything that determines the arrays of set ``which``."""
-    relevant = _array_config(relevant_config(cfg))
+def config_hash(cfg: DictConfig, which: str, relevant: dict[str, Any] | None = None) -> str:
+    """12-hex-digit SHA-256 of everything that determines the arrays of set ``which`` (``relevant``:
+    :func:`relevant_config` of ``cfg`` when the caller has it already)."""
+    relevant = _array_config(relevant_config(cfg) if relevant is None else relevant)
     payload = json.dumps({"format": FORMAT_VERSION, "which": which, **relevant}, sort_keys=True, default=str)
     return hashlib.sha256(payload.encode()).hexdigest()[:12]
 
@@ -229,7 +230,7 @@ def build_curve_set(cfg: DictConfig, which: str, executor: Any = None) -> CurveS
     merged = {key: np.concatenate([res[key] for res in ordered]) for key in ordered[0]}
     attrs = {
         "config_yaml": OmegaConf.to_yaml(OmegaConf.create(_array_config(relevant))),  # same file on any executor
-        "config_hash": config_hash(cfg, which),
+        "config_hash": config_hash(cfg, which, relevant),
         "seed": relevant["seed"],
         "simulator": str(ctx.simulator.name),
         "denoise": type(ctx.denoiser).__name__,

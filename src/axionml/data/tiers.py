@@ -19,8 +19,11 @@ random, is validation (1), the rest training (0); the test set is all test (2).
 
 from __future__ import annotations
 
+import copy
+import json
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
@@ -134,8 +137,27 @@ class CurveSetSpec:
 
 
 def load_spec(data_cfg: Any) -> CurveSetSpec:
-    """Instantiate ``cfg.data`` as a validated :class:`CurveSetSpec` (ConfigError on a bad key/value)."""
+    """Instantiate ``cfg.data`` as a validated :class:`CurveSetSpec` (ConfigError on a bad key/value).
+
+    A command asks for the spec of one config several times (its path, its plan, the workers'
+    context); the spec of a resolved ``data`` node is built once per process and copied.
+    """
     node = data_cfg if isinstance(data_cfg, DictConfig) else OmegaConf.create(data_cfg)
+    try:
+        key = json.dumps(OmegaConf.to_container(node, resolve=True))   # key order kept: tiers are ordered
+    except Exception:  # noqa: BLE001 - unresolvable or not JSON-able: let Hydra report it below
+        key = None
+    if key is not None:
+        return copy.deepcopy(_spec_of(key))
+    return _instantiate_spec(node)
+
+
+@lru_cache(maxsize=16)
+def _spec_of(resolved_json: str) -> CurveSetSpec:
+    return _instantiate_spec(OmegaConf.create(json.loads(resolved_json)))
+
+
+def _instantiate_spec(node: DictConfig) -> CurveSetSpec:
     if node.get("_target_") is None:
         node = OmegaConf.merge({"_target_": "axionml.data.tiers.CurveSetSpec"}, node)
     spec = instantiate_checked(node, "data", _convert_="all")
