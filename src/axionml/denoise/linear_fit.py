@@ -108,4 +108,6 @@ class LinearFitDenoiser:
                   "TNREDGAM": gam if self.use_red_noise else float("nan"),
                   "TNREDC": self.red_noise[2] if self.use_red_noise else 0, "noise_fitted": self.fit_noise,
                   "method": "linear_gls", "red_noise_s": red[0], "terms": list(op.names)}
-        return DenoisedBlock(residual_s=residual[0], sigma_s=sigma.copy(), fitted=fitted)
+        sigma_out = sigma.view()   # the block's σ, read-only (no 64 x 640 copy per block)
+        sigma_out.flags.writeable = False
+        return DenoisedBlock(residual_s=residual[0], sigma_s=sigma_out, fitted=fitted)
