@@ -9,7 +9,9 @@ GLS operator of each worker are built there, not in the timed build).  Executors
 ``local`` with ``data.n_workers=1`` (in this process) and ``=2`` (joblib processes), and ``dask``
 (a ``LocalCluster`` of 2 single-threaded worker processes).  ``toa`` and ``waterfall`` use the
 linear-GLS fast path (``denoise.fast_path=true``).  The grid is 20 tiles × ``--channels-per-tile``
-(8 → 160 channels by default, so that the three levels fit in about three minutes).
+(8 → 160 channels by default, so that the three levels fit in about three minutes; the toa and
+waterfall sets are sized so that each timed build lasts seconds, not the ~0.2 s in which start-up
+overheads would decide the scaling ratios).
 
 Prints a table, or with ``--json`` one JSON row per measurement for ``benchmarks/run_all.py``.
 Wall-clock time (the executors are about parallel wall time); no tracing.  Targets on 2 cores:
@@ -28,8 +30,8 @@ import time
 #: level -> (overrides, curves per tier set, epochs per block)
 LEVELS = {
     "analytic": (["simulator=analytic"], 20_000, 256),
-    "toa": (["simulator=toa", "denoise.fast_path=true"], 256, 32),
-    "waterfall": (["simulator=waterfall", "denoise.fast_path=true"], 16, 4),
+    "toa": (["simulator=toa", "denoise.fast_path=true"], 4_096, 32),
+    "waterfall": (["simulator=waterfall", "denoise.fast_path=true"], 32, 4),
 }
 EXECUTORS = (("local", 1), ("local", 2), ("dask", 2))
 
