@@ -23,7 +23,8 @@ from axionml.realdata.nuisance import Nuisance
 from axionml.exceptions import DataFileError
 from axionml.physics import PhysicsSettings
 
-PROPERTY_SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+PROPERTY_SETTINGS = settings(max_examples=40, deadline=None, derandomize=True, database=None,
+                             suppress_health_check=[HealthCheck.too_slow])
 
 
 def log_uniform(low: float, high: float):

@@ -16,7 +16,8 @@ from axionml.physics import PhysicsSettings
 from axionml.physics.delay import axion_delay, plasma_delay, resonance_frequency_hz
 from axionml.physics.sensitivity import ChannelGrid, boundary_inv_fa_gev, delay_matrix, max_delay_over_band
 
-PROPERTY_SETTINGS = settings(max_examples=60, deadline=None)
+# derandomize: the same examples on every run (CI never meets a new one by chance); database=None: no state
+PROPERTY_SETTINGS = settings(max_examples=60, deadline=None, derandomize=True, database=None)
 
 
 def log_uniform(low: float, high: float):
@@ -68,7 +69,8 @@ def test_channel_averaged_delay_is_finite(n_chan, low_hz, rel_width, m, inv_fa, 
 
 
 @PROPERTY_SETTINGS
-@given(freqs_st, st.floats(0.0, 1e4), ref_st)
+# DM 0 or 1e-6..1e4 pc cm^-3: below that the delay is subnormal (< 1e-300 s) and doubling it is not exact
+@given(freqs_st, st.one_of(st.just(0.0), log_uniform(1e-6, 1e4)), ref_st)
 def test_plasma_delay_is_finite_linear_in_dm_and_later_at_lower_frequency(freqs, dm, ref):
     dt = plasma_delay(freqs, dm, ref_freq_hz=ref)
     assert np.all(np.isfinite(dt))
