@@ -15,7 +15,7 @@ first use (PINT, scipy.optimize and astropy stay out of a cheap command's start-
 
 from __future__ import annotations
 
-import importlib
+from axionml._lazy import lazy_getattr
 
 _EXPORTS = {
     "DenoisedBlock": "axionml.denoise.base",
@@ -30,8 +30,4 @@ _EXPORTS = {
 
 __all__ = sorted(_EXPORTS)
 
-
-def __getattr__(name: str):
-    if name in _EXPORTS:
-        return getattr(importlib.import_module(_EXPORTS[name]), name)
-    raise AttributeError(f"module 'axionml.denoise' has no attribute {name!r}")
+__getattr__ = lazy_getattr(__name__, _EXPORTS)

@@ -9,7 +9,7 @@ command that needs only the delay does not load the sensitivity and limits modul
 
 from __future__ import annotations
 
-import importlib
+from axionml._lazy import lazy_getattr
 
 _EXPORTS = {
     "CHANNEL_RESPONSES": "axionml.physics.delay",
@@ -47,9 +47,5 @@ _EXPORTS = {
 
 __all__ = sorted(_EXPORTS)
 
-
-def __getattr__(name: str):
-    if name in _EXPORTS:
-        return getattr(importlib.import_module(_EXPORTS[name]), name)
-    raise AttributeError(f"module 'axionml.physics' has no attribute {name!r}")
+__getattr__ = lazy_getattr(__name__, _EXPORTS)
 
