@@ -40,9 +40,9 @@ EVALUATE = [*SMALL_DATA, "evaluate.optimal.offsets_per_channel=2", "evaluate.opt
             "evaluate.efficiency.n_signal_per_point=50", "evaluate.efficiency.n_null=200",
             "evaluate.negative_control.n_curves=100", "evaluate.ensemble.n_epochs=200",
             "evaluate.ensemble.min_epochs=100"]
-#: build-data writes larger sets: the analytic level is fast enough that a small set's write (a few ms)
-#: ends between two polls of the mid-write kill.
-BUILD = [*SMALL_DATA, "data.which=all", "data.n_per_tier=16384", "data.n_test_per_tier=4096"]
+#: build-data writes one large set (26 MB of x): the analytic level is fast enough that a small set's
+#: write (a few ms) ends between two polls of the mid-write kill.
+BUILD = [*SMALL_DATA, "data.which=high", "data.n_per_tier=65536"]
 SKIPPED_NAMES = ("events.out.tfevents", ".log")
 
 
