@@ -9,12 +9,17 @@ import pytest
 from axionml.config import repo_root
 
 
-@pytest.fixture(scope="module")
-def run_all():
-    spec = importlib.util.spec_from_file_location("axionml_bench_run_all", repo_root() / "benchmarks" / "run_all.py")
+def _load_script(name: str):
+    """``benchmarks/<name>.py`` as a module (the scripts are not a package)."""
+    spec = importlib.util.spec_from_file_location(f"axionml_bench_{name}", repo_root() / "benchmarks" / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+@pytest.fixture(scope="module")
+def run_all():
+    return _load_script("run_all")
 
 
 def _gen(level, executor, workers, value):
@@ -57,10 +62,7 @@ def test_rows_ignore_lines_that_are_not_rows(run_all):
 
 @pytest.fixture(scope="module")
 def gpu_check():
-    spec = importlib.util.spec_from_file_location("axionml_gpu_check", repo_root() / "benchmarks" / "gpu_check.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return _load_script("gpu_check")
 
 
 def test_gpu_check_dry_run_composes_the_paper_run_on_a_gpu(gpu_check, tmp_path, capsys):
