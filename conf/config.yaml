@@ -8,8 +8,8 @@ defaults:
   - observation: l_band       # 1–2 GHz, 20 tiles × 32 channels, GBT
   - noise: default            # radiometer + intrinsic red timing noise
   - simulator: analytic       # waterfall | toa | analytic
-  # denoise: chosen by the simulator's own defaults list (analytic -> theory, toa/waterfall ->
-  # pint_gls); override with denoise=<option> as usual.
+  # denoise: chosen by the simulator's own defaults list (analytic -> linear_fit, toa/waterfall ->
+  # pint_gls, realgrid -> realgrid); override with denoise=<option> as usual.
   - injection: default        # injection.per=pulsar (one signal per pulsar block) | epoch (the paper's)
   - data: paper               # SNR tier set: paper (peak SNR) | matched (matched-filter SNR)
   - executor: local           # where build-data runs its blocks: local (joblib) | dask | slurm

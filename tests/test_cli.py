@@ -55,7 +55,7 @@ def test_every_command_target_module_exists():
 def test_config_errors_wrapped_by_hydra_are_unwrapped():
     from hydra.errors import InstantiationException
 
-    from axionml.config import config_error_from, instantiate_checked
+    from axionml.building import config_error_from, instantiate_checked
 
     inner = ConfigError("physics.rho_gev_cm3", "got -1", "> 0")
     try:
@@ -77,7 +77,7 @@ def test_settings_from_refuses_unknown_keys():
 
     from omegaconf import OmegaConf
 
-    from axionml.config import settings_from
+    from axionml.building import settings_from
 
     @dataclass
     class Settings:
@@ -95,7 +95,7 @@ def test_settings_from_refuses_a_node_that_is_not_a_mapping(node):
 
     from omegaconf import OmegaConf
 
-    from axionml.config import settings_from
+    from axionml.building import settings_from
 
     @dataclass
     class Settings:

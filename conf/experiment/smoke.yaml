@@ -1,7 +1,7 @@
 # @package _global_
 # Smoke experiment (what `make demo` runs): the WHOLE curriculum on a small grid with the tiny model,
-# analytic white noise (simulator=analytic, whose default denoiser is `theory`: noise-free theory
-# subtraction) and the `matched` SNR tiers (DESIGN §4), so every stage is learnable in minutes on a
+# analytic white noise (simulator=analytic, whose default denoiser is `linear_fit`: the linear timing
+# fit, the same projection as PINT's fit at the toa/waterfall levels) and the `matched` SNR tiers (DESIGN §4), so every stage is learnable in minutes on a
 # 2-core CPU.  python train.py experiment=smoke
 defaults:
   - override /model: tiny

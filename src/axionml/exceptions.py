@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 
 
 class AxionMLError(Exception):
@@ -107,3 +107,27 @@ def require_number(field: str, value: object, *, ge: float | None = None, gt: fl
     if not ok or not _in_range(float(value), ge, gt, le, lt):
         raise ConfigError(field, f"got {value!r}", _allowed("a finite number", ge, gt, le, lt, allow_none, hint))
     return float(value)
+
+
+def causes(err: BaseException) -> Iterator[BaseException]:
+    """``err`` and the errors it was explicitly raised from (``raise ... from cause``), outermost first.
+
+    Hydra wraps whatever a ``_target_`` raises in an ``InstantiationException`` (``from err``); this
+    is the one walk down such chains that the guard, the builders and the preflight checks share.
+    """
+    seen: set[int] = set()
+    cause: BaseException | None = err
+    while cause is not None and id(cause) not in seen:
+        seen.add(id(cause))
+        yield cause
+        cause = cause.__cause__
+
+
+def config_error_in(err: BaseException) -> ConfigError | None:
+    """The :class:`ConfigError` behind ``err`` (itself, or a cause that a library wrapped), or ``None``."""
+    return next((cause for cause in causes(err) if isinstance(cause, ConfigError)), None)
+
+
+def innermost(err: BaseException, wrapper: type[BaseException]) -> BaseException:
+    """The first error in ``err``'s cause chain that is not a ``wrapper`` (``err`` itself when it is none)."""
+    return next((cause for cause in causes(err) if not isinstance(cause, wrapper)), err)

@@ -18,12 +18,18 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import signal
 import sys
 import threading
 import traceback
 from collections.abc import Callable, Iterator
 from typing import Any
+
+from hydra.errors import InstantiationException
+from omegaconf.errors import OmegaConfBaseException
+
+from axionml.exceptions import config_error_in
 
 #: Environment variable that turns on tracebacks.
 DEBUG_ENV = "AXIONML_DEBUG"
@@ -51,23 +57,9 @@ def _first_line(text: str, limit: int = 300) -> str:
     return line if len(line) <= limit else line[: limit - 1] + "…"
 
 
-def bad_input_of(err: BaseException):
-    """The :class:`~axionml.exceptions.ConfigError` behind ``err`` (itself, or a cause Hydra wrapped), or None."""
-    from axionml.exceptions import ConfigError
-
-    seen = set()
-    cause: BaseException | None = err
-    while cause is not None and id(cause) not in seen:
-        if isinstance(cause, ConfigError):
-            return cause
-        seen.add(id(cause))
-        cause = cause.__cause__   # explicit chaining only (Hydra: ``raise InstantiationException(...) from err``)
-    return None
-
-
 def describe_failure(err: BaseException) -> tuple[str, int]:
     """``(message, exit status)`` of a failure (see the module docstring); no program name."""
-    bad = bad_input_of(err)
+    bad = config_error_in(err)
     if bad is not None:
         return str(bad), EXIT_BAD_INPUT
     if isinstance(err, KeyboardInterrupt):
@@ -88,11 +80,6 @@ def describe_failure(err: BaseException) -> tuple[str, int]:
 def config_problem_of(err: BaseException) -> str | None:
     """``"<field>: <problem>"`` for a config node that Hydra could not instantiate or OmegaConf could not
     read (the field from Hydra's ``full_key``), else None."""
-    import re
-
-    from hydra.errors import InstantiationException
-    from omegaconf.errors import OmegaConfBaseException
-
     if isinstance(err, InstantiationException):
         inner = err.__cause__ if err.__cause__ is not None else err
         match = re.search(r"full_key: (\S+)", str(err))

@@ -27,7 +27,7 @@ def run(cfg: DictConfig) -> Path | list[Path]:
     """
     from omegaconf import OmegaConf
 
-    from axionml.config import instantiate_checked
+    from axionml.building import instantiate_checked
     from axionml.io.paths import check_output_dir
 
     instantiate_checked(OmegaConf.select(cfg, "observation"), "observation")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from omegaconf import DictConfig, OmegaConf
 
-from axionml.config import instantiate_checked
+from axionml.building import instantiate_checked
 from axionml.evaluate.settings import EvaluateSettings
 from axionml.physics import PhysicsSettings
 

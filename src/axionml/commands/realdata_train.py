@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from axionml.config import instantiate_checked
+from axionml.building import instantiate_checked
 from axionml.exceptions import ConfigError
 
 if TYPE_CHECKING:  # pragma: no cover

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from omegaconf import OmegaConf
 
-from axionml.config import instantiate_checked
+from axionml.building import instantiate_checked
 from axionml.data.injection import SignalModel
 from axionml.data.plan import InjectionSettings
 from axionml.data.tiers import CurveSetSpec, load_spec

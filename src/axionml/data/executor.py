@@ -249,7 +249,7 @@ def executor_from_config(cfg: Any) -> LocalExecutor | DaskExecutor:
     """The executor of ``cfg.executor``; without that group, a :class:`LocalExecutor` of ``data.n_workers``."""
     from omegaconf import OmegaConf
 
-    from axionml.config import instantiate_checked
+    from axionml.building import instantiate_checked
 
     node = OmegaConf.select(cfg, "executor", default=None)
     if node is None:

@@ -28,7 +28,7 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from axionml.config import instantiate_checked
+from axionml.building import instantiate_checked
 from axionml.data.injection import SNR_DEFINITIONS
 from axionml.exceptions import ConfigError, require_choice, require_int, require_number
 

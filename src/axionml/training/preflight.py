@@ -1,4 +1,4 @@
-"""Checks of a training config made before any curve set is built (issue 11, class 3).
+"""Checks of a training config made before any curve set is built.
 
 ``trainer`` and ``callbacks`` are otherwise first instantiated after every curve set of the run is
 built, so ``trainer.accelerator=tpu`` used to fail minutes (or hours) into a run, and its message
@@ -15,7 +15,9 @@ import logging
 from collections.abc import Iterator
 from typing import Any
 
-from axionml.exceptions import ConfigError
+from hydra.errors import InstantiationException
+
+from axionml.exceptions import ConfigError, config_error_in, innermost
 
 #: Keys of ``cfg.trainer`` that the training run itself sets (never part of the blame search).
 RUN_SET_KEYS = ("_target_", "max_epochs", "logger", "callbacks", "default_root_dir")
@@ -45,11 +47,8 @@ def _build(node: dict[str, Any]) -> None:
 
 
 def _inner(err: BaseException) -> BaseException:
-    from hydra.errors import InstantiationException
-
-    while isinstance(err, InstantiationException) and err.__cause__ is not None:
-        err = err.__cause__
-    return err
+    """What Hydra's ``InstantiationException`` wraps (the error Lightning or the callback raised)."""
+    return innermost(err, InstantiationException)
 
 
 def _first_line(err: BaseException) -> str:
@@ -72,10 +71,8 @@ def check_trainer(trainer_cfg: Any) -> None:
     except ConfigError:
         raise
     except Exception as err:  # noqa: BLE001 - Lightning raises several types; find the setting
-        from axionml.guard import bad_input_of
-
-        if bad_input_of(err) is not None:   # our own check (e.g. torch_threads), wrapped by Hydra
-            raise bad_input_of(err) from None
+        if config_error_in(err) is not None:   # our own check (e.g. torch_threads), wrapped by Hydra
+            raise config_error_in(err) from None
         bad = _inner(err)
     for key in [k for k in node if k not in RUN_SET_KEYS]:
         trial = {k: v for k, v in node.items() if k != key}
@@ -213,10 +210,8 @@ def check_logger(logger_cfg: Any) -> None:
                 if callable(close):
                     close()
         except Exception as err:  # noqa: BLE001
-            from axionml.guard import bad_input_of
-
-            if bad_input_of(err) is not None:
-                raise bad_input_of(err) from None
+            if config_error_in(err) is not None:
+                raise config_error_in(err) from None
             inner = _inner(err)
             raise ConfigError("logger", _first_line(inner), "arguments the logger accepts") from inner
 

@@ -31,14 +31,14 @@ log = logging.getLogger(__name__)
 
 def model_grid_hz(cfg: Any) -> np.ndarray:
     """Channel centres (Hz) of ``cfg.observation`` — the grid a new model is built for."""
-    from axionml.config import instantiate_checked
+    from axionml.building import instantiate_checked
 
     return np.asarray(instantiate_checked(cfg.observation, "observation").freqs_hz, dtype=np.float64)
 
 
 def load_protocol(cfg: Any):
     """``cfg.stage`` as a validated :class:`~axionml.training.protocol.Protocol`."""
-    from axionml.config import instantiate_checked
+    from axionml.building import instantiate_checked
     from axionml.training.protocol import Protocol
 
     return instantiate_checked(cfg.get("stage"), "stage", Protocol, _convert_="all")
@@ -125,7 +125,7 @@ def plan_run(cfg: Any, run_dir: str | os.PathLike | None = None) -> RunPlan:
     import lightning as L
     from hydra.utils import instantiate
 
-    from axionml.config import instantiate_checked
+    from axionml.building import instantiate_checked
     from axionml.models.spec import NetworkSpec
     from axionml.training.checkpoint import check_checkpoint_fits, read_checkpoint
     from axionml.training.curriculum import check_resumable
