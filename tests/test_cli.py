@@ -113,3 +113,44 @@ def test_config_errors_survive_pickling():
     for err in (ConfigError("data.which", "got 'x'", "'test'"), DataFileError("input", "missing")):
         back = pickle.loads(pickle.dumps(err))
         assert type(back) is type(err) and str(back) == str(err) and back.field == err.field
+
+
+@pytest.mark.parametrize("command", ["evaluate", "figure peak", "build-data", "predict", "realdata", "ablation"])
+def test_command_help_prints_the_command_doc_and_exits_0(command, capsys):
+    assert cli.main([*command.split(), "--help"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith(f"usage: axionml [--config-dir DIR] {command} ")
+    assert f"axionml {command.split()[0]}" in out.split("\n", 2)[2]   # the module's own docstring
+
+
+def test_cfg_job_prints_the_composed_config_without_running(capsys):
+    from omegaconf import OmegaConf
+
+    assert cli.main(["build-data", "--cfg", "job", "data=matched", "datamodule.batch_size=7"]) == 0
+    printed = OmegaConf.create(capsys.readouterr().out)
+    expected = compose_config(["data=matched", "datamodule.batch_size=7"])
+    assert OmegaConf.to_container(printed) == OmegaConf.to_container(expected)
+    assert cli.main(["evaluate", "--cfg", "hydra"]) == 0
+    assert "run:" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv, field", [(["evaluate", "--cfg", "everything"], "--cfg"),
+                                         (["evaluate", "--verbose"], "option")])
+def test_bad_command_options_are_one_line_and_exit_2(argv, field, capsys):
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"axionml: error: {field}: ")
+
+
+def test_train_is_a_command_with_hydra_flags(tmp_path, monkeypatch, capsys):
+    from omegaconf import OmegaConf
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "argv", ["axionml"])
+    assert cli.main(["train", "--cfg", "job", "experiment=smoke"]) == 0
+    printed = OmegaConf.create(capsys.readouterr().out)
+    assert printed.model.n_filters == compose_config(["experiment=smoke"]).model.n_filters == 8
+    assert cli.main(["train", "model=no_such_model"]) == 2
+    assert capsys.readouterr().err.strip() == ("axionml train: error: model: no option 'no_such_model' "
+                                               "(allowed: attention_inception, tiny)")
+    assert not (tmp_path / "outputs").exists()

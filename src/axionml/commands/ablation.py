@@ -18,8 +18,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from axionml.commands.common import evaluate_settings, physics_settings
 from axionml.building import instantiate_checked
+from axionml.commands.common import evaluate_settings, physics_settings
 from axionml.data.build import ensure_curve_set, load_spec
 from axionml.data.curves import CurveSet
 from axionml.evaluate import report

@@ -23,8 +23,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from axionml.commands.common import evaluate_settings
 from axionml.building import instantiate_checked
+from axionml.commands.common import evaluate_settings
 from axionml.evaluate import report
 from axionml.data.curves import check_same_grid
 from axionml.evaluate.scoring import check_grid, load_model, network_scores, operating_threshold

@@ -1,0 +1,93 @@
+"""``axionml train [overrides]`` (also ``python train.py``): the attention-InceptionTime through the
+paper's curriculum (or one stage of it), in one fit.
+
+    axionml train experiment=smoke                       # the whole curriculum, small and fast
+    axionml train stage=medium init_ckpt=outputs/<run>/checkpoints/1_high/stage_end.ckpt
+    axionml train ckpt_path=outputs/<run>/checkpoints/last.ckpt     # resume a killed run
+    axionml train -m experiment=smoke_ablation                        # the ablation (conf/ablation/)
+    axionml train -m model.dropout=0.3,0.5 stage=medium init_ckpt=... # a sweep
+    axionml train -m hydra/sweeper=optuna_medium stage=medium init_ckpt=... # Optuna sweep
+    axionml train --help | --cfg job | --info                        # Hydra's own flags
+
+This is a Hydra application (``@hydra.main`` on :func:`axionml.config.conf_dir`): outputs
+(TensorBoard logs, checkpoints, curriculum.json) go to Hydra's run folder under ``outputs/``; see
+:mod:`axionml.training.curriculum` for the layout.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import hydra
+from hydra.core.hydra_config import HydraConfig
+from lightning.pytorch.utilities import rank_zero_only
+from omegaconf import DictConfig
+
+from axionml.config import conf_dir
+from axionml.guard import EXIT_TERMINATED, Terminated, run_guarded, terminate_on_sigterm
+from axionml.logs import print_each_line_once
+from axionml.training.preflight import check_train_argv, check_train_config, resumed_run_dir, tidy_run_dir
+from axionml.training.run import run_curriculum
+
+#: The program name of error lines: ``train.py`` (the checkout's script) or ``axionml train``.
+_prog = "train.py"
+
+
+def train(cfg: DictConfig) -> float:
+    """Run ``cfg.stage`` and return the optimised metric: the last stage's best monitored value."""
+    result = run_curriculum(cfg)
+    if rank_zero_only.rank != 0:  # DDP: the other ranks return the same metric, silently
+        return result.metric
+    for name, stats in result.summary.items():
+        print(f"stage {name:>13}: {stats['epochs']:3d} epochs ({stats.get('reason')}), best {stats['best']:.4f}, "
+              f"last {stats['last']:.4f}")
+    point = result.operating_point
+    if point is not None:
+        print(f"operating threshold {point.threshold:.4g} (FPR {point.target_fpr:g} on {point.n_null} validation "
+              f"noise curves)")
+    print(f"TensorBoard logs: {result.run_dir / 'tensorboard'}  (tensorboard --logdir {result.run_dir / 'tensorboard'})")
+    print(f"checkpoints:      {result.run_dir / 'checkpoints'}")
+    print(f"final checkpoint: {result.final_ckpt}")
+    return result.metric
+
+
+@hydra.main(config_path=str(conf_dir()), config_name="config", version_base="1.3")
+def main(cfg: DictConfig) -> float:
+    """Hydra's task: check the whole config, train; any failure is one line and a non-zero exit."""
+    print_each_line_once()  # Lightning prints its own lines; Hydra's train.log still gets every line
+
+    def work() -> float:
+        check_train_config(cfg)   # trainer, callbacks, folders: before any curve set is built
+        return train(cfg)
+
+    status, metric = run_guarded(_prog, work)
+    tidy_run_dir(HydraConfig.get().runtime.output_dir, resumed_run_dir(cfg.get("ckpt_path")))
+    if status:
+        raise SystemExit(status)
+    return metric
+
+
+def cli(argv: list[str] | None = None, prog: str = "train.py") -> int:
+    """``python train.py [overrides]`` / ``axionml train [overrides]``: check the overrides on one line,
+    then run Hydra; the exit status.
+
+    Missing config options and unknown keys are reported as ``<prog>: error: <key>: ...`` with exit
+    status 2 instead of Hydra's several lines; ``AXIONML_DEBUG=1`` shows tracebacks; SIGTERM (also
+    while Hydra sets up) exits with 143 after the work has unwound.
+    """
+    global _prog
+    _prog = prog
+    argv = list(sys.argv[1:] if argv is None else argv)
+    with terminate_on_sigterm():
+        status, _ = run_guarded(prog, lambda: check_train_argv(argv))
+        if status:
+            return status
+        sys.argv = [sys.argv[0], *argv]
+        try:
+            main()
+        except Terminated:
+            print(f"{prog}: error: terminated (SIGTERM)", file=sys.stderr, flush=True)
+            return EXIT_TERMINATED
+        except SystemExit as err:
+            return err.code if isinstance(err.code, int) else (0 if err.code is None else 1)
+    return 0
