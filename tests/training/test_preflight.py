@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import pytest
 
+from axionml.commands.train import check_train_argv, first_of_sweeps
 from axionml.config import compose_config
 from axionml.exceptions import ConfigError
 from axionml.training.preflight import (
     check_callbacks,
     check_logger,
-    check_train_argv,
     check_trainer,
-    first_of_sweeps,
     resumed_run_dir,
     tidy_run_dir,
 )

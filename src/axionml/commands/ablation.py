@@ -26,7 +26,6 @@ from axionml.evaluate import report
 from axionml.evaluate.ablation import ablation_rows, markdown_ablation
 from axionml.evaluate.scoring import (
     check_grid,
-    load_model,
     network_scores,
     operating_threshold,
     optimal_detector,
@@ -87,6 +86,8 @@ def run(cfg: DictConfig) -> list[Path]:
     runs = find_runs(sweep_dir)
     check_output_dir("sweep_dir", sweep_dir)   # the table and figure go there: writable before any work
     check_output_dir("paths.data_dir", Path(str(cfg.paths.data_dir)) / "curves")
+    from axionml.training.checkpoint import load_model  # deferred: torch + Lightning (~2 s) once checkpoints are read
+
     modules = {name: load_model(str(path)) for name, path in runs.items()}  # every checkpoint checked first
     info = {name: run_info(path.parent.parent) for name, path in runs.items()}   # and every curriculum.json
     grid = instantiate_checked(cfg.observation, "observation").freqs_hz

@@ -11,9 +11,13 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from omegaconf import OmegaConf
+
+from axionml.building import instantiate_checked
 from axionml.data.build import ensure_curve_set, load_spec
 from axionml.data.executor import executor_from_config
 from axionml.data.tiers import ALL
+from axionml.io.paths import check_output_dir
 
 if TYPE_CHECKING:  # pragma: no cover
     from omegaconf import DictConfig
@@ -25,10 +29,6 @@ def run(cfg: DictConfig) -> Path | list[Path]:
     The observation (whose ``epochs_per_block`` the data spec interpolates), the data spec and the
     curve folder are checked before anything is simulated.
     """
-    from omegaconf import OmegaConf
-
-    from axionml.building import instantiate_checked
-    from axionml.io.paths import check_output_dir
 
     instantiate_checked(OmegaConf.select(cfg, "observation"), "observation")
     spec = load_spec(cfg.data)

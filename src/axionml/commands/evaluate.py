@@ -43,7 +43,6 @@ from axionml.evaluate.scoring import (
     FIXED_THRESHOLD,
     check_grid,
     fitting_factor,
-    load_model,
     network_scores,
     null_whiteness,
     operating_threshold,
@@ -63,6 +62,7 @@ from axionml.exceptions import ConfigError
 from axionml.figures.efficiency import plot_efficiency
 from axionml.figures.negative_control import plot_negative_control
 from axionml.figures.roc import plot_roc
+from axionml.io.paths import check_input_file, check_output_dir, check_relative_name
 
 if TYPE_CHECKING:  # pragma: no cover
     from omegaconf import DictConfig
@@ -90,8 +90,6 @@ def output_dir(output_root: Path, settings: EvaluateSettings, ckpt: str | None) 
 
 def _check_folders(cfg: DictConfig, settings: EvaluateSettings, ckpt: str | None) -> Path:
     """The curve folder, the output folder and the checkpoint, checked before any work; the output folder."""
-    from axionml.io.paths import check_input_file, check_output_dir, check_relative_name
-
     if settings.output_subdir:
         check_relative_name("evaluate.output_subdir", str(settings.output_subdir))
     check_output_dir("paths.data_dir", Path(str(cfg.paths.data_dir)) / "curves")
@@ -99,6 +97,12 @@ def _check_folders(cfg: DictConfig, settings: EvaluateSettings, ckpt: str | None
     if ckpt:
         check_input_file("ckpt", str(ckpt), "an axionml checkpoint (.ckpt) written by train.py")
     return out
+
+
+def _load_model(ckpt):
+    from axionml.training.checkpoint import load_model  # deferred: torch + Lightning (~2 s), not for bound_only
+
+    return load_model(ckpt)
 
 
 def run(cfg: DictConfig) -> list[Path]:
@@ -114,7 +118,7 @@ def run(cfg: DictConfig) -> list[Path]:
     physics = physics_settings(cfg)
     ckpt = None if settings.bound_only else cfg.get("ckpt")
     _check_folders(cfg, settings, ckpt)
-    module = None if settings.bound_only else load_model(ckpt)
+    module = None if settings.bound_only else _load_model(ckpt)
     threshold_source = ""
     if module is not None:  # the network's operating point: evaluate.threshold, else the checkpoint's calibrated one
         threshold, threshold_source = operating_threshold(settings.threshold, module)

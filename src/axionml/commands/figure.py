@@ -12,8 +12,8 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from axionml.building import instantiate_checked, settings_from
 from axionml.commands.common import physics_settings
+from axionml.config import instantiate_checked, settings_from
 from axionml.data.build import build_context, relevant_config
 from axionml.figures.peak import PeakFigure, plot_peak
 from axionml.figures.realdata_overlay import read_overlays

@@ -20,11 +20,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from axionml.commands.common import evaluate_settings
-from axionml.data.build import ensure_curve_set, load_spec
+from axionml.data.build import curve_set_path, ensure_curve_set, load_spec
 from axionml.evaluate import report
 from axionml.evaluate.predict import read_curves_for_scoring, read_mask_for_scoring
-from axionml.evaluate.scoring import check_grid, load_model, network_scores, operating_threshold
+from axionml.evaluate.scoring import check_grid, network_scores, operating_threshold
 from axionml.exceptions import AxionMLError, ConfigError, DataFileError
+from axionml.io.paths import check_input_file, check_output_dir, check_output_file
 
 if TYPE_CHECKING:  # pragma: no cover
     from omegaconf import DictConfig
@@ -55,6 +56,8 @@ def resolve_input(cfg: DictConfig, name: str) -> Path:
 
 
 def _safe_load_model(cfg: DictConfig):
+    from axionml.training.checkpoint import load_model  # deferred: torch + Lightning (~2 s), after the input checks
+
     try:
         return load_model(cfg.get("ckpt"))
     except AxionMLError:
@@ -67,16 +70,11 @@ def _safe_load_model(cfg: DictConfig):
 
 def _output_path(cfg: DictConfig, name: str) -> Path:
     """``output``, or ``<paths.output_dir>/predict/<input stem>.csv``; checked writable before any work."""
-    from axionml.data.build import curve_set_path
-    from axionml.io.paths import check_output_file
-
     output = cfg.get("output")
     if output:
         return check_output_file("output", str(output), (".csv",))
     set_name = input_set_name(cfg, name)
     if set_name is not None:
-        from axionml.io.paths import check_output_dir
-
         check_output_dir("paths.data_dir", Path(str(cfg.paths.data_dir)) / "curves")
     stem = Path(name).stem if set_name is None else curve_set_path(cfg, set_name).stem
     return check_output_file("paths.output_dir", Path(str(cfg.paths.output_dir)) / "predict" / f"{stem}.csv",
@@ -89,8 +87,6 @@ def run(cfg: DictConfig) -> Path:
     Every setting, the output path and the checkpoint's presence are checked before the input is
     read, the model loaded or a curve set built.
     """
-    from axionml.io.paths import check_input_file
-
     if not cfg.get("input"):
         raise ConfigError("input", "not set", "input=path/to/curves.h5 (or a set name: test, a tier, pretrain)")
     configured = evaluate_settings(cfg).predict.threshold   # every evaluate.* setting, validated

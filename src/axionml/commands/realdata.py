@@ -25,15 +25,15 @@ import numpy as np
 
 from axionml.building import instantiate_checked
 from axionml.commands.common import evaluate_settings
-from axionml.evaluate import report
 from axionml.data.curves import check_same_grid
-from axionml.evaluate.scoring import check_grid, load_model, network_scores, operating_threshold
+from axionml.evaluate import report
+from axionml.evaluate.scoring import check_grid, network_scores, operating_threshold
 from axionml.exceptions import AxionMLError, ConfigError, DataFileError
 from axionml.io.paths import check_output_dir
 from axionml.realdata.combine import combined_limits, combined_summary, split_by_whiteness, three_masses
 from axionml.realdata.grids import backend_grids
-from axionml.realdata.outputs import staged_outputs, write_pulsar
 from axionml.realdata.jobs import Failed, analyse_job, job_seeds, load_pair, run_all
+from axionml.realdata.outputs import staged_outputs, write_pulsar
 from axionml.realdata.pipeline import bank_templates, clopper_pearson, pulsar_limits
 from axionml.realdata.settings import RealDataSettings
 
@@ -45,6 +45,8 @@ log = logging.getLogger(__name__)
 
 def _load_network(cfg: DictConfig):
     """The ``ckpt`` model, loaded before any TOA is read (a bad checkpoint is refused before the analysis)."""
+    from axionml.training.checkpoint import load_model  # deferred: torch + Lightning (~2 s), only with ckpt=
+
     try:
         return load_model(cfg.get("ckpt"))
     except AxionMLError:

@@ -24,9 +24,22 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+from omegaconf import OmegaConf, open_dict
 
 from axionml.building import instantiate_checked
+from axionml.evaluate import report
 from axionml.exceptions import ConfigError
+from axionml.io.paths import check_output_dir
+from axionml.realdata.epochs import bin_epochs, select_toas
+from axionml.realdata.grids import backend_grids
+from axionml.realdata.noise import fit_noise
+from axionml.realdata.noisefile import noise_model_dict, read_noise_model
+from axionml.realdata.outputs import output_stem
+from axionml.realdata.robust import drop_outlier_epochs
+from axionml.realdata.settings import RealDataSettings
+from axionml.realdata.toas import load_timing_data
+from axionml.training.preflight import check_train_config
+from axionml.training.run import run_curriculum
 
 if TYPE_CHECKING:  # pragma: no cover
     from omegaconf import DictConfig
@@ -35,17 +48,6 @@ log = logging.getLogger(__name__)
 
 def fit_noise_model(cfg: DictConfig) -> Path:
     """Steps 1–2 of the module docstring; the path of the written noise-model file."""
-    from axionml.evaluate import report
-    from axionml.io.paths import check_output_dir
-    from axionml.realdata.epochs import bin_epochs, select_toas
-    from axionml.realdata.grids import backend_grids
-    from axionml.realdata.noise import fit_noise
-    from axionml.realdata.noisefile import noise_model_dict
-    from axionml.realdata.outputs import output_stem
-    from axionml.realdata.robust import drop_outlier_epochs
-    from axionml.realdata.settings import RealDataSettings
-    from axionml.realdata.toas import load_timing_data
-
     settings = instantiate_checked(cfg.realdata, "realdata", RealDataSettings, _convert_="all")
     pairs = settings.pairs()
     if len(pairs) != 1:
@@ -76,8 +78,6 @@ def fit_noise_model(cfg: DictConfig) -> Path:
 
 def grid_overrides(path: Path) -> dict[str, object]:
     """``observation.*`` values giving the noise-model file's grid (one channel per tile)."""
-    from axionml.realdata.noisefile import read_noise_model
-
     freqs = read_noise_model(path).freqs_hz
     width = float(freqs[1] - freqs[0])
     if not np.allclose(np.diff(freqs), width, rtol=1e-9, atol=0.0):
@@ -89,10 +89,6 @@ def grid_overrides(path: Path) -> dict[str, object]:
 
 def run(cfg: DictConfig) -> list[Path]:
     """Fit, write, train (module docstring); returns the noise-model file and the final checkpoint."""
-    from omegaconf import OmegaConf, open_dict
-
-    from axionml.training.preflight import check_train_config
-    from axionml.training.run import run_curriculum
 
     check_train_config(cfg)            # trainer, callbacks, logger, data folder: before any work
     path = fit_noise_model(cfg)

@@ -20,17 +20,76 @@ import sys
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
+from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.errors import HydraException
 from lightning.pytorch.utilities import rank_zero_only
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
-from axionml.config import conf_dir
+from axionml.config import compose_config, conf_dir
+from axionml.exceptions import ConfigError
 from axionml.guard import EXIT_TERMINATED, Terminated, run_guarded, terminate_on_sigterm
+from axionml.io.paths import check_output_dir
 from axionml.logs import print_each_line_once
-from axionml.training.preflight import check_train_argv, check_train_config, resumed_run_dir, tidy_run_dir
+from axionml.training.preflight import check_train_config, resumed_run_dir, tidy_run_dir
 from axionml.training.run import run_curriculum
 
 #: The program name of error lines: ``train.py`` (the checkout's script) or ``axionml train``.
 _prog = "train.py"
+
+#: ``python train.py`` flags that are Hydra's own business (help, config printing, other config
+#: folders): with any of them the override check is left to Hydra.
+_HYDRA_FLAGS_OK = ("-m", "--multirun")
+
+
+def first_of_sweeps(overrides: list[str], multirun: bool = True) -> list[str]:
+    """``overrides`` with every sweep (``a=1,2``, ``range(...)``, ``choice(...)``) replaced by its first value.
+
+    Raises :class:`ConfigError` for an override Hydra's grammar cannot parse, and for a sweep when
+    not ``multirun`` (Hydra refuses those without ``-m``).  Sweeps without a first value
+    (``interval(...)`` of the Optuna sweeper) are dropped.
+    """
+    try:
+        parsed = OverridesParser.create().parse_overrides(list(overrides))
+    except HydraException as err:
+        text = str(err).strip().splitlines()
+        raise ConfigError("overrides", text[0] if text else "cannot be parsed",
+                          "key=value, group=option, +new.key=value (Hydra's override grammar)") from err
+    out = []
+    for override in parsed:
+        if not override.is_sweep_override():
+            out.append(override.input_line)
+            continue
+        if not multirun:
+            raise ConfigError(override.get_key_element(), f"several values ({override.input_line}) without -m",
+                              "one value, or python train.py -m ... for a sweep")
+        try:
+            first = next(iter(override.sweep_string_iterator()))
+        except Exception:  # noqa: BLE001 - interval sweeps have no first element
+            continue
+        out.append(f"{override.get_key_element()}={first}")
+    return out
+
+
+def check_train_argv(argv: list[str]) -> None:
+    """Compose ``python train.py <argv>``'s config as Hydra will, and check its run folder, before Hydra runs.
+
+    Missing group options, unknown keys and grammar errors become one :class:`ConfigError` naming the
+    key (Hydra itself prints 6–9 lines and exits with 1); ``hydra.run.dir`` (``hydra.sweep.dir`` with
+    ``-m``) must be creatable.
+    """
+    flags = [a for a in argv if a.startswith("-")]
+    if any(flag not in _HYDRA_FLAGS_OK for flag in flags):
+        return
+    multirun = bool(flags)
+    cfg = compose_config(first_of_sweeps([a for a in argv if not a.startswith("-")], multirun),
+                         return_hydra_config=True)
+    key = "hydra.sweep.dir" if multirun else "hydra.run.dir"
+    try:
+        folder = OmegaConf.select(cfg, key, throw_on_resolution_failure=True)
+    except Exception as err:  # noqa: BLE001 - an unresolvable interpolation
+        raise ConfigError(key, f"cannot be resolved ({err})", "a folder path") from err
+    if folder:
+        check_output_dir(key, str(folder))
 
 
 def train(cfg: DictConfig) -> float:

@@ -70,7 +70,7 @@ def unit_snr_shapes(templates: np.ndarray, snr_definition: str) -> np.ndarray:
 
 def log_diff_ndtr(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``log(Φ(b) − Φ(a))`` for ``a < b``, stable in both tails (reflects to the lower tail)."""
-    from scipy.special import log_ndtr
+    from scipy.special import log_ndtr  # deferred: scipy.special (~0.4 s), not needed by realdata/predict start-up
 
     a, b = np.broadcast_arrays(np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64))
     flip = a > 0
@@ -125,7 +125,7 @@ def log_lr_from_correlations(corr: np.ndarray, norms2: np.ndarray, amp_low: floa
 
     ``amp_low == amp_high`` is a point prior (``log λ = A c − A² N / 2``).  See the module docstring.
     """
-    from scipy.special import logsumexp
+    from scipy.special import logsumexp  # deferred: scipy.special (~0.4 s)
 
     if not (np.isfinite(amp_low) and np.isfinite(amp_high) and 0 <= amp_low <= amp_high):
         raise ConfigError("amplitude range", f"[{amp_low!r}, {amp_high!r}]", "0 <= low <= high, finite")
@@ -184,7 +184,7 @@ def peak_statistic(x: np.ndarray) -> np.ndarray:
 
 def peak_threshold_white(n_chan: int, target_fpr: float) -> float:
     """White-noise threshold ``t`` with ``P(max_k |x_k| > t | H0) = target_fpr`` over ``n_chan`` channels."""
-    from scipy.special import ndtri
+    from scipy.special import ndtri  # deferred: scipy.special (~0.4 s)
 
     if not 0.0 < float(target_fpr) < 1.0:
         raise ConfigError("evaluate.peak_search.target_fpr", f"got {target_fpr!r}", "a number in (0, 1)")

@@ -37,7 +37,7 @@ def critical_count(n_epochs: int, min_positive_fraction: float) -> int:
 
 def false_alarm_probability(n_epochs: int, per_epoch_fpr: float, min_positive_fraction: float = 0.95) -> float:
     """Binomial probability that a signal-free pulsar passes the rule: ``P(X >= k_crit)``, X ~ B(K, p0)."""
-    from scipy.stats import binom
+    from scipy.stats import binom  # deferred: scipy.stats (~2 s) only when the rule is evaluated
 
     per_epoch_fpr = require_number("per_epoch_fpr", per_epoch_fpr, ge=0, le=1)
     k_crit = critical_count(n_epochs, min_positive_fraction)
@@ -47,8 +47,8 @@ def false_alarm_probability(n_epochs: int, per_epoch_fpr: float, min_positive_fr
 def log10_false_alarm_probability(n_epochs: int, per_epoch_fpr: float, min_positive_fraction: float = 0.95) -> float:
     """``log10 P(X >= k_crit)`` summed from the binomial log-pmf, so it stays finite where
     :func:`false_alarm_probability` underflows to 0 (e.g. ≈ −800 for K = 1000, p0 = 0.1)."""
-    from scipy.special import logsumexp
-    from scipy.stats import binom
+    from scipy.special import logsumexp  # deferred: scipy.special (~0.4 s)
+    from scipy.stats import binom  # deferred: scipy.stats (~2 s) only when the rule is evaluated
 
     per_epoch_fpr = require_number("per_epoch_fpr", per_epoch_fpr, ge=0, le=1)
     k = np.arange(critical_count(n_epochs, min_positive_fraction), n_epochs + 1)
@@ -133,7 +133,7 @@ class EnsembleRule:
 
     def max_per_epoch_fpr(self, n_epochs: int, target_false_alarm: float) -> float:
         """Largest per-epoch FPR whose rule false-alarm probability stays below ``target_false_alarm``."""
-        from scipy.optimize import brentq
+        from scipy.optimize import brentq  # deferred: scipy.optimize (~1 s)
 
         def excess(p: float) -> float:
             return false_alarm_probability(n_epochs, p, self.min_positive_fraction) - target_false_alarm

@@ -104,7 +104,7 @@ def table1_from_confusion(c: Confusion) -> dict[str, float]:
 
 def roc_auc(labels: np.ndarray, scores: np.ndarray) -> float:
     """Area under the ROC curve (scikit-learn; ties count one half); NaN when one class is absent."""
-    from sklearn.metrics import roc_auc_score
+    from sklearn.metrics import roc_auc_score  # deferred: scikit-learn (~3 s) only when a ROC is computed
 
     labels, scores = _check_labels_scores(labels, scores)
     if labels.min(initial=1) == labels.max(initial=0):
@@ -114,7 +114,7 @@ def roc_auc(labels: np.ndarray, scores: np.ndarray) -> float:
 
 def roc_points(labels: np.ndarray, scores: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """ROC curve ``(fpr, tpr)`` arrays (scikit-learn ``roc_curve``, every threshold kept)."""
-    from sklearn.metrics import roc_curve
+    from sklearn.metrics import roc_curve  # deferred: scikit-learn (~3 s)
 
     labels, scores = _check_labels_scores(labels, scores)
     fpr, tpr, _ = roc_curve(labels, scores, drop_intermediate=False)
@@ -166,14 +166,3 @@ def detection_metrics(labels: np.ndarray, scores: np.ndarray, threshold: float) 
         tpr_at_fpr_1=tpr_at_fpr(labels, scores, 0.01),
         threshold=float(threshold),
     )
-
-
-def threshold_at_fpr(null_scores: np.ndarray, target_fpr: float) -> float:
-    """Smallest threshold ``t`` with empirical FPR ``mean(null_scores > t) <= target_fpr``."""
-    if not 0.0 < float(target_fpr) < 1.0:
-        raise ConfigError("target_fpr", f"got {target_fpr!r}", "a number in (0, 1)")
-    null_scores = np.sort(np.asarray(null_scores, dtype=np.float64).ravel())
-    if null_scores.size == 0:
-        raise ConfigError("null_scores", "empty", "at least one label-0 score")
-    n_allowed = int(np.floor(target_fpr * null_scores.size + 1e-9))
-    return float(null_scores[null_scores.size - 1 - n_allowed])

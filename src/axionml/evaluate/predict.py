@@ -14,8 +14,10 @@ Labels and injection parameters are not needed (real data have none).  Any bad i
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
+import h5py
 import numpy as np
 
 from axionml.exceptions import DataFileError
@@ -30,8 +32,6 @@ def _finite(name: str, arr: np.ndarray, source: Path) -> np.ndarray:
 
 def memory_budget_bytes() -> int:
     """Half of this machine's physical memory: the most one dataset of an input file may declare."""
-    import os
-
     try:
         return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 2)
     except (ValueError, OSError, AttributeError):  # pragma: no cover - platforms without sysconf
@@ -56,8 +56,6 @@ def read_curves_for_scoring(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
 
     ``x`` is read directly, or computed as ``delay_s / sigma_s`` when absent (see module docstring).
     """
-    import h5py
-
     source = Path(path)
     if not source.is_file():
         raise DataFileError("input", f"no such file {source}", "an existing curve-set HDF5 file")
@@ -113,8 +111,6 @@ def read_curves_for_scoring(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
 def read_mask_for_scoring(path: str | Path, shape: tuple[int, int]) -> np.ndarray | None:
     """The optional ``mask`` dataset (bool, ``shape`` like ``x``) of a file :func:`read_curves_for_scoring`
     accepted; ``None`` when the file has none (every channel has data)."""
-    import h5py
-
     source = Path(path)
     with h5py.File(source, "r") as h5:
         if "mask" not in h5:

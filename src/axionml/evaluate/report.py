@@ -9,6 +9,8 @@ import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
+from axionml.io.atomic import write_text_atomic as _write
+
 #: Table-1 columns (paper order) then the threshold-free ones, with their Markdown headers.
 TABLE_COLUMNS = (("accuracy", "Acc"), ("f1", "F1"), ("recall", "Recall"), ("fpr", "FPR"), ("auc", "AUC"),
                  ("tpr_at_fpr_5", "TPR@5%"))
@@ -17,8 +19,6 @@ TABLE_COLUMNS = (("accuracy", "Acc"), ("f1", "F1"), ("recall", "Recall"), ("fpr"
 def write_text_atomic(path: Path, text: str) -> Path:
     """Write ``text`` to ``path`` atomically under a unique temporary name (:mod:`axionml.io.atomic`):
     never a partial file, and concurrent writers of one path never collide."""
-    from axionml.io.atomic import write_text_atomic as _write
-
     return _write(Path(path), text)
 
 

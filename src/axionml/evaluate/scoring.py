@@ -18,8 +18,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from axionml.data.curves import check_same_grid
-from axionml.evaluate.baselines import OptimalDetector, TemplateBank, likelihood_kind, unit_snr_shapes
 from axionml.data.injection import SignalModel
+from axionml.evaluate.baselines import OptimalDetector, TemplateBank, likelihood_kind, unit_snr_shapes
 from axionml.exceptions import ConfigError, DataFileError, require_int
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -159,15 +159,6 @@ def network_scores(module, x: np.ndarray, source: str = "x", mask: np.ndarray | 
         raise ConfigError("ckpt", "the network's scores are NaN/inf even for all-zero curves (damaged weights?)",
                           "a checkpoint written by axionml training")
     return scores
-
-
-def load_model(ckpt: str | None):
-    """Load the checkpoint ``ckpt`` with :func:`axionml.training.checkpoint.load_for_inference` (``ConfigError`` when unset)."""
-    from axionml.training.checkpoint import load_for_inference  # lazy: torch and Lightning
-
-    if not ckpt:
-        raise ConfigError("ckpt", "not set", "ckpt=path/to/model.ckpt (an axionml checkpoint)")
-    return load_for_inference(str(ckpt))
 
 
 def check_grid(model_freqs_hz: np.ndarray, file_freqs_hz: np.ndarray, source: str) -> None:

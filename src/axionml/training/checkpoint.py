@@ -19,7 +19,10 @@ from typing import Any
 import numpy as np
 import torch
 
+from axionml.data.curves import check_same_grid
 from axionml.exceptions import ConfigError, DataFileError
+from axionml.models.spec import NetworkSpec
+from axionml.training.module import CHECKPOINT_FORMAT, AxionModule
 
 #: The only hyper-parameters a checkpoint may carry (what ``AxionModule`` saves).
 HPARAM_KEYS = ("model", "freqs_hz", "seed", "n_clusters")
@@ -27,8 +30,6 @@ HPARAM_KEYS = ("model", "freqs_hz", "seed", "n_clusters")
 
 def read_checkpoint(ckpt_path: str | os.PathLike, field: str = "ckpt") -> dict:
     """Load an axionml checkpoint as a dict (CPU, ``weights_only=True``), or raise :class:`DataFileError`."""
-    from axionml.training.module import CHECKPOINT_FORMAT
-
     path = Path(ckpt_path)
     if not path.is_file():
         raise DataFileError(field, f"no such file: {path}", "an axionml checkpoint (.ckpt) written by train.py")
@@ -70,9 +71,6 @@ def module_from_checkpoint(checkpoint: dict, field: str = "ckpt"):
 
     Only :data:`HPARAM_KEYS` are read, each validated; any other key is refused.
     """
-    from axionml.models.spec import NetworkSpec
-    from axionml.training.module import AxionModule
-
     hparams = checkpoint["hyper_parameters"]
     unknown = sorted(str(k) for k in hparams if k not in HPARAM_KEYS)
     if unknown:
@@ -107,10 +105,15 @@ def load_for_inference(ckpt_path: str | os.PathLike, field: str = "ckpt"):
     return module
 
 
+def load_model(ckpt: str | os.PathLike | None, field: str = "ckpt"):
+    """:func:`load_for_inference` of the configured ``ckpt`` (a :class:`ConfigError` naming ``field`` when unset)."""
+    if not ckpt:
+        raise ConfigError(field, "not set", f"{field}=path/to/model.ckpt (an axionml checkpoint)")
+    return load_for_inference(str(ckpt), field)
+
+
 def check_checkpoint_fits(field: str, checkpoint: dict, module) -> None:
     """Raise :class:`ConfigError` unless ``checkpoint`` has ``module``'s grid and weight shapes."""
-    from axionml.data.curves import check_same_grid
-
     check_same_grid(field, checkpoint_grid_hz(checkpoint, field), module.freqs_hz)
     ours = {k: tuple(v.shape) for k, v in module.state_dict().items()}
     theirs = {k: tuple(getattr(v, "shape", ())) for k, v in checkpoint["state_dict"].items()}

@@ -52,7 +52,7 @@ class ClusterReadout:
         same label (and both labels occur), the cluster with the largest share of label 1 is set
         to 1, so the read-out can always say both things.
         """
-        from sklearn.cluster import KMeans
+        from sklearn.cluster import KMeans  # deferred: scikit-learn (~1-2 s), only to fit a read-out
 
         require_int("stage.n_clusters", n_clusters, ge=2)
         feats = np.asarray(features, dtype=np.float64)

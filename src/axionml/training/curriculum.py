@@ -43,6 +43,8 @@ from lightning.pytorch.callbacks import Callback
 
 from axionml.data.datamodule import epoch_seed
 from axionml.exceptions import ConfigError, DataFileError
+from axionml.io.atomic import copy_atomic, write_bytes_atomic
+from axionml.training.checkpoint import read_checkpoint
 from axionml.training.protocol import Protocol, StageSpec
 
 log = logging.getLogger(__name__)
@@ -54,8 +56,6 @@ DROPOUT_STREAM = 3
 def atomic_write(path: Path, data: bytes | None = None, source: Path | None = None) -> None:
     """Write ``data`` (or copy ``source``) to ``path`` atomically (:mod:`axionml.io.atomic`: a unique
     temporary file beside it, fsync, rename; orphans of killed runs in that folder are removed)."""
-    from axionml.io.atomic import copy_atomic, write_bytes_atomic
-
     if source is not None:
         copy_atomic(source, path)
     else:
@@ -168,8 +168,6 @@ class Curriculum(Callback):
             self._end_stage(trainer, pl_module, reason or "another rank's stop rule")
 
     def _end_stage(self, trainer: L.Trainer, pl_module: L.LightningModule, reason: str) -> None:
-        from axionml.training.checkpoint import read_checkpoint
-
         spec = self.current
         best = read_checkpoint(self.stage_dir(self.position) / "best.ckpt", field="best.ckpt")
         pl_module.load_state_dict(best["state_dict"])

@@ -25,7 +25,9 @@ import lightning as L
 import numpy as np
 import torch
 import torch.nn.functional as F
+from torchmetrics.classification import BinaryAccuracy, BinaryF1Score
 
+from axionml import __version__
 from axionml.exceptions import ConfigError, DataFileError, require_choice, require_int
 from axionml.models.network import PARTS, AttentionInceptionNet
 from axionml.models.spec import NetworkSpec
@@ -72,8 +74,6 @@ class AxionModule(L.LightningModule):
         self.operating_point: OperatingPoint | None = None
         self._val_latents: list[torch.Tensor] = []
         self._val_labels: list[torch.Tensor] = []
-        from torchmetrics.classification import BinaryAccuracy, BinaryF1Score
-
         self.train_acc, self.train_f1 = BinaryAccuracy(), BinaryF1Score()
         self.val_acc, self.val_f1 = BinaryAccuracy(), BinaryF1Score()
 
@@ -230,8 +230,6 @@ class AxionModule(L.LightningModule):
 
     # ------------------------------------------------------------------ checkpoint extras
     def on_save_checkpoint(self, checkpoint: dict) -> None:
-        from axionml import __version__
-
         checkpoint["axionml"] = {
             "format": CHECKPOINT_FORMAT, "version": str(__version__), "mode": self.mode,
             "stage": None if self.stage is None else self.stage.name, "stage_position": self.stage_position,

@@ -2,7 +2,7 @@
 
 After the last stage the curriculum scores the validation noise curves (label 0) of every set it
 loaded and keeps the threshold ``t`` whose empirical FPR ``mean(score > t)`` is the largest value
-not above ``target_fpr`` (:func:`axionml.evaluate.metrics.threshold_at_fpr`).  ``t`` travels in the
+not above ``target_fpr`` (:func:`threshold_at_fpr`).  ``t`` travels in the
 checkpoint and is what ``evaluate``, ``predict`` and Table 1 use; on fresh noise its FPR is
 ``target_fpr`` within the binomial error of the ``n_null`` calibration curves.
 """
@@ -16,6 +16,17 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from axionml.exceptions import ConfigError, DataFileError
+
+
+def threshold_at_fpr(null_scores: np.ndarray, target_fpr: float) -> float:
+    """Smallest threshold ``t`` with empirical FPR ``mean(null_scores > t) <= target_fpr``."""
+    if not 0.0 < float(target_fpr) < 1.0:
+        raise ConfigError("target_fpr", f"got {target_fpr!r}", "a number in (0, 1)")
+    null_scores = np.sort(np.asarray(null_scores, dtype=np.float64).ravel())
+    if null_scores.size == 0:
+        raise ConfigError("null_scores", "empty", "at least one label-0 score")
+    n_allowed = int(np.floor(target_fpr * null_scores.size + 1e-9))
+    return float(null_scores[null_scores.size - 1 - n_allowed])
 
 
 @dataclass(frozen=True)
@@ -42,8 +53,6 @@ class OperatingPoint:
     @classmethod
     def calibrate(cls, null_scores: np.ndarray, target_fpr: float) -> OperatingPoint:
         """Threshold for ``target_fpr`` on the scores ``(n,)`` of noise curves."""
-        from axionml.evaluate.metrics import threshold_at_fpr
-
         scores = np.asarray(null_scores, dtype=np.float64).ravel()
         if scores.size < 2 or not np.all(np.isfinite(scores)):
             raise ConfigError("calibration", f"{scores.size} noise scores (finite: {np.isfinite(scores).all()})",

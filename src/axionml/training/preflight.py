@@ -12,12 +12,18 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import shutil
+import tempfile
 from collections.abc import Iterator
+from pathlib import Path
 from typing import Any
 
 from hydra.errors import InstantiationException
+from hydra.utils import instantiate
+from omegaconf import DictConfig, OmegaConf
 
 from axionml.exceptions import ConfigError, config_error_in, innermost
+from axionml.io.paths import check_output_dir
 
 #: Keys of ``cfg.trainer`` that the training run itself sets (never part of the blame search).
 RUN_SET_KEYS = ("_target_", "max_epochs", "logger", "callbacks", "default_root_dir")
@@ -40,8 +46,6 @@ def _quiet_lightning() -> Iterator[None]:
 
 
 def _build(node: dict[str, Any]) -> None:
-    from hydra.utils import instantiate
-
     with _quiet_lightning():
         instantiate(node, logger=False, callbacks=[])
 
@@ -58,8 +62,6 @@ def _first_line(err: BaseException) -> str:
 
 def check_trainer(trainer_cfg: Any) -> None:
     """Build ``trainer_cfg`` once; raise :class:`ConfigError` naming ``trainer.<key>`` if Lightning refuses it."""
-    from omegaconf import DictConfig, OmegaConf
-
     if trainer_cfg is None:
         raise ConfigError("trainer", "missing from the config", "a trainer= option (cpu | gpu | ddp)")
     node = OmegaConf.to_container(trainer_cfg, resolve=True) if isinstance(trainer_cfg, DictConfig) else dict(trainer_cfg)
@@ -90,9 +92,6 @@ def check_callbacks(callbacks_cfg: Any) -> None:
 
     A node that needs arguments the run fills in (a ``TypeError`` about a missing argument) is skipped.
     """
-    from hydra.utils import instantiate
-    from omegaconf import DictConfig
-
     if not callbacks_cfg:
         return
     if not isinstance(callbacks_cfg, DictConfig):
@@ -112,77 +111,9 @@ def check_callbacks(callbacks_cfg: Any) -> None:
             raise ConfigError(f"callbacks.{name}", _first_line(inner), "arguments the callback accepts") from inner
 
 
-# ----------------------------------------------------------------------------------- train.py
-#: ``python train.py`` flags that are Hydra's own business (help, config printing, other config
-#: folders): with any of them the override check is left to Hydra.
-_HYDRA_FLAGS_OK = ("-m", "--multirun")
-
-
-def first_of_sweeps(overrides: list[str], multirun: bool = True) -> list[str]:
-    """``overrides`` with every sweep (``a=1,2``, ``range(...)``, ``choice(...)``) replaced by its first value.
-
-    Raises :class:`ConfigError` for an override Hydra's grammar cannot parse, and for a sweep when
-    not ``multirun`` (Hydra refuses those without ``-m``).  Sweeps without a first value
-    (``interval(...)`` of the Optuna sweeper) are dropped.
-    """
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-    from hydra.errors import HydraException
-
-    try:
-        parsed = OverridesParser.create().parse_overrides(list(overrides))
-    except HydraException as err:
-        text = str(err).strip().splitlines()
-        raise ConfigError("overrides", text[0] if text else "cannot be parsed",
-                          "key=value, group=option, +new.key=value (Hydra's override grammar)") from err
-    out = []
-    for override in parsed:
-        if not override.is_sweep_override():
-            out.append(override.input_line)
-            continue
-        if not multirun:
-            raise ConfigError(override.get_key_element(), f"several values ({override.input_line}) without -m",
-                              "one value, or python train.py -m ... for a sweep")
-        try:
-            first = next(iter(override.sweep_string_iterator()))
-        except Exception:  # noqa: BLE001 - interval sweeps have no first element
-            continue
-        out.append(f"{override.get_key_element()}={first}")
-    return out
-
-
-def check_train_argv(argv: list[str]) -> None:
-    """Compose ``python train.py <argv>``'s config as Hydra will, and check its run folder, before Hydra runs.
-
-    Missing group options, unknown keys and grammar errors become one :class:`ConfigError` naming the
-    key (Hydra itself prints 6–9 lines and exits with 1); ``hydra.run.dir`` (``hydra.sweep.dir`` with
-    ``-m``) must be creatable.
-    """
-    from omegaconf import OmegaConf
-
-    from axionml.config import compose_config
-    from axionml.io.paths import check_output_dir
-
-    flags = [a for a in argv if a.startswith("-")]
-    if any(flag not in _HYDRA_FLAGS_OK for flag in flags):
-        return
-    multirun = bool(flags)
-    cfg = compose_config(first_of_sweeps([a for a in argv if not a.startswith("-")], multirun),
-                         return_hydra_config=True)
-    key = "hydra.sweep.dir" if multirun else "hydra.run.dir"
-    try:
-        folder = OmegaConf.select(cfg, key, throw_on_resolution_failure=True)
-    except Exception as err:  # noqa: BLE001 - an unresolvable interpolation
-        raise ConfigError(key, f"cannot be resolved ({err})", "a folder path") from err
-    if folder:
-        check_output_dir(key, str(folder))
-
-
 def check_train_config(cfg: Any) -> None:
     """Everything of a training config that is otherwise checked only after the curve sets are built:
     the ``trainer``, the ``callbacks``, the ``logger`` and the data folder."""
-    from omegaconf import OmegaConf
-
-    from axionml.io.paths import check_output_dir
 
     data_dir = OmegaConf.select(cfg, "paths.data_dir", default=None)
     if data_dir is None:
@@ -195,9 +126,6 @@ def check_train_config(cfg: Any) -> None:
 
 def check_logger(logger_cfg: Any) -> None:
     """Build the ``logger`` node and its writer once, in a throw-away folder; :class:`ConfigError` names ``logger``."""
-    import tempfile
-
-    from hydra.utils import instantiate
 
     if not logger_cfg:
         return
@@ -224,9 +152,6 @@ def tidy_run_dir(hydra_dir: Any, resumed_run_dir: Any = None) -> None:
     and the log.  For a resume, those two are kept in the resumed run's folder as
     ``.hydra-resume-<time>/`` and ``train-resume-<time>.log``; otherwise they are deleted.
     """
-    import shutil
-    from pathlib import Path
-
     folder = Path(hydra_dir)
     if not folder.is_dir():
         return
@@ -247,8 +172,6 @@ def tidy_run_dir(hydra_dir: Any, resumed_run_dir: Any = None) -> None:
 
 def resumed_run_dir(ckpt_path: Any):
     """The run folder a ``ckpt_path=<run>/checkpoints/.../<name>.ckpt`` belongs to, or None."""
-    from pathlib import Path
-
     if not ckpt_path:
         return None
     for parent in Path(str(ckpt_path)).parents:

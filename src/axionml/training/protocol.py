@@ -26,6 +26,7 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 from axionml.exceptions import ConfigError, require_choice, require_int, require_number
+from axionml.models.network import PARTS
 
 MODES = ("autoencoder", "supervised")
 OPTIMIZERS = ("adam", "adamw")
@@ -96,8 +97,6 @@ class StageSpec:
     trainable: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
-        from axionml.models.network import PARTS
-
         p = f"stage.protocol.{self.name}"
         set_ = lambda key, value: object.__setattr__(self, key, value)  # noqa: E731 - frozen dataclass
         set_("data", _names(f"{p}.data", self.data, "curve-set"))

@@ -22,31 +22,36 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
+import lightning as L
 import numpy as np
+from hydra.core.hydra_config import HydraConfig
+from hydra.utils import get_class, instantiate
+from omegaconf import OmegaConf
 
+from axionml.building import instantiate_checked
+from axionml.data.build import load_spec
+from axionml.data.tiers import TEST
 from axionml.exceptions import ConfigError, require_int
+from axionml.models.spec import NetworkSpec
+from axionml.training.checkpoint import check_checkpoint_fits, read_checkpoint
+from axionml.training.curriculum import Curriculum, check_resumable
+from axionml.training.module import AxionModule
+from axionml.training.protocol import Protocol
 
 log = logging.getLogger(__name__)
 
 
 def model_grid_hz(cfg: Any) -> np.ndarray:
     """Channel centres (Hz) of ``cfg.observation`` — the grid a new model is built for."""
-    from axionml.building import instantiate_checked
-
     return np.asarray(instantiate_checked(cfg.observation, "observation").freqs_hz, dtype=np.float64)
 
 
 def load_protocol(cfg: Any):
     """``cfg.stage`` as a validated :class:`~axionml.training.protocol.Protocol`."""
-    from axionml.building import instantiate_checked
-    from axionml.training.protocol import Protocol
-
     return instantiate_checked(cfg.get("stage"), "stage", Protocol, _convert_="all")
 
 
 def _optional_path(cfg: Any, key: str) -> str | None:
-    from omegaconf import OmegaConf
-
     if OmegaConf.is_missing(cfg, key):  # (a `???` key is not `in` the config)
         raise ConfigError(key, f"required by stage={cfg.stage.get('name')}",
                           f"a checkpoint written by train.py, e.g. {key}=outputs/<run>/checkpoints/final.ckpt")
@@ -67,10 +72,8 @@ def run_dir_of(ckpt: Path) -> Path | None:
 def default_run_dir(cfg: Any) -> Path:
     """Hydra's run folder under ``@hydra.main``; otherwise ``<paths.output_dir>/train/<timestamp>``."""
     try:
-        from hydra.core.hydra_config import HydraConfig
-
         return Path(HydraConfig.get().runtime.output_dir)
-    except (ImportError, ValueError):
+    except ValueError:   # not under @hydra.main
         stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S-%f")
         return Path(str(cfg.paths.output_dir)) / "train" / stamp
 
@@ -90,9 +93,6 @@ class RunPlan:
 
 def _check_stage_data(protocol, cfg: Any) -> list[str]:
     """Every curve set the stages use, in first-use order; unknown names name their stage."""
-    from axionml.data.build import load_spec
-    from axionml.data.tiers import TEST
-
     allowed = [n for n in load_spec(cfg.data).set_names() if n != TEST]
     used: list[str] = []
     for spec in protocol.stages:
@@ -107,9 +107,6 @@ def _check_stage_data(protocol, cfg: Any) -> list[str]:
 def check_input_channels(cfg: Any, spec) -> None:
     """A simulator whose curves carry masks (``draws_masks``, e.g. ``simulator=realgrid``) needs a model
     with the mask as its second input channel; :class:`ConfigError` naming ``model.in_channels`` otherwise."""
-    from hydra.utils import get_class
-    from omegaconf import OmegaConf
-
     target = OmegaConf.select(cfg, "simulator._target_", default=None)
     try:
         draws_masks = bool(getattr(get_class(str(target)), "draws_masks", False)) if target else False
@@ -122,14 +119,6 @@ def check_input_channels(cfg: Any, spec) -> None:
 
 def plan_run(cfg: Any, run_dir: str | os.PathLike | None = None) -> RunPlan:
     """Validate the whole run (stages, checkpoints, data grids) and build the module and data."""
-    import lightning as L
-    from hydra.utils import instantiate
-
-    from axionml.building import instantiate_checked
-    from axionml.models.spec import NetworkSpec
-    from axionml.training.checkpoint import check_checkpoint_fits, read_checkpoint
-    from axionml.training.curriculum import check_resumable
-    from axionml.training.module import AxionModule
 
     protocol = load_protocol(cfg)
     sets = _check_stage_data(protocol, cfg)
@@ -181,8 +170,6 @@ class CurriculumResult:
 
 def build_callbacks(cfg: Any, curriculum, ckpt_dir: Path, with_logger: bool) -> list:
     """The curriculum first (its lr is what the lr monitor logs), then ``cfg.callbacks``."""
-    from hydra.utils import instantiate
-
     callbacks_cfg = cfg.get("callbacks") or {}
     callbacks = [curriculum]
     if with_logger and "lr_monitor" in callbacks_cfg:
@@ -195,9 +182,6 @@ def build_callbacks(cfg: Any, curriculum, ckpt_dir: Path, with_logger: bool) -> 
 def run_curriculum(cfg: Any, run_dir: str | os.PathLike | None = None,
                    extra_callbacks: Sequence[Any] = ()) -> CurriculumResult:
     """Train the stages of ``cfg.stage.run`` in one fit (validated first by :func:`plan_run`)."""
-    from hydra.utils import instantiate
-
-    from axionml.training.curriculum import Curriculum
 
     plan = plan_run(cfg, run_dir)
     curriculum = Curriculum(plan.protocol, plan.run_dir, plan.seed, init_ckpt=plan.init_ckpt)

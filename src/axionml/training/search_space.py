@@ -19,6 +19,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from axionml.exceptions import ConfigError
+
 #: Learning-rate range of the medium stage (log-uniform, 1/s of nothing: a plain step size).
 LR = (3.0e-4, 3.0e-3)
 #: ``lr_end / lr`` range (log-uniform); 1.0 = constant learning rate.
@@ -44,8 +46,6 @@ def annealed_lr(trial: Any, stage: str, lr: tuple[float, float] = LR,
     (lr, lr_end)
         The values the trial now holds (``trial.params`` also holds the ratio).
     """
-    from axionml.exceptions import ConfigError
-
     if not (0 < lr[0] <= lr[1]):
         raise ConfigError("lr", f"got {lr!r}", "(low, high) with 0 < low <= high")
     if not (0 < end_ratio[0] <= end_ratio[1] <= 1.0):
