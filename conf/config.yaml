@@ -17,12 +17,13 @@ defaults:
   - stage: curriculum         # curriculum | pretrain | high | medium | low | extremely_low | mixed
   - datamodule: default
   - trainer: cpu              # cpu | gpu | ddp
-  - logger: tensorboard
-  - callbacks: default
+  - logger: tensorboard        # tensorboard | csv | wandb | mlflow (both offline) | many (tensorboard + csv)
+  - callbacks: default        # one file per callback in conf/callbacks/; callbacks=[default,lr_monitor] adds one
   - evaluate: default
   - realdata: default         # `axionml realdata par=... tim=...`: real TOAs -> masked curves, noise model, limits
   - experiment: null          # smoke | paper | smoke_ablation | ...
   - ablation: null            # an ablation variant (conf/ablation/), e.g. ablation=no_pretrain
+  - debug: null               # fast_dev_run | overfit | limit | profiler (conf/debug/)
   - _self_
 
 seed: 0

@@ -62,3 +62,22 @@ def test_a_logger_that_does_not_propagate_stops_the_search(root_handlers):
         assert not SkipPrintedRecords().filter(logging.LogRecord(child.name, logging.INFO, "", 0, "x", None, None))
     finally:
         parent.handlers.clear()
+
+
+def test_adverts_are_dropped_and_each_warning_is_shown_once(root_handlers):
+    import warnings
+
+    console, _ = root_handlers
+    shown = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("always")
+        warnings.showwarning = lambda message, *args, **kwargs: shown.append(str(message))
+        print_each_line_once()
+        logging.getLogger("axionml.test").info("💡 Tip: try installing something")
+        logging.getLogger("axionml.test").info("a real line")
+        for _ in range(3):
+            warnings.warn("the same warning", UserWarning, stacklevel=1)
+            warnings.filterwarnings("ignore", message="unrelated")   # what resets Python's own memory
+        warnings.warn("another warning", UserWarning, stacklevel=1)
+    assert console.getvalue() == "a real line\n"
+    assert shown == ["the same warning", "another warning"]

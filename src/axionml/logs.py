@@ -7,11 +7,20 @@ the ``axionml`` command line has a console handler too: each Lightning line came
 logger below the root has already printed to a console.  File handlers are left alone, so
 Hydra's ``<run dir>/train.log`` keeps every line.  Called by the entry points only (``train.py``,
 :func:`axionml.cli.main`); library modules never configure logging.
+
+The same call quiets the console: Lightning's adverts ("💡 Tip: ... litlogger / litmodels") are
+dropped, every distinct warning is shown once per process (Lightning repeats its own each epoch),
+and the deprecation warning that Lightning's own pytree helper triggers in torch (not the user's
+code) is not shown.
 """
 
 from __future__ import annotations
 
 import logging
+import warnings
+
+#: Console lines that advertise instead of inform (Lightning's "💡 Tip: ... try installing ...").
+ADVERT_PREFIXES = ("💡 Tip:",)
 
 
 def _is_console(handler: logging.Handler) -> bool:
@@ -32,9 +41,46 @@ class SkipPrintedRecords(logging.Filter):
         return True
 
 
+class DropAdverts(logging.Filter):
+    """Drop records whose message starts with one of :data:`ADVERT_PREFIXES`."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not str(record.getMessage()).lstrip().startswith(ADVERT_PREFIXES)
+
+
+def _add_filter(handler: logging.Handler, kind: type[logging.Filter]) -> None:
+    if _is_console(handler) and not any(isinstance(f, kind) for f in handler.filters):
+        handler.addFilter(kind())
+
+
 def print_each_line_once(root: logging.Logger | None = None) -> None:
-    """Add :class:`SkipPrintedRecords` to the console handlers of ``root`` (default: the root logger)."""
+    """Add :class:`SkipPrintedRecords` and :class:`DropAdverts` to the console handlers of ``root``
+    (default: the root logger) and of Lightning's loggers; show each distinct warning once."""
     root = root or logging.getLogger()
     for handler in root.handlers:
-        if _is_console(handler) and not any(isinstance(f, SkipPrintedRecords) for f in handler.filters):
-            handler.addFilter(SkipPrintedRecords())
+        _add_filter(handler, SkipPrintedRecords)
+        _add_filter(handler, DropAdverts)
+    for name in ("lightning.pytorch", "lightning.fabric", "lightning"):
+        for handler in logging.getLogger(name).handlers:
+            _add_filter(handler, DropAdverts)
+    if not isinstance(warnings.showwarning, _ShowOnce):
+        warnings.showwarning = _ShowOnce(warnings.showwarning)
+    warnings.filterwarnings("ignore", message=r".*isinstance\(treespec, LeafSpec\)", category=FutureWarning)
+
+
+class _ShowOnce:
+    """``warnings.showwarning`` that shows each distinct (category, message) once per process.
+
+    (The ``"once"`` filter action is not enough: every change of the filter list, which Lightning
+    makes during a fit, resets what Python remembers as shown.)
+    """
+
+    def __init__(self, show):
+        self.show, self.seen = show, set()
+
+    def __call__(self, message, category, filename, lineno, file=None, line=None):
+        key = (category, str(message))
+        if key in self.seen:
+            return
+        self.seen.add(key)
+        self.show(message, category, filename, lineno, file, line)

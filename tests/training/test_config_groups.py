@@ -55,13 +55,46 @@ def test_trainer_options_instantiate(option, tmp_path):
 
 
 def test_logger_and_callbacks_instantiate(tmp_path):
+    from lightning.pytorch.callbacks import ModelCheckpoint
+
+    from axionml.training.curriculum import Curriculum
+    from axionml.training.run import build_callbacks, build_loggers
+    from axionml.training.stage_figures import StageFigures
+
     cfg = compose_config([])
-    logger = instantiate(cfg.logger, save_dir=str(tmp_path))
+    (logger,) = build_loggers(cfg, tmp_path)
     assert logger.log_dir.rstrip("/").endswith("tensorboard")  # one TensorBoard run for the whole curriculum
-    built = {name: instantiate(node, **({"dirpath": str(tmp_path)} if name == "model_checkpoint" else {}))
-             for name, node in cfg.callbacks.items()}
-    assert set(built) == {"model_checkpoint", "lr_monitor"}
-    assert built["model_checkpoint"].monitor is None and built["model_checkpoint"].filename == "last"
+    curriculum = Curriculum(load_protocol(cfg), tmp_path)
+    first, checkpoint, figures = build_callbacks(cfg, curriculum, tmp_path / "checkpoints", with_logger=True)
+    assert first is curriculum and isinstance(figures, StageFigures)
+    assert isinstance(checkpoint, ModelCheckpoint) and checkpoint.monitor is None and checkpoint.filename == "last"
+    assert checkpoint.dirpath == str(tmp_path / "checkpoints")
+
+
+@pytest.mark.parametrize("option, target", [("lr_monitor", "LearningRateMonitor"), ("early_stopping", "EarlyStopping"),
+                                            ("rich_progress_bar", "RichProgressBar"),
+                                            ("model_summary", "RichModelSummary")])
+def test_every_callback_file_is_built(option, target, tmp_path):
+    from axionml.training.curriculum import Curriculum
+    from axionml.training.run import build_callbacks
+
+    cfg = compose_config([f"callbacks=[default,{option}]"])
+    built = build_callbacks(cfg, Curriculum(load_protocol(cfg), tmp_path), tmp_path, with_logger=True)
+    assert [type(cb).__name__ for cb in built][-1] == target   # no node with a _target_ is dropped
+
+
+@pytest.mark.parametrize("option, kinds", [("csv", ["CSVLogger"]), ("many", ["TensorBoardLogger", "CSVLogger"])])
+def test_logger_options(option, kinds, tmp_path):
+    from axionml.training.run import build_loggers
+
+    assert [type(lg).__name__ for lg in build_loggers(compose_config([f"logger={option}"]), tmp_path)] == kinds
+    assert build_loggers(compose_config(["~logger"]), tmp_path) == []
+
+
+@pytest.mark.parametrize("option", ["wandb", "mlflow"])
+def test_offline_logger_options_compose(option):
+    node = compose_config([f"logger={option}"]).logger
+    assert node.get("offline") is True or str(node.get("tracking_uri", "")).startswith("file:")
 
 
 @pytest.mark.parametrize("experiment,n_chan", [("smoke", 100), ("paper", 640)])
@@ -103,7 +136,8 @@ def test_ablation_variants_compose_into_their_protocol(option):
     fraction = cfg.stage.protocol.mixed.get("label_fraction", 1.0)
     if option.startswith("pretrained_labels_"):
         assert names == ["mixed"] and fraction == int(option.rsplit("_", 1)[1]) / 100
-        assert OmegaConf.to_container(cfg, resolve=False)["init_ckpt"].endswith("/full/checkpoints/1_high/stage_end.ckpt")
+        init_ckpt = OmegaConf.to_container(cfg, resolve=False)["init_ckpt"]
+        assert init_ckpt.endswith("/full/checkpoints/1_high/stage_end.ckpt")
     elif option.startswith("scratch_labels_"):
         assert names == ["mixed"] and fraction == int(option.rsplit("_", 1)[1]) / 100 and cfg.init_ckpt is None
     else:

@@ -6,13 +6,12 @@ import json
 
 import pytest
 import torch
+from training_helpers import TINY_STAGE_EPOCHS, Recorder
 
 from axionml.exceptions import ConfigError
 from axionml.training.checkpoint import load_for_inference, read_checkpoint
 from axionml.training.protocol import PAPER_STAGES
 from axionml.training.run import load_protocol, run_curriculum
-
-from training_helpers import TINY_STAGE_EPOCHS, Recorder
 
 
 def _first_epochs(records) -> dict[str, int]:
@@ -79,8 +78,14 @@ def test_run_folder_layout_summary_and_one_tensorboard_run(tiny_run):
     acc = EventAccumulator(str(events[0])).Reload()
     stage = [e.value for e in acc.Scalars("stage")]
     assert stage == [float(i) for i, name in enumerate(PAPER_STAGES) for _ in range(TINY_STAGE_EPOCHS[name])]
-    assert {"val/acc", "val/loss", "train/loss_epoch"} <= set(acc.Tags()["scalars"])
-    assert any(tag.startswith("lr-") for tag in acc.Tags()["scalars"])
+    scalars = set(acc.Tags()["scalars"])
+    assert {"val/acc", "val/loss", "train/loss_epoch", "train/lr", "val/auroc", "val/tpr_at_5fpr",
+            "pretrain/recon_mse", "pretrain/readout_acc"} <= scalars
+    assert not any(tag.startswith("lr-") for tag in scalars)   # one learning-rate tag
+    assert {f"hp/{name}_best" for name in PAPER_STAGES} <= scalars   # the HParams tab's metrics
+    images = set(acc.Tags()["images"])
+    assert {"0_pretrain/reconstructions", "4_extremely_low/scores", "4_extremely_low/roc"} <= images
+    assert "4_extremely_low/pr" in acc.Tags()["tensors"]   # TensorBoard's PR-curve plugin
 
 
 def test_final_checkpoint_serves_evaluation_with_its_operating_point(tiny_run):
@@ -146,6 +151,8 @@ def test_stage_data_must_name_a_training_set(tiny_cfg_factory):
 
 
 def test_every_checkpoint_loads_with_weights_only(tiny_run):
-    for path in (tiny_run.run_dir / "checkpoints").rglob("*.ckpt"):
+    paths = sorted((tiny_run.run_dir / "checkpoints").rglob("*.ckpt"))
+    assert len(paths) == 2 * len(PAPER_STAGES) + 2   # best + stage_end per stage, last, final
+    for path in paths:
         checkpoint = torch.load(path, map_location="cpu", weights_only=True)
         assert checkpoint["axionml"]["format"].startswith("axionml-")

@@ -183,4 +183,8 @@ def run(cfg: DictConfig) -> list[Path]:
     if settings.ensemble.enabled and module is not None:
         summary["ensemble"] = ensemble_summary(model, module, definition, tiers, per_epoch_fpr, settings, rng)
     paths.append(report.write_json_atomic(out / "summary.json", summary))
+    if module is not None:
+        from axionml.evaluate.run_board import add_to_run_tensorboard  # deferred: torch's writer, only with a network
+
+        add_to_run_tensorboard(ckpt, out.name, table_md, paths[2])
     return paths

@@ -97,6 +97,9 @@ def train(cfg: DictConfig) -> float:
     result = run_curriculum(cfg)
     if rank_zero_only.rank != 0:  # DDP: the other ranks return the same metric, silently
         return result.metric
+    if result.debug_run:
+        print("debug run (trainer.fast_dev_run): one training and one validation batch ran; no checkpoint, no logs")
+        return result.metric
     for name, stats in result.summary.items():
         print(f"stage {name:>13}: {stats['epochs']:3d} epochs ({stats.get('reason')}), best {stats['best']:.4f}, "
               f"last {stats['last']:.4f}")
@@ -104,7 +107,8 @@ def train(cfg: DictConfig) -> float:
     if point is not None:
         print(f"operating threshold {point.threshold:.4g} (FPR {point.target_fpr:g} on {point.n_null} validation "
               f"noise curves)")
-    print(f"TensorBoard logs: {result.run_dir / 'tensorboard'}  (tensorboard --logdir {result.run_dir / 'tensorboard'})")
+    board = result.run_dir / "tensorboard"
+    print(f"TensorBoard logs: {board}  (tensorboard --logdir {board})")
     print(f"checkpoints:      {result.run_dir / 'checkpoints'}")
     print(f"final checkpoint: {result.final_ckpt}")
     return result.metric

@@ -149,6 +149,8 @@ class Curriculum(Callback):
                 group["lr"] = lr
 
     def on_train_epoch_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        if trainer.fast_dev_run:   # debug=fast_dev_run: one batch each way, no decisions, no checkpoints
+            return
         spec = self.current
         value = trainer.callback_metrics.get(spec.monitor)
         if value is None:

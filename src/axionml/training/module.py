@@ -11,8 +11,10 @@ Its stage settings (mode, trainable parts, optimiser) come from a
 ``supervised``
     Cross-entropy of the two-class head on the encoder's pooled features.
 
-Logged (TensorBoard): ``train/loss``, ``train/acc``, ``train/f1``, ``val/loss``, ``val/acc``,
-``val/f1`` and ``stage`` (position of the stage in the run), all epoch-level validation values
+Logged (TensorBoard): ``train/loss``, ``train/acc``, ``train/f1``, ``train/lr``, ``val/acc``,
+``val/f1``, ``val/auroc``, ``val/tpr_at_5fpr`` (supervised), ``pretrain/recon_mse`` and
+``pretrain/readout_acc`` (autoencoder), ``val/loss`` (the stage's loss, which the stop rules may
+monitor) and ``stage`` (position of the stage in the run), all epoch-level validation values
 rank-synced.  For evaluation see :mod:`axionml.training.checkpoint` and :meth:`AxionModule.predict_proba`.
 """
 
@@ -25,9 +27,10 @@ import lightning as L
 import numpy as np
 import torch
 import torch.nn.functional as F
-from torchmetrics.classification import BinaryAccuracy, BinaryF1Score
+from torchmetrics.classification import BinaryAccuracy, BinaryAUROC, BinaryF1Score, BinarySensitivityAtSpecificity
 
 from axionml import __version__
+from axionml.data.network_input import network_input
 from axionml.exceptions import ConfigError, DataFileError, require_choice, require_int
 from axionml.models.network import PARTS, AttentionInceptionNet
 from axionml.models.spec import NetworkSpec
@@ -39,6 +42,11 @@ from axionml.training.protocol import MODES, StageSpec
 CHECKPOINT_FORMAT = "axionml-lightning-2"
 #: Curves per forward pass in :meth:`AxionModule.predict_proba`.
 PREDICT_BATCH = 1024
+#: The false-positive rate of the logged ``val/tpr_at_5fpr``.
+TPR_AT_FPR = 0.05
+#: ``stage.protocol.<stage>.optimizer`` -> the optimiser class (the names of
+#: :data:`~axionml.training.protocol.OPTIMIZERS`).
+OPTIMIZER_CLASSES: dict[str, type[torch.optim.Optimizer]] = {"adam": torch.optim.Adam, "adamw": torch.optim.AdamW}
 
 
 class AxionModule(L.LightningModule):
@@ -65,7 +73,8 @@ class AxionModule(L.LightningModule):
         require_int("stage.n_clusters", n_clusters, ge=2)
         # plain values only (rebound before saving), so hyper-parameters load with torch.load(weights_only=True)
         model, freqs_hz, seed, n_clusters = spec.to_dict(), freqs, int(seed), int(n_clusters)
-        self.save_hyperparameters("model", "freqs_hz", "seed", "n_clusters")
+        # logger=False: the run logs the whole flat config as hyper-parameters (axionml.training.run)
+        self.save_hyperparameters("model", "freqs_hz", "seed", "n_clusters", logger=False)
         self.net = AttentionInceptionNet(spec, len(freqs))
         self.stage: StageSpec | None = None
         self.stage_position = 0
@@ -74,8 +83,13 @@ class AxionModule(L.LightningModule):
         self.operating_point: OperatingPoint | None = None
         self._val_latents: list[torch.Tensor] = []
         self._val_labels: list[torch.Tensor] = []
+        self._val_scores: list[torch.Tensor] = []
+        #: P(signal) and labels of the last supervised validation epoch (for the stage-end figures)
+        self.last_validation: tuple[np.ndarray, np.ndarray] | None = None
         self.train_acc, self.train_f1 = BinaryAccuracy(), BinaryF1Score()
         self.val_acc, self.val_f1 = BinaryAccuracy(), BinaryF1Score()
+        self.val_auroc = BinaryAUROC()
+        self.val_tpr_at_5fpr = BinarySensitivityAtSpecificity(min_specificity=1.0 - TPR_AT_FPR)
 
     # ------------------------------------------------------------------ stage settings
     def apply_stage(self, spec: StageSpec, position: int = 0) -> None:
@@ -127,44 +141,23 @@ class AxionModule(L.LightningModule):
         return torch.sum(mask * (recon - x[:, :1]) ** 2) / torch.clamp(torch.sum(mask), min=1.0)
 
     def network_input(self, x: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
-        """``(n, in_channels, n_chan)`` float32 network input from curves ``x``.
+        """:func:`axionml.data.network_input.network_input` for this model's channels and grid."""
+        return network_input(x, self.in_channels, self.freqs_hz.size, mask)
 
-        ``x`` is ``(n, n_chan)`` (with an optional ``mask`` of that shape, True/1 where the channel has
-        data; ``x`` is set to 0 elsewhere) or already ``(n, in_channels, n_chan)``.  A two-channel model
-        gets ``[x, mask]`` (mask all ones when none is given); a one-channel model gets ``x`` alone
-        (masked channels 0: how single-channel checkpoints always saw masked curves).
-        """
-        arr = np.asarray(x, dtype=np.float32)
-        if arr.ndim == 1:
-            arr = arr[None, :]
-        n_chan = self.freqs_hz.size
-        if arr.ndim == 3:
-            if mask is not None or arr.shape[1] != self.in_channels or arr.shape[2] != n_chan:
-                raise ConfigError("x", f"shape {arr.shape}", f"(n, {self.in_channels}, {n_chan}) inputs or (n, {n_chan}) "
-                                  "curves with an optional mask")
-            return arr
-        if arr.ndim != 2 or arr.shape[1] != n_chan:
-            raise ConfigError("x", f"shape {np.shape(x)}", f"(n, {n_chan}) curves on the model's grid")
-        if mask is None:
-            m = np.ones(arr.shape, dtype=np.float32)
-        else:
-            m = np.asarray(mask)
-            if m.shape != arr.shape:
-                raise ConfigError("mask", f"shape {m.shape}", f"{arr.shape} like x")
-            m = (m != 0).astype(np.float32)
-            arr = arr * m
-        return arr[:, None, :] if self.in_channels == 1 else np.stack([arr, m], axis=1)
+    def _model_step(self, batch: tuple[torch.Tensor, torch.Tensor]) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Supervised step: ``(loss, P(signal), labels)`` of a batch (cross-entropy of the two-class head)."""
+        x, y = batch
+        logits = self.net(x)
+        return F.cross_entropy(logits, y), torch.softmax(logits.float(), dim=1)[:, 1], y
 
     def training_step(self, batch: tuple[torch.Tensor, torch.Tensor], batch_idx: int) -> torch.Tensor:
-        x, y = batch
+        x, _ = batch
         if self.mode == "autoencoder":
             loss = self.reconstruction_loss(self.net.reconstruct(x), x)
         else:
-            logits = self.net(x)
-            loss = F.cross_entropy(logits, y)
-            pred = logits.argmax(dim=1)
-            self.train_acc(pred, y)
-            self.train_f1(pred, y)
+            loss, proba, y = self._model_step(batch)
+            self.train_acc(proba, y)
+            self.train_f1(proba, y)
             self.log("train/acc", self.train_acc, on_step=False, on_epoch=True)
             self.log("train/f1", self.train_f1, on_step=False, on_epoch=True)
         # sync_dist: under DDP the logged loss is the mean over every rank's shard, not rank 0's
@@ -179,19 +172,22 @@ class AxionModule(L.LightningModule):
             loss = self.reconstruction_loss(self.net.decode(latent), x)
             self._val_latents.append(latent.detach().float())
             self._val_labels.append(y.detach())
+            self.log("pretrain/recon_mse", loss, on_step=False, on_epoch=True, batch_size=x.shape[0], sync_dist=True)
         else:
-            logits = self.net(x)
-            loss = F.cross_entropy(logits, y)
-            pred = logits.argmax(dim=1)
-            self.val_acc(pred, y)
-            self.val_f1(pred, y)
+            loss, proba, y = self._model_step(batch)
+            for metric in (self.val_acc, self.val_f1, self.val_auroc, self.val_tpr_at_5fpr):
+                metric.update(proba, y)
+            self._val_scores.append(proba.detach().cpu())
+            self._val_labels.append(y.detach().cpu())
             self.log("val/acc", self.val_acc, on_step=False, on_epoch=True, prog_bar=True)
             self.log("val/f1", self.val_f1, on_step=False, on_epoch=True)
+        # the stages' monitor: the reconstruction MSE in autoencoder mode, the cross-entropy otherwise
         self.log("val/loss", loss, on_step=False, on_epoch=True, batch_size=x.shape[0], sync_dist=True)
 
     def on_validation_epoch_start(self) -> None:
         self._val_latents.clear()
         self._val_labels.clear()
+        self._val_scores.clear()
 
     def _training_latents(self) -> tuple[np.ndarray, np.ndarray]:
         """Latents and labels of the datamodule's read-out curves (training split), current weights."""
@@ -203,6 +199,12 @@ class AxionModule(L.LightningModule):
 
     def on_validation_epoch_end(self) -> None:
         self.log("stage", float(self.stage_position), on_epoch=True, sync_dist=True)
+        if self.mode == "supervised" and self._val_scores:
+            self.log("val/auroc", self.val_auroc.compute(), sync_dist=True)
+            self.log("val/tpr_at_5fpr", self.val_tpr_at_5fpr.compute()[0], sync_dist=True)
+            self.last_validation = (torch.cat(self._val_scores).numpy(), torch.cat(self._val_labels).numpy())
+        self.val_auroc.reset()
+        self.val_tpr_at_5fpr.reset()
         if self.mode != "autoencoder" or not self._val_latents:
             return
         val_latents = self.all_gather(torch.cat(self._val_latents)).reshape(-1, self.net.latent_dim)
@@ -216,6 +218,7 @@ class AxionModule(L.LightningModule):
         # identical on every rank (all-gathered latents, same training curves): the sync is a no-op mean
         self.log("val/acc", accuracy, prog_bar=True, sync_dist=True)
         self.log("val/f1", f1, sync_dist=True)
+        self.log("pretrain/readout_acc", accuracy, sync_dist=True)
         self._val_latents.clear()
         self._val_labels.clear()
 
@@ -225,8 +228,13 @@ class AxionModule(L.LightningModule):
         params = [p for p in self.net.parameters() if p.requires_grad]
         if self.stage is None:
             return torch.optim.AdamW(params, lr=1e-3, weight_decay=1e-4)
-        cls = torch.optim.Adam if self.stage.optimizer == "adam" else torch.optim.AdamW
-        return cls(params, lr=self.stage.lr, weight_decay=self.stage.weight_decay)
+        return OPTIMIZER_CLASSES[self.stage.optimizer](params, lr=self.stage.lr, weight_decay=self.stage.weight_decay)
+
+    def on_train_epoch_end(self) -> None:
+        # one learning-rate tag for the whole run (the curriculum sets the lr per epoch, per stage)
+        optimizers = self.trainer.optimizers if self._trainer is not None else []
+        if optimizers:
+            self.log("train/lr", float(optimizers[0].param_groups[0]["lr"]), sync_dist=False)
 
     # ------------------------------------------------------------------ checkpoint extras
     def on_save_checkpoint(self, checkpoint: dict) -> None:

@@ -14,6 +14,7 @@ mechanism, in the run folder the checkpoint belongs to.
 
 from __future__ import annotations
 
+import inspect
 import logging
 import os
 from collections.abc import Sequence
@@ -30,12 +31,14 @@ from omegaconf import OmegaConf
 
 from axionml.building import instantiate_checked
 from axionml.data.build import load_spec
+from axionml.data.datamodule import CurveDataModule
 from axionml.data.tiers import TEST
 from axionml.exceptions import ConfigError, require_int
 from axionml.models.spec import NetworkSpec
 from axionml.training.checkpoint import check_checkpoint_fits, read_checkpoint
 from axionml.training.curriculum import Curriculum, check_resumable
 from axionml.training.module import AxionModule
+from axionml.training.operating_point import OperatingPoint
 from axionml.training.protocol import Protocol
 
 log = logging.getLogger(__name__)
@@ -82,9 +85,9 @@ def default_run_dir(cfg: Any) -> Path:
 class RunPlan:
     """What :func:`run_curriculum` will do, fixed (and validated) before any training."""
 
-    protocol: Any
-    module: Any
-    datamodule: Any
+    protocol: Protocol
+    module: AxionModule
+    datamodule: CurveDataModule
     run_dir: Path
     seed: int
     resume_ckpt: str | None = None
@@ -161,22 +164,65 @@ class CurriculumResult:
     """What a run produced."""
 
     run_dir: Path
-    final_ckpt: Path
+    final_ckpt: Path | None
     stage_ckpts: dict[str, Path]
     summary: dict[str, dict]
     metric: float
-    operating_point: Any = None
+    operating_point: OperatingPoint | None = None
+    debug_run: bool = False   # trainer.fast_dev_run: the plumbing ran, nothing was written
 
 
-def build_callbacks(cfg: Any, curriculum, ckpt_dir: Path, with_logger: bool) -> list:
-    """The curriculum first (its lr is what the lr monitor logs), then ``cfg.callbacks``."""
-    callbacks_cfg = cfg.get("callbacks") or {}
-    callbacks = [curriculum]
-    if with_logger and "lr_monitor" in callbacks_cfg:
-        callbacks.append(instantiate(callbacks_cfg.lr_monitor))
-    if "model_checkpoint" in callbacks_cfg:
-        callbacks.append(instantiate(callbacks_cfg.model_checkpoint, dirpath=str(ckpt_dir)))
+#: Callbacks that need a logger; without one (``logger=null``) they are left out.
+NEEDS_LOGGER = ("lightning.pytorch.callbacks.LearningRateMonitor",)
+
+
+def build_callbacks(cfg: Any, curriculum: Curriculum, ckpt_dir: Path, with_logger: bool) -> list:
+    """The curriculum first (its lr is what an lr monitor logs), then every ``_target_`` node of
+    ``cfg.callbacks`` in order; a ``ModelCheckpoint`` writes into ``ckpt_dir``."""
+    callbacks: list = [curriculum]
+    for name, node in (cfg.get("callbacks") or {}).items():
+        if node is None:
+            continue
+        if not OmegaConf.is_dict(node) or "_target_" not in node:
+            raise ConfigError(f"callbacks.{name}", f"got {node!r:.80}", "a node with _target_ (conf/callbacks/)")
+        target = str(node._target_)
+        if target in NEEDS_LOGGER and not with_logger:
+            continue
+        extra = {"dirpath": str(ckpt_dir)} if target.endswith(".ModelCheckpoint") else {}
+        callbacks.append(instantiate_checked(node, f"callbacks.{name}", **extra))
     return callbacks
+
+
+def build_loggers(cfg: Any, run_dir: Path) -> list:
+    """The ``cfg.logger`` node (one logger, or a list from ``logger=many``) built under ``run_dir``; [] for none."""
+    if not cfg.get("logger"):
+        return []
+    built = instantiate_checked(cfg.logger, "logger", save_dir=str(run_dir))
+    return list(built) if isinstance(built, (list, tuple)) else [built]
+
+
+def log_run_hyperparams(loggers: Sequence[Any], cfg: Any, stages: Sequence[str]) -> None:
+    """The flat config as every logger's hyper-parameters, with one metric per stage, ``hp/<stage>_best``
+    (NaN until the stage ends: :class:`~axionml.training.stage_figures.StageFigures` logs its value), so
+    sweeps and the ablation line up in TensorBoard's HParams tab."""
+    params = {key: value for key, value in _flat(OmegaConf.to_container(cfg, resolve=False))
+              if not key.startswith("hydra.")}
+    metrics = {f"hp/{name}_best": float("nan") for name in stages}
+    for logger in loggers:
+        if "metrics" in inspect.signature(logger.log_hyperparams).parameters:   # TensorBoard's HParams
+            logger.log_hyperparams(params, metrics)
+        else:   # CSV, MLflow, W&B: the stage values arrive as ordinary metrics
+            logger.log_hyperparams(params)
+
+
+def _flat(node: Any, prefix: str = ""):
+    if isinstance(node, dict):
+        for key, value in node.items():
+            yield from _flat(value, f"{prefix}{key}.")
+    elif isinstance(node, list):
+        yield prefix[:-1], str(node)
+    else:
+        yield prefix[:-1], node if isinstance(node, (int, float, str, bool)) else str(node)
 
 
 def run_curriculum(cfg: Any, run_dir: str | os.PathLike | None = None,
@@ -185,15 +231,20 @@ def run_curriculum(cfg: Any, run_dir: str | os.PathLike | None = None,
 
     plan = plan_run(cfg, run_dir)
     curriculum = Curriculum(plan.protocol, plan.run_dir, plan.seed, init_ckpt=plan.init_ckpt)
-    logger = instantiate(cfg.logger, save_dir=str(plan.run_dir)) if cfg.get("logger") else False
-    callbacks = [*build_callbacks(cfg, curriculum, plan.run_dir / "checkpoints", logger is not False),
+    loggers = build_loggers(cfg, plan.run_dir)
+    callbacks = [*build_callbacks(cfg, curriculum, plan.run_dir / "checkpoints", bool(loggers)),
                  *extra_callbacks]
-    trainer = instantiate(cfg.trainer, max_epochs=plan.protocol.total_epochs(), logger=logger,
+    trainer = instantiate(cfg.trainer, max_epochs=plan.protocol.total_epochs(), logger=loggers or False,
                           callbacks=callbacks, default_root_dir=str(plan.run_dir),
                           reload_dataloaders_every_n_epochs=1)
     log.info("training %s on %s (run folder %s)", " -> ".join(plan.protocol.names), ", ".join(plan.datamodule.sets),
              plan.run_dir)
+    log_run_hyperparams(loggers, cfg, plan.protocol.names)
     trainer.fit(plan.module, datamodule=plan.datamodule, ckpt_path=plan.resume_ckpt, weights_only=True)
+    if trainer.fast_dev_run:   # debug=fast_dev_run: one batch each way, by design no checkpoint
+        log.info("fast_dev_run: one training and one validation batch ran; nothing was written")
+        return CurriculumResult(run_dir=plan.run_dir, final_ckpt=None, stage_ckpts={}, summary={},
+                                metric=float("nan"), debug_run=True)
     if trainer.interrupted or not curriculum.finished:
         raise KeyboardInterrupt(f"training interrupted in stage {curriculum.current.name}; resume with "
                                 f"ckpt_path={plan.run_dir / 'checkpoints' / 'last.ckpt'}")

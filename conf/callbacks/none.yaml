@@ -1,0 +1,2 @@
+# No callbacks besides the Curriculum (which always runs): callbacks=none.
+{}
