@@ -1,10 +1,11 @@
 # Optuna search over the medium stage (hydra-optuna-sweeper; pip install -e '.[sweep]'):
-#   python train.py -m hydra/sweeper=optuna_medium stage=medium init_ckpt=<run>/checkpoints/1_high/stage_end.ckpt
+#   axionml train -m hydra/sweeper=optuna_medium stage=medium init_ckpt=<run>/checkpoints/1_high/stage_end.ckpt
 # Each trial trains the stage from the same checkpoint; train() returns the stage's final val/acc.
 # Trials run one batch of n_jobs at a time on the launcher:
 #   hydra/launcher=joblib hydra.sweeper.n_jobs=2        two trials at once on this machine
 #   hydra/launcher=slurm hydra.sweeper.n_jobs=16        sixteen Slurm jobs at once (conf/hydra/launcher/slurm.yaml)
-# storage: sqlite:///optuna.db keeps the study across sweeps (and lets several sweeps share it).
+# storage stays null (the study lives in the sweep's process): the sweeper's optuna 2.10 cannot open an
+# RDB storage with SQLAlchemy 2, which the rest of the environment needs.
 defaults:
   - optuna
   - _self_
