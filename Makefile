@@ -5,16 +5,22 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test test-all figures bench clean-venv
+.PHONY: demo test test-all lint figures bench clean-venv
 
-$(STAMP): pyproject.toml
+# The only requirements `pip check` may report: the two pins of the --no-deps packages below.
+KNOWN_PIP_CHECK := ^(psrsigsim 1\.0\.1 has requirement numpy<=1\.17\.3|pdat 0\.2\.2 has requirement fitsio==0\.9\.12),
+
+$(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev,sweep,dask]'
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev,sweep,dask,waterfall]'
 	# psrsigsim 1.0.1 pins numpy<=1.17.3 and its dependency pdat pins fitsio==0.9.12 (which does not
 	# build against numpy 2); both run fine on numpy 2, so they go in without their pins. Their real
-	# runtime needs (fitsio, six, h5py, astropy, scipy) are in pyproject.toml.
+	# runtime needs are the `waterfall` extra.
 	$(BIN)/python -m pip install --quiet --no-deps psrsigsim==1.0.1 pdat==0.2.2
+	# every other requirement of every installed package holds
+	$(BIN)/python -m pip check > $(VENV)/pip-check.txt || true
+	! grep -Ev '$(KNOWN_PIP_CHECK)' $(VENV)/pip-check.txt
 	touch $(STAMP)
 
 # The main job on a small built-in default: the physics figures, then the smoke experiment (the whole
@@ -25,7 +31,7 @@ demo: $(STAMP)
 	$(BIN)/axionml figure peak
 	$(BIN)/axionml figure sensitivity
 	rm -rf $(SMOKE_DIR)
-	$(BIN)/python train.py experiment=smoke hydra.run.dir=$(SMOKE_DIR)
+	$(BIN)/axionml train experiment=smoke hydra.run.dir=$(SMOKE_DIR)
 	$(BIN)/axionml evaluate experiment=smoke ckpt=$(SMOKE_DIR)/checkpoints/final.ckpt
 	@echo "figures: outputs/figures  checkpoints: $(SMOKE_DIR)/checkpoints  evaluation: outputs/evaluate"
 	@echo "TensorBoard: $(BIN)/tensorboard --logdir $(SMOKE_DIR)/tensorboard"
@@ -33,6 +39,10 @@ demo: $(STAMP)
 # Fast suite (no `slow` tests); CI runs this.
 test: $(STAMP)
 	$(BIN)/python -m pytest -m "not slow" -q
+
+# ruff (pycodestyle, pyflakes, import order, bugbear, pyupgrade; pyproject.toml [tool.ruff]); CI runs it first.
+lint: $(STAMP)
+	$(BIN)/ruff check .
 
 # Everything, slow tests included.
 test-all: $(STAMP)

@@ -165,3 +165,31 @@ def test_installed_wheel_runs_from_an_empty_folder(tmp_path):
 
     with h5py.File(curves) as h5:
         assert h5["x"].shape[0] == 200
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(3600)
+def test_wheel_installs_with_its_dependencies_from_the_index(tmp_path):
+    """A fresh virtual environment, the wheel, and every dependency resolved from the package index
+    (under constraints.txt, as the Makefile installs): ``pip check`` is clean and the command runs.
+
+    Downloads torch and the rest (several GB): minutes to an hour, depending on the network.
+    """
+    pytest.importorskip("setuptools")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH" and not k.startswith("AXIONML_")}
+    env["OMP_NUM_THREADS"] = "1"
+    source = _copy_sources(tmp_path / "source")
+    dist = tmp_path / "dist"
+    _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "--no-index", "-q",
+          "-w", dist, source], tmp_path, env)
+    (wheel,) = dist.glob("axionml-*.whl")
+    venv = tmp_path / "venv"
+    _run([sys.executable, "-m", "venv", venv], tmp_path, env)
+    python = venv / "bin" / "python"
+    _run([python, "-m", "pip", "install", "-q", "-c", ROOT / "constraints.txt", wheel], tmp_path, env, timeout=3600)
+    _run([python, "-m", "pip", "check"], tmp_path, env)
+    work = tmp_path / "empty"
+    work.mkdir()
+    assert "usage: axionml" in _run([venv / "bin" / "axionml", "--help"], work, env).stdout
+    out = _run([venv / "bin" / "axionml", "figure", "peak"], work, env).stdout.strip()
+    assert (work / out).is_file()
