@@ -53,7 +53,7 @@ def test_save_figure_writes_atomically_with_provenance(tmp_path):
     path = save_figure(fig, folder, "tiny.png", metadata={"Description": "paper convention"})
     assert path == folder / "tiny.png"
     assert Image.open(path).text["Description"] == "paper convention"
-    assert [p.name for p in path.parent.iterdir()] == ["tiny.png"]
+    assert sorted(p.name for p in path.parent.iterdir()) == ["tiny.pdf", "tiny.png"]   # no temporary left
     with pytest.raises(ConfigError, match="figure name"):
         save_figure(fig, folder, "../escape")
     with pytest.raises(ConfigError, match="paths.figures_dir"):

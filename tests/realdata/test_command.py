@@ -55,7 +55,7 @@ def test_tiny_pair_end_to_end_with_a_hostile_pulsar_name(tmp_path, capsys, write
                                "realdata.limits.n_sim=40", "realdata.bank_offsets_per_channel=2",
                                "physics.distance_m=3e19")
     assert status == 0, cap.err
-    files = sorted(f.name for f in out.iterdir())
+    files = sorted(f.name for f in out.iterdir() if f.suffix != ".pdf")   # every PNG has its PDF beside it
     assert all(f.startswith("evil_name_L") for f in files) and len(files) == 6
     from axionml.data.curves import CurveSet
 

@@ -61,7 +61,7 @@ from axionml.evaluate.summary import (
 from axionml.exceptions import ConfigError
 from axionml.figures.efficiency import plot_efficiency
 from axionml.figures.negative_control import plot_negative_control
-from axionml.figures.roc import plot_roc
+from axionml.figures.roc import operating_points, plot_roc
 from axionml.io.paths import check_input_file, check_output_dir, check_relative_name
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -157,7 +157,7 @@ def run(cfg: DictConfig) -> list[Path]:
                 + ("" if module is None else "\nThreshold-free comparison with the bound (ΔAUC = network − optimal):"
                    "\n\n" + report.markdown_bound_table(rows, labels)))
     paths = [report.write_text_atomic(out / "table1.md", table_md), report.write_csv_atomic(out / "table1.csv", rows),
-             plot_roc(rocs, out, "roc", title)]
+             plot_roc(rocs, out, "roc", title, points=operating_points(rows, labels))]
 
     null_mask = curves.label == 0
     per_epoch_fpr = (float(np.mean(net[null_mask] > settings.threshold)) if null_mask.any() and net is not None

@@ -67,26 +67,27 @@ def _pct(value: object) -> str:
     return f"{100 * float(value):.1f}%"
 
 
-def markdown_table1(rows: Sequence[Mapping[str, object]], detectors: Sequence[str], tier_labels: Mapping[str, str]) -> str:
-    """Table 1 of the paper with one column group per detector.
+def markdown_table1(rows: Sequence[Mapping[str, object]], detectors: Sequence[str],
+                    tier_labels: Mapping[str, str]) -> str:
+    """Table 1 of the paper, one table per detector (a ``### <detector>`` heading above each).
 
     ``rows`` carry ``tier``, ``detector`` and the metric keys of :data:`TABLE_COLUMNS`;
     ``tier_labels`` maps tier name -> row label (e.g. ``"High (1.5–2.0)"``).
     """
-    header = ["SNR tier"]
-    for det in detectors:
-        header += [f"{det}: {label}" for _, label in TABLE_COLUMNS]
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join(["---"] + [":-:"] * (len(header) - 1)) + "|"]
+    header = ["SNR tier", *(label for _, label in TABLE_COLUMNS)]
     by_key = {(str(r["tier"]), str(r["detector"])): r for r in rows}
-    for tier, label in tier_labels.items():
-        cells = [label]
-        for det in detectors:
+    blocks = []
+    for det in detectors:
+        lines = [f"### {det}", "", "| " + " | ".join(header) + " |",
+                 "|" + "|".join(["---"] + [":-:"] * (len(header) - 1)) + "|"]
+        for tier, label in tier_labels.items():
             row = by_key.get((tier, det), {})
-            cells += [("n/a" if key == "auc" and key not in row else
-                       (f"{float(row[key]):.3f}" if key == "auc" and key in row else _pct(row.get(key))))
-                      for key, _ in TABLE_COLUMNS]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+            cells = [label] + [("n/a" if key == "auc" and key not in row else
+                                (f"{float(row[key]):.3f}" if key == "auc" and key in row else _pct(row.get(key))))
+                               for key, _ in TABLE_COLUMNS]
+            lines.append("| " + " | ".join(cells) + " |")
+        blocks.append("\n".join(lines) + "\n")
+    return "\n".join(blocks)
 
 
 def markdown_bound_table(rows: Sequence[Mapping[str, object]], tier_labels: Mapping[str, str]) -> str:

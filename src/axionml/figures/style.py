@@ -62,7 +62,8 @@ def prepare_folder(folder: str | Path | None, field: str = "figures folder") -> 
 
 def save_figure(fig: Figure, folder: str | Path, name: str, dpi: int = DEFAULT_DPI,
                 metadata: dict[str, str] | None = None, field: str = "figures folder") -> Path:
-    """Write ``fig`` as ``<folder>/<name>.png`` atomically and return the path.
+    """Write ``fig`` as ``<folder>/<name>.png`` and, beside it, ``<name>.pdf`` (vector, for papers),
+    each atomically; return the PNG's path.
 
     Parameters
     ----------
@@ -75,7 +76,8 @@ def save_figure(fig: Figure, folder: str | Path, name: str, dpi: int = DEFAULT_D
     dpi
         Resolution in dots per inch.
     metadata
-        Extra PNG text chunks, e.g. ``{"Description": "physical convention"}`` (provenance).
+        Extra PNG text chunks, e.g. ``{"Description": "physical convention"}`` (provenance); the PDF
+        carries them as its ``Subject``.
     field
         Name of the setting that gave ``folder``, for error messages.
 
@@ -88,9 +90,12 @@ def save_figure(fig: Figure, folder: str | Path, name: str, dpi: int = DEFAULT_D
     if not stem or "/" in stem or os.sep in stem:
         raise ConfigError("figure name", f"got {name!r}", "a plain file stem such as 'peak'")
     target = prepare_folder(folder, field) / f"{stem}.png"
+    subject = "; ".join(f"{key}: {value}" for key, value in (metadata or {}).items())
     try:
         with atomic_path(target) as tmp:   # unique temporary name beside the target (axionml.io.atomic)
             fig.savefig(tmp, format="png", dpi=dpi, metadata={"Software": "axionml", **(metadata or {})})
+        with atomic_path(target.with_suffix(".pdf")) as tmp:
+            fig.savefig(tmp, format="pdf", metadata={"Creator": "axionml", "Subject": subject or None})
     except OSError as err:
         raise ConfigError(field, f"cannot write {target}: {err.strerror or err}", "a writable folder") from err
     return target
