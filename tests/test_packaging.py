@@ -43,7 +43,8 @@ def _shipped(package_root: Path, patterns: list[str]) -> set[str]:
 
 def test_every_subpackage_is_listed_for_the_wheel():
     packages = set(_setuptools()["packages"])
-    found = {".".join(p.parent.relative_to(ROOT / "src").parts) for p in (ROOT / "src" / "axionml").rglob("__init__.py")}
+    found = {".".join(p.parent.relative_to(ROOT / "src").parts)
+             for p in (ROOT / "src" / "axionml").rglob("__init__.py")}
     assert found <= packages, f"add to pyproject.toml [tool.setuptools] packages: {sorted(found - packages)}"
     assert _setuptools()["package-dir"]["axionml.conf"] == "conf"
 

@@ -1,5 +1,5 @@
 # @package _global_
-# A network matched to ONE REAL data set (issue 13): the whole curriculum on curves simulated on the
+# A network matched to ONE REAL data set: the whole curriculum on curves simulated on the
 # real data set's channel grid, with its fitted noise (per-channel sigma with EFAC/EQUAD, Student-t
 # tails), its epochs' masks and its per-epoch nuisance projection (simulator=realgrid, reading the
 # <PSR>_<backend>.noise.json file `axionml realdata` writes), persistent signals per simulated pulsar

@@ -1,5 +1,5 @@
 # @package _global_
-# What each stage is worth, on the smoke data and seeds (issue 9):  python train.py -m experiment=smoke_ablation
+# What each stage is worth, on the smoke data and seeds:  axionml train -m experiment=smoke_ablation
 # (the pretrained_labels_* variants start from the full run's pre-trained weights), then
 #   axionml ablation experiment=smoke sweep_dir=outputs/ablation/smoke   (one table + PNG).
 # Every variant gets the same supervised budget: 400 optimiser steps (medium 8 + low 4 + extremely_low

@@ -87,7 +87,8 @@ def require_int(field: str, value: object, *, ge: int | None = None, le: int | N
     """
     if value is None and allow_none:
         return None
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or not _in_range(int(value), ge, None, le, None):
+    integral = not isinstance(value, bool) and isinstance(value, numbers.Integral)
+    if not integral or not _in_range(int(value), ge, None, le, None):
         raise ConfigError(field, f"got {value!r}", _allowed("an integer", ge, None, le, None, allow_none, hint))
     return int(value)
 

@@ -111,7 +111,7 @@ def terminate_on_sigterm() -> Iterator[None]:
         yield
         return
 
-    def handler(signum, frame):  # noqa: ARG001 - signal handler signature
+    def handler(signum, frame):  # signal handler signature
         raise Terminated()
 
     previous = signal.signal(signal.SIGTERM, handler)
@@ -138,5 +138,5 @@ def run_guarded(prog: str, work: Callable[[], Any]) -> tuple[int, Any]:
             print(f"{prog}: error: terminated (SIGTERM)", file=sys.stderr, flush=True)
             return EXIT_TERMINATED, None
         raise
-    except BaseException as err:  # noqa: BLE001 - the one place every failure is turned into one line
+    except BaseException as err:  # the one place every failure is turned into one line
         return report_failure(prog, err), None

@@ -1,4 +1,4 @@
-"""The fidelity levels agree on what the timing fit removes, not only on σ (issue 10, item 2).
+"""The fidelity levels agree on what the timing fit removes, not only on σ.
 
 Two statistics, both on whitened residuals ``x`` of blocks of 64 epochs:
 

@@ -1,5 +1,5 @@
 """The real-grid training level: the noise-model file, its simulator and projection, masked curve sets,
-and the mask as the network's second input channel (issue 13, steps 3-4)."""
+and the mask as the network's second input channel."""
 
 from __future__ import annotations
 

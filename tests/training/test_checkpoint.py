@@ -1,4 +1,4 @@
-"""Checkpoints are untrusted input: a crafted one can call nothing and is refused with one clear error (issue 11)."""
+"""Checkpoints are untrusted input: a crafted one can call nothing and is refused with one clear error."""
 
 from __future__ import annotations
 

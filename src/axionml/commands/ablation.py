@@ -119,8 +119,9 @@ def run(cfg: DictConfig) -> list[Path]:
     variants = list(modules)
     text = (f"Ablation on {test_path.name} ({len(curves)} curves, {definition} SNR). Cells: ROC AUC / TPR at 5% FPR; "
             f"last column: mean over tiers of the FPR at each network's calibrated threshold. Optimal detector: "
-            f"{detector.kind}.\n\n" + markdown_ablation(rows, variants, tiers,
-                                                       {n: f"{info[n]['stages']}, {100 * info[n]['label_fraction']:g}% labels" for n in variants}))
+            f"{detector.kind}.\n\n")
+    notes = {n: f"{info[n]['stages']}, {100 * info[n]['label_fraction']:g}% labels" for n in variants}
+    text += markdown_ablation(rows, variants, tiers, notes)
     return [report.write_text_atomic(sweep_dir / "ablation.md", text),
             report.write_csv_atomic(sweep_dir / "ablation.csv", rows),
             plot_ablation(rows, variants, list(tiers), sweep_dir, "ablation", f"{sweep_dir.name} · {definition} SNR")]

@@ -7,7 +7,8 @@ model's channel grid (else a one-line error listing both).
 
 The output CSV has one row per curve: ``index, score`` (the network's probability of a signal)
 ``, decision`` (``score > threshold``)``, threshold``: ``evaluate.predict.threshold``, or when that is
-null (the default) the operating point calibrated at the end of training and stored in the checkpoint.  It is written atomically; any bad input
+null (the default) the operating point calibrated at the end of training and stored in the checkpoint.
+It is written atomically; any bad input
 (missing/corrupt file, NaN/inf, wrong shapes, grid mismatch, a checkpoint that is not axionml's)
 raises :class:`~axionml.exceptions.DataFileError` / :class:`~axionml.exceptions.ConfigError` before
 anything is written.
@@ -62,7 +63,7 @@ def _safe_load_model(cfg: DictConfig):
         return load_model(cfg.get("ckpt"))
     except AxionMLError:
         raise
-    except Exception as err:  # noqa: BLE001 - any loader failure means "not a usable axionml checkpoint"
+    except Exception as err:  # any loader failure means "not a usable axionml checkpoint"
         raise DataFileError("ckpt", f"{cfg.ckpt} could not be loaded ({type(err).__name__}: "
                             f"{str(err).strip().splitlines()[0][:120] if str(err).strip() else ''})",
                             "a checkpoint written by axionml training") from err

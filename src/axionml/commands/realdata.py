@@ -51,13 +51,13 @@ def _load_network(cfg: DictConfig):
         return load_model(cfg.get("ckpt"))
     except AxionMLError:
         raise
-    except Exception as err:  # noqa: BLE001 - any loader failure means "not a usable axionml checkpoint"
+    except Exception as err:  # any loader failure means "not a usable axionml checkpoint"
         raise DataFileError("ckpt", f"{cfg.ckpt} could not be loaded ({type(err).__name__})",
                             "a checkpoint written by axionml training") from err
 
 
 def _network(module, result, settings: RealDataSettings, fixed: float | None, rng: np.random.Generator):
-    """Network scores of the real epochs at the checkpoint's calibrated operating threshold (issue 9:
+    """Network scores of the real epochs at the checkpoint's calibrated operating threshold (it is
     set on the validation noise curves of its training sets; ``evaluate.threshold`` overrides it), the
     fraction of real epochs above it beside the fraction of ``realdata.n_sim`` fresh simulated nulls of
     the fitted noise model (the real σ and masks) above it, both with 95% binomial intervals; and, for

@@ -1,6 +1,6 @@
 """``axionml realdata-train [par=FILE tim=FILE] [overrides...]``: a network matched to one real data set.
 
-The one-command form of ``axionml realdata`` + ``python train.py experiment=realdata`` (issue 13):
+The one-command form of ``axionml realdata`` + ``axionml train experiment=realdata``:
 
 1. the par/tim pair (default: PINT's bundled B1855+09) is read and checked, its TOAs of the
    ``realdata.grid`` backend are cut into masked epochs, outlier epochs are dropped by the same rule as

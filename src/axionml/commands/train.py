@@ -64,7 +64,7 @@ def first_of_sweeps(overrides: list[str], multirun: bool = True) -> list[str]:
                               "one value, or python train.py -m ... for a sweep")
         try:
             first = next(iter(override.sweep_string_iterator()))
-        except Exception:  # noqa: BLE001 - interval sweeps have no first element
+        except Exception:  # interval sweeps have no first element
             continue
         out.append(f"{override.get_key_element()}={first}")
     return out
@@ -86,7 +86,7 @@ def check_train_argv(argv: list[str]) -> None:
     key = "hydra.sweep.dir" if multirun else "hydra.run.dir"
     try:
         folder = OmegaConf.select(cfg, key, throw_on_resolution_failure=True)
-    except Exception as err:  # noqa: BLE001 - an unresolvable interpolation
+    except Exception as err:  # an unresolvable interpolation
         raise ConfigError(key, f"cannot be resolved ({err})", "a folder path") from err
     if folder:
         check_output_dir(key, str(folder))

@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-
-from axionml.io.atomic import atomic_path
 from typing import TYPE_CHECKING
 
 import matplotlib
+
+from axionml.io.atomic import atomic_path
 
 matplotlib.use("Agg")  # figures are written to files; never open a window
 

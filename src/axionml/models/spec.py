@@ -5,7 +5,7 @@ instantiates (``_target_: axionml.models.spec.NetworkSpec``), what a checkpoint 
 (``hyper_parameters["model"]``, a plain dict without ``_target_``) and the only thing a network is
 rebuilt from.  :meth:`NetworkSpec.from_mapping` reads a stored description field by field: an
 unknown key (a ``_target_`` among them) or a value of the wrong type is refused, so a crafted
-checkpoint can never name a callable to run (issue 11, DESIGN §9 "Safety").
+checkpoint can never name a callable to run (DESIGN §9 "Safety").
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ rebuilds :class:`~axionml.training.module.AxionModule` from an allow-list of hyp
 network's :class:`~axionml.models.spec.NetworkSpec` (ints, floats, bools), the channel grid, the
 read-out seed and cluster count.  Nothing read from the file is ever imported, instantiated or
 called: a ``_target_`` (or any other unknown key) is refused with :class:`DataFileError`
-(issue 11, DESIGN §9 "Safety").
+(DESIGN §9 "Safety").
 """
 
 from __future__ import annotations

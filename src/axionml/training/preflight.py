@@ -64,7 +64,8 @@ def check_trainer(trainer_cfg: Any) -> None:
     """Build ``trainer_cfg`` once; raise :class:`ConfigError` naming ``trainer.<key>`` if Lightning refuses it."""
     if trainer_cfg is None:
         raise ConfigError("trainer", "missing from the config", "a trainer= option (cpu | gpu | ddp)")
-    node = OmegaConf.to_container(trainer_cfg, resolve=True) if isinstance(trainer_cfg, DictConfig) else dict(trainer_cfg)
+    node = (OmegaConf.to_container(trainer_cfg, resolve=True) if isinstance(trainer_cfg, DictConfig)
+            else dict(trainer_cfg))
     if "_target_" not in node:
         raise ConfigError("trainer._target_", "missing", "axionml.training.trainer.build_trainer")
     try:
@@ -72,7 +73,7 @@ def check_trainer(trainer_cfg: Any) -> None:
         return
     except ConfigError:
         raise
-    except Exception as err:  # noqa: BLE001 - Lightning raises several types; find the setting
+    except Exception as err:  # Lightning raises several types; find the setting
         if config_error_in(err) is not None:   # our own check (e.g. torch_threads), wrapped by Hydra
             raise config_error_in(err) from None
         bad = _inner(err)
@@ -80,7 +81,7 @@ def check_trainer(trainer_cfg: Any) -> None:
         trial = {k: v for k, v in node.items() if k != key}
         try:
             _build(trial)
-        except Exception:  # noqa: BLE001 - still failing: not this key
+        except Exception:  # still failing: not this key
             continue
         raise ConfigError(f"trainer.{key}", f"got {node[key]!r}: {_first_line(bad)}",
                           "a value Lightning's Trainer accepts") from bad
@@ -104,7 +105,7 @@ def check_callbacks(callbacks_cfg: Any) -> None:
         try:
             with _quiet_lightning():
                 instantiate(node)
-        except Exception as err:  # noqa: BLE001
+        except Exception as err:
             inner = _inner(err)
             if isinstance(inner, TypeError) and "required" in str(inner) and "argument" in str(inner):
                 continue
@@ -137,7 +138,7 @@ def check_logger(logger_cfg: Any) -> None:
                 close = getattr(experiment, "close", None)
                 if callable(close):
                     close()
-        except Exception as err:  # noqa: BLE001
+        except Exception as err:
             if config_error_in(err) is not None:
                 raise config_error_in(err) from None
             inner = _inner(err)

@@ -113,7 +113,7 @@ def check_input_channels(cfg: Any, spec) -> None:
     target = OmegaConf.select(cfg, "simulator._target_", default=None)
     try:
         draws_masks = bool(getattr(get_class(str(target)), "draws_masks", False)) if target else False
-    except Exception:  # noqa: BLE001 - an unknown simulator is reported when it is built
+    except Exception:  # an unknown simulator is reported when it is built
         return
     if draws_masks and spec.in_channels != 2:
         raise ConfigError("model.in_channels", f"{spec.in_channels}, but simulator {target.rsplit('.', 1)[-1]} "
