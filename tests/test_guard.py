@@ -37,7 +37,8 @@ def _wrapped_config_error():
     (_wrapped_config_error, 2, "prog: error: physics.rho_gev_cm3: got -1"),
     (_fail(IndexError("list index out of range")), 1, "prog: error: IndexError: list index out of range"),
     (_fail(MemoryError()), 1, "prog: error: MemoryError: out of memory"),
-    (_fail(NotADirectoryError(20, "Not a directory", "/a/file/x")), 1, "prog: error: NotADirectoryError: /a/file/x: Not a directory"),
+    (_fail(NotADirectoryError(20, "Not a directory", "/a/file/x")), 1,
+     "prog: error: NotADirectoryError: /a/file/x: Not a directory"),
     (_fail(KeyboardInterrupt()), 130, "prog: error: interrupted"),
 ])
 def test_every_failure_is_one_line(work, status, text, capsys, monkeypatch):
@@ -52,7 +53,8 @@ def test_debug_switch_shows_the_traceback(capsys, monkeypatch):
     monkeypatch.setenv("AXIONML_DEBUG", "1")
     assert run_guarded("prog", _fail(IndexError("boom")))[0] == 1
     err = capsys.readouterr().err
-    assert "Traceback (most recent call last)" in err and err.strip().splitlines()[-1] == "prog: error: IndexError: boom"
+    assert "Traceback (most recent call last)" in err
+    assert err.strip().splitlines()[-1] == "prog: error: IndexError: boom"
 
 
 def test_success_and_system_exit_pass_through():

@@ -15,7 +15,8 @@ def test_integers_pass_and_come_back_as_int(value, expected):
 
 
 @pytest.mark.parametrize("value, allowed", [(True, "an integer >= 1"), (2.0, "an integer >= 1"),
-                                            ("3", "an integer >= 1"), (0, "an integer >= 1"), (None, "an integer >= 1")])
+                                            ("3", "an integer >= 1"), (0, "an integer >= 1"),
+                                            (None, "an integer >= 1")])
 def test_non_integers_and_out_of_range_values_are_refused(value, allowed):
     with pytest.raises(ConfigError) as info:
         require_int("data.n", value, ge=1)
@@ -35,7 +36,8 @@ def test_numbers_must_be_finite_reals(value):
 
 
 def test_number_bounds_open_and_closed():
-    assert require_number("x", 1, ge=1) == 1.0 and require_number("x", 0.5, le=0.5) == 0.5 and type(require_number("x", np.float32(0.5), gt=0, lt=1)) is float
+    assert require_number("x", 1, ge=1) == 1.0 and require_number("x", 0.5, le=0.5) == 0.5
+    assert type(require_number("x", np.float32(0.5), gt=0, lt=1)) is float
     for kwargs, text in [({"gt": 1}, "> 1"), ({"le": 0.5}, "<= 0.5"), ({"gt": 0, "le": 0.5}, "in (0, 0.5]"),
                          ({"ge": 2, "lt": 3}, "in [2, 3)")]:
         with pytest.raises(ConfigError) as info:

@@ -31,5 +31,6 @@ def test_network_verdict_on_the_models_grid(tmp_path, capsys, tiny_ckpt, tiny_fr
     summary = json.loads((out / "J1000+1000_L.summary.json").read_text())
     net = summary["verdict"]["network"]
     assert net["n_epochs"] == 5 and 0.0 <= net["sim_null_fpr"] <= 0.1
-    assert "simulated null" in summary["network"]["null_source"] and 0 <= net["sim_null_fpr_95ci"][0] <= net["sim_null_fpr"]
+    assert "simulated null" in summary["network"]["null_source"]
+    assert 0 <= net["sim_null_fpr_95ci"][0] <= net["sim_null_fpr"]
     assert "network_score" in (out / "J1000+1000_L.scores.csv").read_text().splitlines()[0]

@@ -1,16 +1,16 @@
-"""A run killed mid-stage (or at a stage boundary) and resumed with ckpt_path= equals the uninterrupted run, bit for bit."""
+"""A run killed mid-stage (or at a stage boundary) and resumed with ckpt_path= equals the uninterrupted run,
+bit for bit."""
 
 from __future__ import annotations
 
 import pytest
 import torch
 from lightning.pytorch.callbacks import Callback
+from training_helpers import TINY_STAGE_EPOCHS, Recorder
 
 from axionml.exceptions import ConfigError, DataFileError
 from axionml.training.checkpoint import read_checkpoint
 from axionml.training.run import plan_run, run_curriculum
-
-from training_helpers import TINY_STAGE_EPOCHS, Recorder
 
 
 class _KillAtEpoch(Callback):

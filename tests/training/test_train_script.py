@@ -56,8 +56,8 @@ def _command_line(monkeypatch, capsys, *args: str) -> tuple[int, list[str]]:
 def test_command_line_bad_input_is_one_line_and_exit_2(tmp_path, monkeypatch, capsys):
     code, errors = _command_line(monkeypatch, capsys, "stage=medium", f"hydra.run.dir={tmp_path / 'run'}")
     assert code == 2
-    assert errors == ["train.py: error: init_ckpt: required by stage=medium (allowed: a checkpoint written by train.py, "
-                      "e.g. init_ckpt=outputs/<run>/checkpoints/final.ckpt)"]
+    assert errors == ["train.py: error: init_ckpt: required by stage=medium (allowed: a checkpoint written by "
+                      "train.py, e.g. init_ckpt=outputs/<run>/checkpoints/final.ckpt)"]
 
 
 def test_command_line_config_error_inside_hydra_instantiate_is_one_line_and_exit_2(tmp_path, monkeypatch, capsys):

@@ -21,7 +21,8 @@ OPTIMAL = "optimal detector"
 
 def ablation_rows(tier_index: np.ndarray, labels: np.ndarray, tiers: Mapping[str, tuple[float, float]],
                   scores: Mapping[str, np.ndarray], thresholds: Mapping[str, float],
-                  optimal: np.ndarray, optimal_threshold: float, info: Mapping[str, Mapping] | None = None) -> list[dict]:
+                  optimal: np.ndarray, optimal_threshold: float,
+                  info: Mapping[str, Mapping] | None = None) -> list[dict]:
     """One row per (variant, tier) and per tier for the optimal detector.
 
     Parameters

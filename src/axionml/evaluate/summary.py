@@ -18,7 +18,13 @@ import numpy as np
 from axionml.evaluate.baselines import OptimalDetector, peak_statistic, peak_threshold_white
 from axionml.evaluate.controls import control_curves, negative_control
 from axionml.evaluate.metrics import detection_metrics, roc_points, tpr_at_fpr
-from axionml.evaluate.scoring import FIXED_THRESHOLD, draw_white_curves, network_scores, optimal_detector, tier_optimal_scores
+from axionml.evaluate.scoring import (
+    FIXED_THRESHOLD,
+    draw_white_curves,
+    network_scores,
+    optimal_detector,
+    tier_optimal_scores,
+)
 from axionml.evaluate.settings import EvaluateSettings
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -123,7 +129,8 @@ def ensemble_summary(model: SignalModel, module, definition: str, tiers: Tiers, 
     v_null, v_sig = rule.apply(null_dec, per_epoch_fpr), rule.apply(sig_dec, per_epoch_fpr)
     target = float(ens.target_false_alarm)
     return {
-        "rule": f"detection iff K >= {rule.min_epochs} and more than {rule.min_positive_fraction:.0%} of K epochs positive",
+        "rule": (f"detection iff K >= {rule.min_epochs} and more than {rule.min_positive_fraction:.0%} "
+                 "of K epochs positive"),
         "assumed_per_epoch_fpr": per_epoch_fpr,
         "independence_assumed": True,
         "false_alarm_probability_K": v_null.false_alarm_probability,
