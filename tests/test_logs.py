@@ -74,6 +74,8 @@ def test_adverts_are_dropped_and_each_warning_is_shown_once(root_handlers):
         warnings.showwarning = lambda message, *args, **kwargs: shown.append(str(message))
         print_each_line_once()
         logging.getLogger("axionml.test").info("💡 Tip: try installing something")
+        logging.getLogger("axionml.test").info("`Trainer(limit_val_batches=1.0)` was configured so 100% of the batches "
+                                               "will be used..")
         logging.getLogger("axionml.test").info("a real line")
         for _ in range(3):
             warnings.warn("the same warning", UserWarning, stacklevel=1)

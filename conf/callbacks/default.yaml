@@ -3,4 +3,5 @@
 defaults:
   - model_checkpoint
   - stage_figures
+  - progress_bar
   - _self_

@@ -8,19 +8,21 @@ logger below the root has already printed to a console.  File handlers are left 
 Hydra's ``<run dir>/train.log`` keeps every line.  Called by the entry points only (``train.py``,
 :func:`axionml.cli.main`); library modules never configure logging.
 
-The same call quiets the console: Lightning's adverts ("💡 Tip: ... litlogger / litmodels") are
-dropped, every distinct warning is shown once per process (Lightning repeats its own each epoch),
-and the deprecation warning that Lightning's own pytree helper triggers in torch (not the user's
-code) is not shown.
+The same call quiets the console: Lightning's adverts ("💡 Tip: ... litlogger / litmodels") and its
+"100% of the batches will be used" notices are dropped, every distinct warning is shown once per
+process (Lightning repeats its own each epoch), and the deprecation warning that Lightning's own
+pytree helper triggers in torch (not the user's code) is not shown.
 """
 
 from __future__ import annotations
 
 import logging
+import re
 import warnings
 
-#: Console lines that advertise instead of inform (Lightning's "💡 Tip: ... try installing ...").
-ADVERT_PREFIXES = ("💡 Tip:",)
+#: Console lines that advertise or state the default instead of informing: Lightning's "💡 Tip: ... try
+#: installing ..." and its "`Trainer(limit_val_batches=1.0)` was configured so 100% of the batches ..." notices.
+NOISE_PATTERNS = (re.compile(r"\s*💡 Tip:"), re.compile(r"`Trainer\(\w+=1\.0\)` was configured so 100% of the batches"))
 
 
 def _is_console(handler: logging.Handler) -> bool:
@@ -42,10 +44,11 @@ class SkipPrintedRecords(logging.Filter):
 
 
 class DropAdverts(logging.Filter):
-    """Drop records whose message starts with one of :data:`ADVERT_PREFIXES`."""
+    """Drop records whose message matches one of :data:`NOISE_PATTERNS`."""
 
     def filter(self, record: logging.LogRecord) -> bool:
-        return not str(record.getMessage()).lstrip().startswith(ADVERT_PREFIXES)
+        message = str(record.getMessage())
+        return not any(pattern.match(message) for pattern in NOISE_PATTERNS)
 
 
 def _add_filter(handler: logging.Handler, kind: type[logging.Filter]) -> None:

@@ -65,8 +65,12 @@ def test_logger_and_callbacks_instantiate(tmp_path):
     (logger,) = build_loggers(cfg, tmp_path)
     assert logger.log_dir.rstrip("/").endswith("tensorboard")  # one TensorBoard run for the whole curriculum
     curriculum = Curriculum(load_protocol(cfg), tmp_path)
-    first, checkpoint, figures = build_callbacks(cfg, curriculum, tmp_path / "checkpoints", with_logger=True)
+    first, checkpoint, figures, progress = build_callbacks(cfg, curriculum, tmp_path / "checkpoints",
+                                                           with_logger=True)
     assert first is curriculum and isinstance(figures, StageFigures)
+    assert type(progress).__name__ in ("StageBar", "StageLines")
+    quiet = compose_config(["trainer.enable_progress_bar=false"])
+    assert len(build_callbacks(quiet, curriculum, tmp_path, with_logger=True)) == 3   # Lightning would refuse a bar
     assert isinstance(checkpoint, ModelCheckpoint) and checkpoint.monitor is None and checkpoint.filename == "last"
     assert checkpoint.dirpath == str(tmp_path / "checkpoints")
 

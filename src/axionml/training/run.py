@@ -27,6 +27,7 @@ import lightning as L
 import numpy as np
 from hydra.core.hydra_config import HydraConfig
 from hydra.utils import get_class, instantiate
+from lightning.pytorch.callbacks import ProgressBar
 from omegaconf import OmegaConf
 
 from axionml.building import instantiate_checked
@@ -189,7 +190,12 @@ def build_callbacks(cfg: Any, curriculum: Curriculum, ckpt_dir: Path, with_logge
         if target in NEEDS_LOGGER and not with_logger:
             continue
         extra = {"dirpath": str(ckpt_dir)} if target.endswith(".ModelCheckpoint") else {}
-        callbacks.append(instantiate_checked(node, f"callbacks.{name}", **extra))
+        callback = instantiate_checked(node, f"callbacks.{name}", **extra)
+        if isinstance(callback, ProgressBar):
+            if not OmegaConf.select(cfg, "trainer.enable_progress_bar", default=True):
+                continue   # Lightning refuses a progress bar with enable_progress_bar=false
+            callbacks = [cb for cb in callbacks if not isinstance(cb, ProgressBar)]   # the last one given wins
+        callbacks.append(callback)
     return callbacks
 
 
