@@ -8,7 +8,7 @@ from scipy import stats
 
 from axionml.data.injection import SignalModel, snr_matched, snr_peak
 from axionml.exceptions import ConfigError
-from axionml.physics.delay import PhysicsSettings, axion_delay
+from axionml.physics import PhysicsSettings, axion_delay
 from axionml.simulate.observation import Observation
 
 OBS = Observation()  # 640 channels over 1–2 GHz
@@ -40,16 +40,23 @@ def test_positions_are_uniform_including_the_sub_channel_offset():
     assert stats.kstest(offset, "uniform").pvalue > 1e-3
 
 
-def test_template_is_the_physics_delay_at_unit_coupling_and_scales_quadratically():
-    sm = model()
+@pytest.mark.parametrize("delay", ["paper", "group"])
+def test_template_is_the_physics_delay_at_unit_coupling_and_scales_quadratically(delay):
+    sm = model(delay=delay)
     masses = sm.sample_mass_ev(4, np.random.default_rng(3))
     template = sm.template_s(masses)
     assert template.shape == (4, OBS.n_chan)
-    direct = axion_delay(OBS.freqs_hz, masses[1], 1.0)
+    if delay == "paper":   # the paper's sampled delay
+        direct = axion_delay(OBS.freqs_hz, masses[1], 1.0, delay="paper")
+    else:                  # the channel mean over this grid's channels, towards the default line of sight
+        direct = axion_delay(OBS.freqs_hz, masses[1], 1.0, channel_width_hz=sm.channel_width_hz)
     np.testing.assert_allclose(template[1], direct, rtol=1e-12)
-    # the peak is at the channel nearest the resonance
+    # the peak is at the channel nearest the resonance (group: within one channel, the line's Doppler shift)
     nearest = np.rint(sm.resonance_channel(masses)).astype(int)
-    np.testing.assert_array_equal(np.argmax(np.abs(template), axis=1), nearest)
+    if delay == "paper":
+        np.testing.assert_array_equal(np.argmax(np.abs(template), axis=1), nearest)
+    else:
+        assert np.all(np.abs(np.argmax(np.abs(template), axis=1) - nearest) <= 1)
 
 
 @pytest.mark.parametrize("definition", ["peak", "matched"])
@@ -65,7 +72,8 @@ def test_scale_to_snr_hits_the_target_and_returns_the_coupling_that_produces_it(
     np.testing.assert_allclose(measured, target, rtol=1e-10)
     # Δt ∝ (1/f_a)²: the physics at the returned coupling reproduces the scaled signal
     for i in (0, 17, 49):
-        np.testing.assert_allclose(axion_delay(OBS.freqs_hz, masses[i], inv_fa[i]), signal[i], rtol=1e-9)
+        np.testing.assert_allclose(sm.physics.delay(OBS.freqs_hz, masses[i], inv_fa[i], sm.channel_width_hz),
+                                   signal[i], rtol=1e-9)
     assert np.all(snr_matched(signal, sigma) >= snr_peak(signal, sigma) - 1e-12)
 
 

@@ -7,8 +7,6 @@ import scipy.constants as sc
 from axionml.exceptions import ConfigError
 from axionml.physics import (
     DISPERSION_CONSTANT_S_HZ2,
-    PhysicsSettings,
-    axion_delay,
     axion_plasma_frequency_sq_ev2,
     hz_to_ev,
     mass_for_resonance_ev,
@@ -16,7 +14,19 @@ from axionml.physics import (
     resonance_frequency_hz,
 )
 
+from axionml.physics import PhysicsSettings as _PhysicsSettings
+from axionml.physics import axion_delay as _axion_delay
+
 ALPHA = sc.fine_structure
+
+
+def axion_delay(*args, **kwargs):
+    """The paper's delay (``delay="paper"``): what this file pins down, formula by formula."""
+    return _axion_delay(*args, **{"delay": "paper", **kwargs})
+
+
+def PhysicsSettings(**kwargs):  # noqa: N802 - the settings with the paper's delay
+    return _PhysicsSettings(**{"delay": "paper", **kwargs})
 HBAR_C_EV_CM = sc.hbar * sc.c / sc.e * 100
 
 

@@ -13,11 +13,17 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from axionml.physics import PhysicsSettings
-from axionml.physics.delay import axion_delay, plasma_delay, resonance_frequency_hz
+from axionml.physics.delay import axion_delay as _axion_delay
+from axionml.physics.delay import plasma_delay, resonance_frequency_hz
 from axionml.physics.sensitivity import ChannelGrid, boundary_inv_fa_gev, delay_matrix, max_delay_over_band
 
 # derandomize: the same examples on every run (CI never meets a new one by chance); database=None: no state
 PROPERTY_SETTINGS = settings(max_examples=60, deadline=None, derandomize=True, database=None)
+
+
+def axion_delay(*args, **kwargs):
+    """The paper's delay; the group delay's properties are in test_group_delay_properties."""
+    return _axion_delay(*args, **{"delay": "paper", **kwargs})
 
 
 def log_uniform(low: float, high: float):
@@ -84,7 +90,7 @@ def test_plasma_delay_is_finite_linear_in_dm_and_later_at_lower_frequency(freqs,
 def test_sensitivity_boundary_is_finite_and_positive(low_hz, n_chan, masses, convention, shape, alignment, method):
     resolution = low_hz / 100
     grid = ChannelGrid(low_hz, low_hz + n_chan * resolution, resolution)
-    physics = PhysicsSettings(convention=convention, shape=shape)
+    physics = PhysicsSettings(convention=convention, shape=shape, delay="paper")
     centres = grid.centres_hz()
     if alignment == "grid":  # a literal centre exactly on a resonance is the documented infinity
         assume(all(_off_resonance(centres, m, convention) for m in masses))

@@ -6,17 +6,26 @@ import pytest
 from axionml.exceptions import ConfigError
 from axionml.physics import (
     ChannelGrid,
-    PhysicsSettings,
     Scenario,
     SensitivityStudy,
-    axion_delay,
     boundary_inv_fa_gev,
     delay_matrix,
     hz_to_ev,
     max_delay_over_band,
     resonance_frequency_hz,
 )
+from axionml.physics import PhysicsSettings as _PhysicsSettings
+from axionml.physics import axion_delay as _axion_delay
 from axionml.physics.sensitivity import peak_contrast
+
+
+def axion_delay(*args, **kwargs):
+    """The paper's delay: this file pins the paper's scan (the group scan: test_group_sensitivity)."""
+    return _axion_delay(*args, **{"delay": "paper", **kwargs})
+
+
+def PhysicsSettings(**kwargs):  # noqa: N802 - the settings with the paper's delay
+    return _PhysicsSettings(**{"delay": "paper", **kwargs})
 
 SMALL_BAND = ChannelGrid(1e9, 2e9, 1e6)  # 1000 channels
 MASSES = np.geomspace(1e-9, 1e-3, 13)

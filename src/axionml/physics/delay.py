@@ -1,7 +1,11 @@
 """Axion-induced and plasma (electron) dispersive delays of a radio pulse (paper §2, DESIGN §2).
 
-Axion medium
-------------
+:func:`axion_delay` computes, by default (``delay="group"``), the delay a timing channel really
+measures: the channel-mean group delay of the velocity-smeared line (derivation in
+:mod:`axionml.physics.group_delay`).  ``delay="paper"`` is the paper's formula below, unchanged.
+
+Axion medium (the paper's delay)
+--------------------------------
 Forward photon–axion scattering gives the axion "plasma frequency" (paper eq. for ω_p)
 
     ω_p² = (3 ρ_a g² / 2) · ω² / |4ω² − m_a²|,     g = α K / (8π f_a),  K = 1,
@@ -49,8 +53,6 @@ Every function broadcasts its array arguments with NumPy rules, e.g. ``freqs_hz`
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from axionml.exceptions import ConfigError, require_choice
@@ -67,6 +69,8 @@ from axionml.physics.units import (
 
 #: Allowed resonance shapes.
 SHAPES: tuple[str, ...] = ("abs", "signed")
+#: Which delay: the group delay a timing channel measures (default) or the paper's formula.
+DELAYS: tuple[str, ...] = ("group", "paper")
 #: Allowed channel responses of :class:`PhysicsSettings`.
 CHANNEL_RESPONSES: tuple[str, ...] = ("sample", "average")
 
@@ -217,8 +221,13 @@ def delay_unit_coupling_s(freqs_hz, m_a_ev, *, ref_freq_hz, convention, shape, c
 
 
 def axion_delay(freqs_hz, m_a_ev, inv_fa_gev, *, rho_gev_cm3=DEFAULT_RHO_GEV_CM3, distance_m=DEFAULT_DISTANCE_M,
-                ref_freq_hz=DEFAULT_REF_FREQ_HZ, convention="physical", shape="abs", channel_width_hz=None):
-    """Axion-induced delay Δt(ν) = t(ν) − t(ν1) in seconds (paper eq. ``dt``).
+                ref_freq_hz=DEFAULT_REF_FREQ_HZ, convention="physical", shape="abs", channel_width_hz=None,
+                delay="group", sigma_beta=None, beta0=None, bandpass="flat", bandpass_rolloff=0.25):
+    """Axion-induced delay Δt(ν) = t(ν) − t(ν1) in seconds.
+
+    ``delay="group"`` (default): the group delay a timing channel measures, the channel mean of the
+    velocity-smeared τ_s (:mod:`axionml.physics.group_delay`); ``shape`` is not used.
+    ``delay="paper"``: the paper's eq. ``dt``, P·[R(E(ν)) − R(E(ν1))] (module docstring), exactly as before.
 
     Parameters
     ----------
@@ -240,7 +249,17 @@ def axion_delay(freqs_hz, m_a_ev, inv_fa_gev, *, rho_gev_cm3=DEFAULT_RHO_GEV_CM3
         ``"abs"`` (R = 1/|4E² − m²|, the paper) or ``"signed"`` (R = 1/(4E² − m²)).
     channel_width_hz
         ``None``: sample at ν.  Otherwise the channel width Δν in Hz (< 2ν), and the delay is the
-        closed-form mean over [ν − Δν/2, ν + Δν/2].
+        closed-form mean over [ν − Δν/2, ν + Δν/2].  Under ``group`` the reference ν1 is a channel
+        of the same width and bandpass; without a width both are sampled at a point.
+    delay
+        ``"group"`` or ``"paper"`` (see above).
+    sigma_beta
+        Axion line-of-sight velocity dispersion / c (``group``; default 156 km/s / c; 0: unsmeared).
+    beta0
+        Mean axion velocity along the photon's direction / c (``group``; default: the standard halo
+        model towards the default line of sight, :mod:`axionml.physics.velocity`).
+    bandpass, bandpass_rolloff
+        ``group`` channel bandpass: ``"flat"`` or ``"raised_cosine"`` with that roll-off in (0, 1].
 
     Returns
     -------
@@ -255,6 +274,11 @@ def axion_delay(freqs_hz, m_a_ev, inv_fa_gev, *, rho_gev_cm3=DEFAULT_RHO_GEV_CM3
         twice its centre frequency, or ``shape="abs"`` with the resonance inside a channel.
     """
     require_choice("convention", convention, CONVENTIONS)
+    require_choice("delay", delay, DELAYS)
+    if delay == "group":
+        return _group_axion_delay(freqs_hz, m_a_ev, inv_fa_gev, rho_gev_cm3=rho_gev_cm3, distance_m=distance_m,
+                                  ref_freq_hz=ref_freq_hz, convention=convention, channel_width_hz=channel_width_hz,
+                                  sigma_beta=sigma_beta, beta0=beta0, bandpass=bandpass, rolloff=bandpass_rolloff)
     require_choice("shape", shape, SHAPES)
     freqs = require_positive_finite("freqs_hz", freqs_hz)
     m = require_positive_finite("m_a_ev", m_a_ev)
@@ -276,6 +300,50 @@ def axion_delay(freqs_hz, m_a_ev, inv_fa_gev, *, rho_gev_cm3=DEFAULT_RHO_GEV_CM3
     prefactor = delay_prefactor_s_ev2(inv_fa, rho, dist)
     return delay_unit_coupling_s(freqs, m, ref_freq_hz=ref, convention=convention, shape=shape,
                                  channel_width_hz=width, prefactor_s_ev2=prefactor)
+
+
+def _group_axion_delay(freqs_hz, m_a_ev, inv_fa_gev, *, rho_gev_cm3, distance_m, ref_freq_hz, convention,
+                       channel_width_hz, sigma_beta, beta0, bandpass, rolloff):
+    """``axion_delay(delay="group")``: validation, then :func:`~axionml.physics.group_delay.relative_group_delay_s`."""
+    from axionml.physics.group_delay import BANDPASSES, relative_group_delay_s
+    from axionml.physics.velocity import DEFAULT_SIGMA_V_KM_S, VelocityModel
+
+    freqs = require_positive_finite("freqs_hz", freqs_hz)
+    m = require_positive_finite("m_a_ev", m_a_ev)
+    inv_fa = require_positive_finite("inv_fa_gev", inv_fa_gev)
+    rho = require_positive_finite("rho_gev_cm3", rho_gev_cm3)
+    dist = require_positive_finite("distance_m", distance_m)
+    ref = require_positive_finite("ref_freq_hz", ref_freq_hz)
+    require_choice("bandpass", bandpass, BANDPASSES)
+    rolloff = float(require_positive_finite("bandpass_rolloff", rolloff))
+    if rolloff > 1:
+        raise ConfigError("bandpass_rolloff", f"got {rolloff!r}", "a roll-off in (0, 1]")
+    sig = (DEFAULT_SIGMA_V_KM_S * 1e3 / SPEED_OF_LIGHT_M_S if sigma_beta is None
+           else require_positive_finite("sigma_beta", sigma_beta, allow_zero=True))
+    if np.any(sig >= 0.1):
+        raise ConfigError("sigma_beta", f"got {float(np.max(sig))!r}", "a velocity dispersion/c in [0, 0.1)")
+    b0 = VelocityModel().beta0() if beta0 is None else np.asarray(beta0, dtype=float)
+    if not np.all(np.isfinite(b0)) or np.any(np.abs(b0) >= 0.1):
+        raise ConfigError("beta0", f"got {beta0!r}", "finite mean velocities/c with |beta0| < 0.1")
+    width = None
+    if channel_width_hz is not None:
+        width = require_positive_finite("channel_width_hz", channel_width_hz)
+        if bandpass == "raised_cosine" and np.any(sig == 0):
+            raise ConfigError("bandpass", "'raised_cosine' with an unsmeared line (sigma_beta = 0), whose pole "
+                              "would sit inside the quadrature of a channel edge", "bandpass='flat' or sigma_beta > 0")
+    try:
+        np.broadcast_shapes(freqs.shape, m.shape, inv_fa.shape, rho.shape, dist.shape, ref.shape, np.shape(sig),
+                            np.shape(b0), () if width is None else width.shape)
+    except ValueError as err:
+        raise ConfigError("axion_delay arguments", f"shapes do not broadcast: {err}",
+                          "NumPy-broadcastable arrays, e.g. freqs (n_chan,) and m_a_ev (n_m, 1)") from err
+    if width is not None and (np.any(width >= 2 * freqs) or np.any(width >= 2 * ref)):
+        raise ConfigError("channel_width_hz", "a channel extends to 0 Hz or below",
+                          "< 2 x the channel centre frequency and the reference frequency")
+    prefactor = delay_prefactor_s_ev2(inv_fa, rho, dist)
+    return relative_group_delay_s(freqs, m, ref_freq_hz=ref, slope_ev_s=energy_per_hz_ev_s(convention),
+                                  channel_width_hz=width, sigma_beta=sig, beta0=b0, prefactor_s_ev2=prefactor,
+                                  bandpass=bandpass, rolloff=rolloff)
 
 
 def dispersion_constant_s_hz2(constant: str = "physical") -> float:
@@ -321,76 +389,9 @@ def plasma_delay(freqs_hz, dm_pc_cm3, *, ref_freq_hz=DEFAULT_REF_FREQ_HZ, consta
             - dispersion_delay_s(ref, dm_pc_cm3, constant=constant))
 
 
-@dataclass(frozen=True)
-class PhysicsSettings:
-    """The physics choices of a run (``conf/physics/default.yaml``), validated on construction.
+def __getattr__(name: str):
+    if name == "PhysicsSettings":   # moved to axionml.physics.settings; kept importable from here
+        from axionml.physics.settings import PhysicsSettings
 
-    Parameters
-    ----------
-    convention
-        ``"physical"`` (E = hν) or ``"paper"`` (E = ħν).
-    shape
-        ``"abs"`` or ``"signed"`` resonance shape.
-    channel_response
-        ``"sample"`` (value at the channel centre) or ``"average"`` (mean over the channel width).
-    rho_gev_cm3, distance_m, ref_freq_hz
-        ρ_a in GeV cm⁻³, D in m, ν1 in Hz.
-    """
-
-    convention: str = "physical"
-    shape: str = "abs"
-    channel_response: str = "sample"
-    rho_gev_cm3: float = DEFAULT_RHO_GEV_CM3
-    distance_m: float = DEFAULT_DISTANCE_M
-    ref_freq_hz: float = DEFAULT_REF_FREQ_HZ
-
-    def __post_init__(self):
-        require_choice("physics.convention", self.convention, CONVENTIONS)
-        require_choice("physics.shape", self.shape, SHAPES)
-        require_choice("physics.channel_response", self.channel_response, CHANNEL_RESPONSES)
-        for name in ("rho_gev_cm3", "distance_m", "ref_freq_hz"):
-            value = getattr(self, name)
-            if np.ndim(value) != 0:
-                raise ConfigError(f"physics.{name}", f"got {value!r}", "one finite number > 0")
-            object.__setattr__(self, name, float(require_positive_finite(f"physics.{name}", value)))
-
-    def delay(self, freqs_hz, m_a_ev, inv_fa_gev, channel_width_hz=None):
-        """Δt(ν) in seconds with these settings (see :func:`axion_delay`).
-
-        ``channel_width_hz`` is required for ``channel_response="average"`` and ignored for
-        ``"sample"``.
-        """
-        width = None
-        if self.channel_response == "average":
-            if channel_width_hz is None:
-                raise ConfigError("channel_width_hz", "missing with physics.channel_response='average'",
-                                  "the channel width in Hz, or physics.channel_response='sample'")
-            width = channel_width_hz
-        try:
-            return axion_delay(freqs_hz, m_a_ev, inv_fa_gev, rho_gev_cm3=self.rho_gev_cm3, distance_m=self.distance_m,
-                               ref_freq_hz=self.ref_freq_hz, convention=self.convention, shape=self.shape,
-                               channel_width_hz=width)
-        except ConfigError as err:
-            if width is None or err.field != "channel_width_hz" or self.shape != "abs":
-                raise
-            # the divergent channel mean is the settings' doing (abs shape + average response), not the width's
-            raise ConfigError("physics.channel_response", f"'average' with physics.shape='abs': {err.problem}",
-                              "physics.shape=signed (finite principal value) or physics.channel_response=sample"
-                              ) from err
-
-    def energy_ev(self, freqs_hz):
-        """Photon energy E(ν) in eV in this convention."""
-        return require_positive_finite("freqs_hz", freqs_hz) * energy_per_hz_ev_s(self.convention)
-
-    def resonance_frequency_hz(self, m_a_ev):
-        """Frequency of the resonance of ``m_a_ev`` in this convention."""
-        return resonance_frequency_hz(m_a_ev, self.convention)
-
-    def mass_for_resonance_ev(self, freq_hz):
-        """Mass whose resonance lies at ``freq_hz`` in this convention."""
-        return mass_for_resonance_ev(freq_hz, self.convention)
-
-    def describe(self) -> str:
-        """Short human-readable summary, e.g. for figure titles."""
-        mapping = "E = h\u03bd" if self.convention == "physical" else "E = \u0127\u03bd"
-        return f"{self.convention} convention ({mapping}), shape {self.shape}, {self.channel_response}"
+        return PhysicsSettings
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

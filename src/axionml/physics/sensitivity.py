@@ -37,7 +37,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from axionml.exceptions import ConfigError, require_choice, require_int
-from axionml.physics.delay import PhysicsSettings, delay_prefactor_s_ev2, delay_unit_coupling_s
+from axionml.physics.delay import delay_prefactor_s_ev2, delay_unit_coupling_s
+from axionml.physics.settings import PhysicsSettings
 from axionml.physics.units import energy_per_hz_ev_s, require_positive_finite
 
 #: Allowed values of ``alignment``.
