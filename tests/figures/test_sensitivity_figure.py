@@ -136,3 +136,14 @@ def test_bad_realdata_overlay_exits_2_with_one_line(physics_conf, tmp_path, caps
     err = capsys.readouterr().err.strip()
     assert word in err and str(path) in err and len(err.splitlines()) == 1
     assert not (out / "sensitivity.png").exists()
+
+
+def test_sensitivity_figure_has_group_and_paper_panels_and_a_pdf(physics_conf, tmp_path):
+    from PIL import Image
+
+    out = tmp_path / "both"
+    assert main(["figure", "sensitivity", f"paths.figures_dir={out}", f"paths.limits_dir={_limits_dir(tmp_path)}",
+                 *FAST]) == 0
+    description = Image.open(out / "sensitivity.png").text["Description"]
+    assert description.startswith("group delay") and "| paper delay" in description
+    assert (out / "sensitivity.pdf").read_bytes()[:5] == b"%PDF-"

@@ -1,11 +1,14 @@
-"""Figure "sensitivity" (paper Fig. "1e-8"): probeable (m_a, 1/f_a) regions and published bounds.
+"""Figure "sensitivity" (paper Fig. "1e-8"): the (m_a, 1/f_a) reach of a timing search and published bounds.
 
-For each scenario of a :class:`~axionml.physics.SensitivityStudy` (config group ``sensitivity``) the
-region above 1/f_a,min(m_a) = sqrt(Δt_min / T(m_a, 1)) is shaded (pink: 10⁻⁸ s over 1–2 GHz; red:
-10⁻¹⁹ s over 115 GHz), with the study's AxionLimits bounds (:func:`axionml.physics.load_limits`) on
-top, and the real-data 95% limits of ``sensitivity.overlays`` (:mod:`axionml.figures.realdata_overlay`)
-above them.  The physics convention is in the title; ``physics.convention=paper`` redraws it in the paper's
-mapping.
+Two panels side by side: the group delay a timing channel measures (left) and the paper's delay
+(right), both in ``physics.convention`` (``physics.convention=paper`` redraws both in the paper's
+mapping).  In each, the published exclusions (AxionLimits files, :func:`axionml.physics.load_limits`)
+are filled, one colour each, and the projected reach of each scenario of the
+:class:`~axionml.physics.SensitivityStudy` — the region above 1/f_a,min(m_a) = sqrt(Δt_min / T(m_a, 1))
+— is drawn as an outline in the scenario's colour.  Where the optical depth of the velocity-smeared
+line, |Im Φ_s|/ħ, exceeds 0.1 in the band (hatched), the medium is not a small perturbation and a
+delay-only result does not describe the data.  Real-data 95% limits of ``sensitivity.overlays``
+(:mod:`axionml.figures.realdata_overlay`) are drawn on top.  A PDF is written beside the PNG.
 """
 
 from __future__ import annotations
@@ -16,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
+from dataclasses import replace
+
 from axionml.exceptions import ConfigError
 from axionml.figures.realdata_overlay import RealLimit, draw_realdata_limits, read_overlays, y_range_with
 from axionml.figures.style import new_figure, save_figure
@@ -25,6 +30,8 @@ log = logging.getLogger(__name__)
 
 #: 1/f_a used to close "fill above" polygons (far above any plotted range), GeV⁻¹.
 _FILL_TOP_GEV = 1e6
+#: Optical depth |Im Φ_s|/ħ above which the region is hatched (the delay-only model breaks).
+OPAQUE_THRESHOLD = 0.1
 
 
 def check_colours(study: SensitivityStudy) -> None:
@@ -38,14 +45,54 @@ def check_colours(study: SensitivityStudy) -> None:
             raise ConfigError(field, f"got {value!r}", "a matplotlib colour, e.g. 'pink', '#ff0000' or 'none'")
 
 
+def _draw_bounds(ax, study: SensitivityStudy, curves: Mapping[str, LimitCurve], drawn: list[str]) -> None:
+    """Published exclusions, filled, one colour each (drawn first, under everything)."""
+    for overlay in study.bounds:
+        curve = curves.get(overlay.file)
+        if curve is None:
+            continue
+        if overlay.file not in drawn:
+            drawn.append(overlay.file)
+        x, y = curve.m_a_ev, curve.inv_fa_gev
+        if overlay.fill == "above":
+            x = np.concatenate([x, [x[-1], x[0]]])
+            y = np.concatenate([y, [_FILL_TOP_GEV, _FILL_TOP_GEV]])
+        ax.fill(x, y, facecolor=overlay.facecolor, edgecolor=overlay.edgecolor, lw=0.8, alpha=0.8, zorder=1,
+                label=overlay.label)
+
+
+def _draw_reach(ax, results, y_high: float) -> list[str]:
+    """Projected reach of each scenario as an outline; hatched where the line is optically thick."""
+    notes = []
+    for res in sorted(results, key=lambda r: float(np.nanmin(r.inv_fa_min_gev))):
+        boundary = np.clip(res.inv_fa_min_gev, 1e-300, _FILL_TOP_GEV)
+        label = res.scenario.label or res.scenario.name
+        ax.plot(res.m_a_ev, boundary, color=res.scenario.color, lw=1.6, zorder=3, label=f"reach: {label}")
+        if res.optical_depth_at_boundary is not None:
+            opaque = np.clip(np.maximum(res.opaque_inv_fa_gev(OPAQUE_THRESHOLD), boundary), 1e-300, _FILL_TOP_GEV)
+            thick = np.isfinite(res.optical_depth_at_boundary) & (opaque < _FILL_TOP_GEV)
+            if np.any(thick):
+                ax.fill_between(res.m_a_ev, np.where(thick, opaque, _FILL_TOP_GEV), _FILL_TOP_GEV, where=thick,
+                                facecolor="none", edgecolor=res.scenario.color, hatch="////", lw=0, zorder=2)
+        lowest = float(np.nanmin(res.inv_fa_min_gev))
+        if lowest > y_high:
+            notes.append(f"{res.scenario.name}: above the plotted range, min $1/f_a$ = {lowest:.2g} GeV$^{{-1}}$")
+        i = int(np.argmin(res.inv_fa_min_gev))
+        log.info("sensitivity %s: lowest 1/f_a,min = %.4g GeV^-1 at %.4g eV; optical depth there %.3g",
+                 res.scenario.name, lowest, res.m_a_ev[i],
+                 np.nan if res.optical_depth_at_boundary is None else res.optical_depth_at_boundary[i])
+    return notes
+
+
 def plot_sensitivity(physics: PhysicsSettings, study: SensitivityStudy, curves: Mapping[str, LimitCurve],
                      folder: str | Path, real_limits: Sequence[RealLimit] | None = None) -> Path:
-    """Draw the sensitivity figure into ``<folder>/sensitivity.png`` and return its path.
+    """Draw the sensitivity figure into ``<folder>/sensitivity.png`` (and ``.pdf``) and return the PNG's path.
 
     Parameters
     ----------
     physics
-        Delay conventions.
+        Delay conventions; both panels use its convention, ρ_a, D, ν1 and velocity model, the left one
+        with ``delay=group``, the right one with ``delay=paper`` (and its shape and channel response).
     study
         The scenarios (Δt_min, band, resolution) and the overlays to draw.
     curves
@@ -65,52 +112,46 @@ def plot_sensitivity(physics: PhysicsSettings, study: SensitivityStudy, curves: 
     check_colours(study)
     if real_limits is None:
         real_limits = read_overlays(study.overlays, physics.convention)
-    results = study.run(physics)
+    panels = [replace(physics, delay_model="group"), replace(physics, delay_model="paper")]
+    runs = [study.run(p) for p in panels]
 
-    fig = new_figure(7.0, 5.8)
-    ax = fig.add_subplot()
-    drawn = []
-    for overlay in study.bounds:
-        curve = curves.get(overlay.file)
-        if curve is None:
-            continue
-        drawn.append(overlay.file)
-        x, y = curve.m_a_ev, curve.inv_fa_gev
-        if overlay.fill == "above":
-            x = np.concatenate([x, [x[-1], x[0]]])
-            y = np.concatenate([y, [_FILL_TOP_GEV, _FILL_TOP_GEV]])
-        ax.fill(x, y, facecolor=overlay.facecolor, edgecolor=overlay.edgecolor, lw=0.8, zorder=1,
-                label=overlay.label)
-    notes = []
+    fig = new_figure(12.0, 5.8)
+    axes = fig.subplots(1, 2, sharey=True)
+    drawn: list[str] = []
     y_low, y_high = y_range_with(list(real_limits), study.inv_fa_min_gev, study.inv_fa_max_gev)
-    # Probeable regions on top of the bounds, the largest first so the smaller one stays visible.
-    for res in sorted(results, key=lambda r: float(np.nanmin(r.inv_fa_min_gev))):
-        boundary = np.clip(res.inv_fa_min_gev, 1e-300, _FILL_TOP_GEV)
-        label = res.scenario.label or res.scenario.name
-        ax.fill_between(res.m_a_ev, boundary, _FILL_TOP_GEV, color=res.scenario.color, alpha=0.75, lw=0, zorder=2,
-                        label=label)
-        ax.plot(res.m_a_ev, boundary, color=res.scenario.color, lw=1.2, zorder=3)
-        lowest = float(np.nanmin(res.inv_fa_min_gev))
-        if lowest > y_high:
-            notes.append(f"{res.scenario.name} ({res.scenario.color}): above the plotted range, "
-                         f"min $1/f_a$ = {lowest:.2g} GeV$^{{-1}}$")
-        i = int(np.argmin(np.abs(np.log(res.m_a_ev / 1e-5))))
-        log.info("sensitivity %s: 1/f_a,min(%.3g eV) = %.4g GeV^-1; lowest %.4g GeV^-1", res.scenario.name,
-                 res.m_a_ev[i], res.inv_fa_min_gev[i], lowest)
-    draw_realdata_limits(ax, list(real_limits))
-    if notes:
-        ax.text(0.02, 0.02, "\n".join(notes), transform=ax.transAxes, fontsize=7, va="bottom", zorder=4,
-                bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlim(study.m_a_min_ev, study.m_a_max_ev)
-    ax.set_ylim(y_low, y_high)
-    ax.set_xlabel(r"$m_a$ [eV]")
-    ax.set_ylabel(r"$1/f_a$ [GeV$^{-1}$]")
-    ax.set_title(f"Probeable axion parameter space\n{physics.describe()}; grid alignment: {study.alignment}",
-                 fontsize=9)
-    ax.legend(loc="lower right", fontsize=7, framealpha=0.9)
-    ax.grid(True, which="major", alpha=0.25)
-    return save_figure(fig, folder, "sensitivity", metadata={"Description": physics.describe(),
-                                                              "Bounds": ",".join(drawn),
-                                                              "RealDataLimits": ",".join(study.overlays)})
+    for ax, panel, results in zip(axes, panels, runs):
+        _draw_bounds(ax, study, curves, drawn)
+        notes = _draw_reach(ax, results, y_high)
+        draw_realdata_limits(ax, list(real_limits))
+        if notes:
+            ax.text(0.02, 0.02, "\n".join(notes), transform=ax.transAxes, fontsize=7, va="bottom", zorder=4,
+                    bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlim(study.m_a_min_ev, study.m_a_max_ev)
+        ax.set_ylim(y_low, y_high)
+        ax.set_xlabel(r"$m_a$ [eV]")
+        which = ("group delay (what a timing channel measures)" if panel.is_group
+                 else "paper's delay $P/|4E^2-m_a^2|$")
+        ax.set_title(f"Reach with the {which}\n{panel.describe()}", fontsize=8)
+        ax.grid(True, which="major", alpha=0.25)
+    axes[0].set_ylabel(r"$1/f_a$ [GeV$^{-1}$]")
+    axes[0].plot([], [], " ", label=f"hatched: optical depth > {OPAQUE_THRESHOLD:g} (delay-only model breaks)")
+    axes[0].legend(loc="lower right", fontsize=6, framealpha=0.9)
+    fig.suptitle(f"Axion parameter space a pulsar-timing search can probe; grid alignment: {study.alignment}", fontsize=10)
+    metadata = {"Description": f"{panels[0].describe()} | {panels[1].describe()}", "Bounds": ",".join(drawn),
+                "RealDataLimits": ",".join(study.overlays)}
+    png = save_figure(fig, folder, "sensitivity", metadata=metadata)
+    _save_pdf(fig, png.with_suffix(".pdf"))
+    return png
+
+
+def _save_pdf(fig, target: Path) -> None:
+    """The figure as a PDF beside its PNG, written atomically."""
+    from axionml.io.atomic import atomic_path
+
+    try:
+        with atomic_path(target) as tmp:
+            fig.savefig(tmp, format="pdf", metadata={"Creator": "axionml"})
+    except OSError as err:
+        raise ConfigError("paths.figures_dir", f"cannot write {target}: {err.strerror or err}", "a writable folder") from err
