@@ -15,7 +15,7 @@ Settings (defaults in :class:`PeakFigure`) can be overridden with ``+figure.peak
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -72,8 +72,12 @@ def plot_peak(physics: PhysicsSettings, settings: PeakFigure, folder: str | Path
     """
     freqs = settings.grid().centres_hz()
     m_a = settings.m_a_ev
-    width = settings.resolution_hz if physics.channel_response == "average" else None
+    # the group delay is a channel mean over the resolution; the paper's delay samples unless 'average'
+    width = settings.resolution_hz if (physics.is_group or physics.channel_response == "average") else None
     axion = np.abs(physics.delay(freqs, m_a, 1.0, channel_width_hz=width))
+    paper = None
+    if physics.is_group:   # the paper's delay beside it, for comparison
+        paper = np.abs(replace(physics, delay_model="paper").delay(freqs, m_a, 1.0, channel_width_hz=width))
     electron = np.abs(plasma_delay(freqs, settings.dm_pc_cm3, ref_freq_hz=physics.ref_freq_hz))
     nu_r = physics.resonance_frequency_hz(m_a)
     contrast = peak_contrast(freqs, m_a, physics)
@@ -82,11 +86,15 @@ def plot_peak(physics: PhysicsSettings, settings: PeakFigure, folder: str | Path
 
     fig = new_figure(11.0, 4.2)
     left, right = fig.subplots(1, 2)
-    left.loglog(freqs / 1e9, axion / axion.max(), color="tab:red", lw=0.8)
+    left.loglog(freqs / 1e9, axion / axion.max(), color="tab:red", lw=0.8,
+                label="group delay (channel mean)" if physics.is_group else "paper's delay")
+    if paper is not None:
+        left.loglog(freqs / 1e9, paper / axion.max(), color="grey", lw=0.6, ls="--",
+                    label="paper's delay (same scale)")
     if settings.nu2_min_hz < nu_r < settings.nu2_max_hz:
         left.axvline(nu_r / 1e9, color="grey", ls="--", lw=0.8,
                      label=f"resonance $E(\\nu_r) = m'_a/2$: $\\nu_r$ = {nu_r / 1e9:.4g} GHz")
-        left.legend(loc="lower left", fontsize=8)
+    left.legend(loc="lower left", fontsize=8)
     left.set_xlabel(r"$\nu_2$ [GHz]")
     left.set_ylabel(r"normalised $|\Delta t|$")
     left.set_title(f"axion medium, $m'_a$ = {m_a:.3g} eV, "

@@ -422,8 +422,8 @@ def peak_contrast(freqs_hz, m_a_ev, physics: PhysicsSettings) -> dict[str, float
     m = float(require_positive_finite("m_a_ev", m_a_ev))
     energy = freqs * energy_per_hz_ev_s(physics.convention)
     single = 1.0 / np.abs(4 * energy**2 - m**2)
-    dt = np.abs(physics.delay(freqs, m, 1.0, channel_width_hz=None if physics.channel_response == "sample"
-                              else float(np.median(np.diff(freqs)))))
+    average = getattr(physics, "is_group", False) or physics.channel_response != "sample"
+    dt = np.abs(physics.delay(freqs, m, 1.0, channel_width_hz=float(np.median(np.diff(freqs))) if average else None))
     return {
         "single_frequency_ratio": float(single.max() / single.min()),
         "delay_ratio": float(dt.max() / dt[dt > 0].min()),
