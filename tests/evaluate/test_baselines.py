@@ -122,7 +122,7 @@ def test_axion_bank_covers_prior_and_beats_peak_search():
     model = SignalModel(PhysicsSettings(), freqs, np.full(100, 1e-7), edge_margin_channels=2.0)
     rng = np.random.default_rng(2)
     bank = build_bank(model, "matched", 8)
-    assert bank.n_templates == 96 * 8
+    assert bank.n_templates == 96 * 8 + model.edge_mass_grid_ev().size   # group delay: + the line at each edge
     assert fitting_factor(bank, model, 200, rng)["fitting_factor_mean"] > 0.99
     n, lo, hi = 600, 2.0, 4.0
     x0 = draw_white_curves(model, n, 0.0, "matched", rng)

@@ -251,6 +251,7 @@ def build_curve_set(cfg: DictConfig, which: str, executor: Any = None) -> CurveS
         "simulator": str(ctx.simulator.name),
         "denoise": type(ctx.denoiser).__name__,
         "convention": ctx.signal.convention,
+        "delay": str(getattr(ctx.signal.physics, "delay_model", "paper")),
         "tier_names": spec.tier_names,
         "tier_ranges": json.dumps(spec.tiers),
         "snr_definition": spec.snr_definition,

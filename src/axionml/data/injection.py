@@ -167,6 +167,24 @@ class SignalModel:
         nu = lo + (np.arange(n_positions) + 0.5) * (hi - lo) / n_positions
         return np.asarray(mass_for_resonance_ev(nu, self.convention), dtype=float)
 
+    def edge_mass_grid_ev(self, n_each_side: int = 4, step_sigma: float = 0.25) -> np.ndarray:
+        """Extra bank masses (eV) for the group delay: the smeared line at every channel edge ± k·step·σ_β·ν.
+
+        With ``physics.delay=group`` the template changes fastest while the velocity-smeared line
+        (width σ_β·ν) crosses a channel edge; a grid uniform in channel position covers that poorly
+        on wide channels (fitting factor min 0.73 with 64 masses per 10 MHz channel).  Empty for the
+        paper's delay.  Only masses inside :meth:`resonance_range_hz` are returned.
+        """
+        if not getattr(self.physics, "is_group", False):
+            return np.zeros(0)
+        lo, hi = self.resonance_range_hz()
+        edges = self.freqs_hz[0] - 0.5 * self.channel_width_hz + self.channel_width_hz * np.arange(self.n_chan + 1)
+        steps = np.arange(-int(n_each_side), int(n_each_side) + 1) * float(step_sigma)
+        line = edges[:, None] * (1 + steps[None, :] * self.physics.velocity.sigma_beta)
+        nu_r = (line * (1 - self.physics.beta0())).ravel()    # the rest-frame resonance of a line seen there
+        nu_r = nu_r[(nu_r > lo) & (nu_r < hi)]
+        return np.asarray(mass_for_resonance_ev(nu_r, self.convention), dtype=float) if nu_r.size else np.zeros(0)
+
     # ------------------------------------------------------------------ templates
     def template_s(self, m_a_ev: np.ndarray | float) -> np.ndarray:
         """Axion delay Δt(ν_k) in seconds for 1/f_a = 1 GeV⁻¹, shape ``(n_m, n_chan)``.

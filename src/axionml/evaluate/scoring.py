@@ -50,7 +50,8 @@ def signal_model_for(physics: PhysicsSettings, curves: CurveSet, edge_margin_cha
     Parameters
     ----------
     physics
-        Delay conventions; must be the convention the set was built in (``ConfigError`` otherwise).
+        Delay conventions; must be the convention and delay (group | paper) the set was built with
+        (``ConfigError`` otherwise).
     curves
         The curve set (its ``freqs_hz``, ``sigma_s`` and ``convention`` attribute are used).
     edge_margin_channels
@@ -60,6 +61,12 @@ def signal_model_for(physics: PhysicsSettings, curves: CurveSet, edge_margin_cha
     if set_convention is not None and str(set_convention) != str(physics.convention):
         raise ConfigError("physics.convention", f"{physics.convention!r} but the curve set used {set_convention!r}",
                           f"physics.convention={set_convention}")
+    # sets written before the group delay carry no 'delay' attribute: they were built with the paper's
+    set_delay = str(curves.attrs.get("delay", "paper"))
+    delay = str(getattr(physics, "delay_model", "paper"))
+    if set_delay != delay:
+        raise ConfigError("physics.delay", f"{delay!r} but the curve set was built with {set_delay!r}",
+                          f"physics.delay={set_delay} (the optimal detector's bank must use the set's delay)")
     sigma, _ = shared_sigma_s(curves)
     return SignalModel(physics=physics, freqs_hz=curves.freqs_hz, sigma_s=sigma,
                        edge_margin_channels=float(edge_margin_channels), nuisance_basis=curves.nuisance_basis)
@@ -75,8 +82,11 @@ def n_bank_positions(model: SignalModel, offsets_per_channel: int) -> int:
 def build_bank(model: SignalModel, snr_definition: str, offsets_per_channel: int) -> TemplateBank:
     """Template bank for the prior "mass uniform in channel position": a midpoint grid of
     ``offsets_per_channel`` masses per channel (even counts never put a resonance on a channel centre),
+    with the group delay also the line at each channel edge (:meth:`SignalModel.edge_mass_grid_ev`),
     whitened by the model's σ and scaled to unit SNR on ``snr_definition``."""
     masses = model.mass_grid_ev(n_bank_positions(model, offsets_per_channel))
+    # group delay: plus the line at every channel edge ± 0.25σ steps, where the template changes fastest
+    masses = np.concatenate([masses, model.edge_mass_grid_ev()])
     white = model.template_s(masses) / model.sigma_s[None, :]
     # unit SNR on the injected signal (the prior's amplitude), then what the timing fit leaves of it
     return TemplateBank(model.project(unit_snr_shapes(white, snr_definition)), masses, snr_definition)
