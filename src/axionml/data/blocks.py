@@ -113,6 +113,7 @@ def simulate_rows(ctx: BuildContext, plan_rows: dict[str, np.ndarray], seed_seq:
     definition = ctx.spec.snr_definition
     sig_rows = np.flatnonzero(label == 1)
     signal = np.zeros((n, n_chan))
+    fine = None    # (n, n_chan, n_fine) fine-frequency delays for a simulator that applies them itself
     sigma = ctx.signal.sigma_s
     template = np.zeros((n, n_chan), dtype=np.float32)   # s/σ; 0 for label 0
     out = {"snr_peak": np.zeros(n), "snr_matched": np.zeros(n), "snr_block": np.zeros(n),
@@ -126,6 +127,12 @@ def simulate_rows(ctx: BuildContext, plan_rows: dict[str, np.ndarray], seed_seq:
         inj = ctx.signal.inject(draws, target, definition, rng)
         take = np.zeros(sig_rows.size, dtype=int) if persistent else np.arange(sig_rows.size)
         signal[sig_rows] = inj["signal_s"][take]
+        n_fine = int(getattr(ctx.simulator, "fine_channels", 0) or 0)
+        if n_fine and getattr(ctx.signal.physics, "is_group", False) and not noiseless.any():
+            # the simulator delays each fine frequency itself; the channel mean must emerge from it
+            unit = ctx.signal.fine_template_s(inj["m_a_ev"], n_fine)
+            fine = np.zeros((n, n_chan, n_fine))
+            fine[sig_rows] = (unit * (inj["inv_fa_gev"] ** 2)[:, None, None])[take]
         # one whitened row per draw, then repeated: the same numbers as whitening every row
         template[sig_rows] = (inj["signal_s"] / sigma[None, :]).astype(np.float32)[take]
         for key in ("snr_peak", "snr_matched", "m_a_ev", "inv_fa_gev"):
@@ -136,7 +143,11 @@ def simulate_rows(ctx: BuildContext, plan_rows: dict[str, np.ndarray], seed_seq:
     mask = np.ones((n, n_chan), dtype=bool) if masked else None
     x = np.empty((n, n_chan)) if (n_sim < n or masked) else None
     if n_sim:
-        block = ctx.simulator.simulate_block(signal if n_sim == n else signal[simulated], noise_rng)
+        rows = signal if n_sim == n else signal[simulated]
+        if fine is None:
+            block = ctx.simulator.simulate_block(rows, noise_rng)
+        else:
+            block = ctx.simulator.simulate_block(rows, noise_rng, fine_delay_s=fine if n_sim == n else fine[simulated])
         denoised = ctx.denoiser.denoise(block, ctx.pulsar)
         residual = np.asarray(denoised.residual_s, dtype=float)
         if residual.shape != (n_sim, n_chan):

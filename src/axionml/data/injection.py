@@ -203,6 +203,28 @@ class SignalModel:
                               f"finite delays of shape ({m.size}, {self.n_chan})")
         return delay
 
+    def fine_template_s(self, m_a_ev: np.ndarray | float, n_fine: int) -> np.ndarray:
+        """Group delay of ``n_fine`` equal sub-channels of every channel, 1/f_a = 1 GeV⁻¹, ``(n_m, n_chan, n_fine)`` s.
+
+        Each sub-channel's value is its own channel mean; they are offset so that their mean over a
+        channel is exactly :meth:`template_s` (the reference ν1 term of the whole channel).  What a
+        simulation that delays each fine frequency by its own amount needs (the waterfall level).
+        """
+        require_int("n_fine", n_fine, ge=1)
+        if not getattr(self.physics, "is_group", False):
+            raise ConfigError("physics.delay", f"{getattr(self.physics, 'delay_model', 'paper')!r} has no "
+                              "structure inside a channel here", "physics.delay=group")
+        m = np.atleast_1d(np.asarray(m_a_ev, dtype=float))
+        sub = self.channel_width_hz / n_fine
+        offsets = (np.arange(n_fine) + 0.5) * sub - 0.5 * self.channel_width_hz
+        freqs = (self.freqs_hz[:, None] + offsets[None, :]).ravel()
+        raw = np.asarray(self.physics.delay(freqs[None, :], m[:, None], 1.0, channel_width_hz=sub), dtype=np.float64)
+        raw = raw.reshape(m.size, self.n_chan, n_fine)
+        whole = self.template_s(m)
+        # the sub-channel means average to the channel mean; only the reference term (a constant) differs
+        shift = np.mean(whole - raw.mean(axis=2), axis=1)
+        return raw + shift[:, None, None]
+
     def snr(self, signal_s: np.ndarray, definition: str) -> np.ndarray:
         """SNR of ``signal_s`` (s, ``(..., n_chan)``) against :attr:`sigma_s` by ``definition``."""
         return snr_function(definition)(signal_s, self.sigma_s)

@@ -37,8 +37,17 @@ from astropy import units as u
 from axionml.physics.delay import dispersion_delay_s
 from axionml.simulate.pulsar import Pulsar
 
+def fine_delay_transfer(n: int, fine_shift_samples: np.ndarray) -> np.ndarray:
+    """Transfer ``mean_j e^{−2πi k s_j / N}`` per harmonic ``k`` of a channel whose fine frequencies
+    are delayed by ``s_j`` samples (last axis), shape ``(..., N//2 + 1)``: the channel's pulse is the
+    mean of its fine frequencies' pulses (a flat bandpass), each shifted by its own delay."""
+    k = np.fft.rfftfreq(n) * n
+    shift = np.mod(np.asarray(fine_shift_samples, dtype=float), n)
+    return np.mean(np.exp((-2j * np.pi / n) * shift[..., :, None] * k), axis=-2)
+
+
 def fourier_shift(rows: np.ndarray, shift_samples: np.ndarray | float,
-                  smear_samples: np.ndarray | float | None = None) -> np.ndarray:
+                  smear_samples: np.ndarray | float | None = None, transfer: np.ndarray | None = None) -> np.ndarray:
     """Delay each row of a periodic series by ``shift_samples`` (fractional samples allowed).
 
     Fourier shift theorem, ``X_k → X_k e^{−2πi k s / N}``, with ``irfft(..., n=N)`` so odd ``N``
@@ -46,7 +55,8 @@ def fourier_shift(rows: np.ndarray, shift_samples: np.ndarray | float,
     broadcasts against ``rows.shape[:-1]``.  Positive shifts move features to later samples.
     ``smear_samples`` (same broadcasting) also convolves each row with a boxcar of that width,
     ``X_k → X_k sinc(k w / N)``: the intra-channel dispersion smearing
-    (:func:`axionml.simulate.radiometer.smearing_time_s`).
+    (:func:`axionml.simulate.radiometer.smearing_time_s`).  ``transfer`` (``(..., N//2 + 1)``, complex)
+    multiplies the spectrum too, e.g. :func:`fine_delay_transfer`.
     """
     data = np.asarray(rows)
     if data.dtype != np.float32:          # float32 rows (PsrSigSim's folds) are shifted in single precision
@@ -62,6 +72,8 @@ def fourier_shift(rows: np.ndarray, shift_samples: np.ndarray | float,
     spectrum = np.fft.rfft(data, axis=-1) * phase
     if smear_samples is not None:
         spectrum *= _boxcar_transfer(n, np.asarray(smear_samples, dtype=float)).astype(spectrum.real.dtype)
+    if transfer is not None:
+        spectrum = spectrum * np.asarray(transfer).astype(spectrum.dtype)
     if n % 2 == 0:
         # the Nyquist term of a real series must stay real: keep its real-symmetric part only
         spectrum[..., -1] = np.real(spectrum[..., -1])
@@ -176,14 +188,16 @@ def _dispersing_ism_class() -> type:
 
         _extra_delay_s = None
         _smear_s = None
+        _fine_delay_s = None
 
-        def disperse(self, signal, dm, extra_delay_s=None, smear_s=None):  # noqa: D102
+        def disperse(self, signal, dm, extra_delay_s=None, smear_s=None, fine_delay_s=None):  # noqa: D102
             self._extra_delay_s = None if extra_delay_s is None else np.asarray(extra_delay_s, dtype=float)
             self._smear_s = None if smear_s is None else np.asarray(smear_s, dtype=float)
+            self._fine_delay_s = None if fine_delay_s is None else np.asarray(fine_delay_s, dtype=float)
             try:
                 super().disperse(signal, dm)
             finally:
-                self._extra_delay_s = self._smear_s = None
+                self._extra_delay_s = self._smear_s = self._fine_delay_s = None
 
         def _disperse_filterbank(self, signal, dm):
             # PsrSigSim's own K (DM_K = 1/2.41e-4 s MHz² cm³/pc) is the "pint" k_DM
@@ -194,11 +208,16 @@ def _dispersing_ism_class() -> type:
                     raise ValueError(f"extra_delay_s has shape {self._extra_delay_s.shape}, "
                                      f"expected ({signal.Nchan},)")
                 delays_s = delays_s + self._extra_delay_s
-            added = (delays_s * u.s).to(u.ms)
-            signal._delay = added if signal.delay is None else signal._delay + added
             rate_hz = signal.samprate.to_value(u.Hz)
+            transfer = None
+            if self._fine_delay_s is not None:   # each fine frequency of a channel delayed by its own amount
+                if self._fine_delay_s.ndim != 2 or self._fine_delay_s.shape[0] != signal.Nchan:
+                    raise ValueError(f"fine_delay_s has shape {self._fine_delay_s.shape}, expected ({signal.Nchan}, n_fine)")
+                transfer = fine_delay_transfer(signal.data.shape[-1], self._fine_delay_s * rate_hz)
+            added = ((delays_s + (0.0 if transfer is None else self._fine_delay_s.mean(axis=1))) * u.s).to(u.ms)
+            signal._delay = added if signal.delay is None else signal._delay + added
             smear = None if self._smear_s is None else self._smear_s * rate_hz
-            signal._data = fourier_shift(signal.data, delays_s * rate_hz, smear).astype(signal.data.dtype)
+            signal._data = fourier_shift(signal.data, delays_s * rate_hz, smear, transfer).astype(signal.data.dtype)
 
     return DispersingISM
 
@@ -206,9 +225,11 @@ def _dispersing_ism_class() -> type:
 def dispersing_ism():
     """A PsrSigSim ``ISM`` subclass instance with :func:`fourier_shift` dispersion.
 
-    ``.disperse(signal, dm, extra_delay_s=None, smear_s=None)`` delays every channel by ``K·DM/ν²``
-    plus ``extra_delay_s`` (s, shape ``(Nchan,)`` or scalar) without shortening odd-length rows, and
-    smears it by a boxcar of ``smear_s`` (s, the intra-channel dispersion smearing) when given.
+    ``.disperse(signal, dm, extra_delay_s=None, smear_s=None, fine_delay_s=None)`` delays every channel
+    by ``K·DM/ν²`` plus ``extra_delay_s`` (s, shape ``(Nchan,)`` or scalar) without shortening odd-length
+    rows, and smears it by a boxcar of ``smear_s`` (s, the intra-channel dispersion smearing) when
+    given.  ``fine_delay_s`` (s, ``(Nchan, n_fine)``) delays each of a channel's fine frequencies by its
+    own amount on top (:func:`fine_delay_transfer`): the channel's mean delay then emerges from the pulse.
     """
     return _dispersing_ism_class()()
 

@@ -21,6 +21,12 @@ PsrSigSim's per-tile χ² draw through numpy's legacy global RNG was a third of 
 factor that maps PsrSigSim's noise to the radiometer equation is recorded per channel either way
 (``EpochWaterfall.noise_calibration``, ``truth["noise_calibration"]``).
 
+**The axion delay inside a channel.**  With ``physics.delay=group`` the builder passes the group
+delay of ``fine_channels`` sub-channels of every channel (:meth:`~axionml.data.injection.SignalModel.fine_template_s`);
+each channel's pulse is then the mean of its fine frequencies' pulses, each shifted by its own delay
+(:func:`~axionml.simulate.psrsigsim_compat.fine_delay_transfer`), so the channel-mean delay the
+timing measures emerges from the simulated waterfall instead of being put in per channel.
+
 **Smearing and bins.**  Each channel's pulse (and its timing template) is smeared by the
 intra-channel dispersion delay (:func:`~axionml.simulate.radiometer.smearing_time_s`), as the
 radiometer σ assumes.  The fold has ``fft_friendly_bins`` phase bins (see :class:`WaterfallSimulator`).
@@ -187,7 +193,7 @@ class WaterfallSimulator:
                        backend=Backend(samprate=self.sample_rate_hz / 1e6, name="fold"))
         return tel
 
-    def _render_tile(self, tile: int, extra_delay_s: np.ndarray):
+    def _render_tile(self, tile: int, extra_delay_s: np.ndarray, fine_delay_s: np.ndarray | None = None):
         """PsrSigSim pulses of one tile, dispersed (+ extra delay) and smeared; numpy's global RNG is the
         caller's.  Returns (signal, its PsrSigSim pulsar, pulse in data units (cpt, n_bins), mJy per unit)."""
         obs = self.observation
@@ -208,7 +214,7 @@ class WaterfallSimulator:
         mjy_per_unit = self.pulsar.flux_mjy_at(freqs_hz) / (pss_pulsar.Profiles.profiles.mean(axis=1) * signal.Nfold)
         rows = slice(tile * cpt, (tile + 1) * cpt)
         compat.dispersing_ism().disperse(signal, self.pulsar.dm_pc_cm3, extra_delay_s=extra_delay_s,
-                                         smear_s=self.smear_s[rows])
+                                         smear_s=self.smear_s[rows], fine_delay_s=fine_delay_s)
         return signal, pss_pulsar, np.array(signal.data, dtype=float), mjy_per_unit
 
     def _calibration(self, signal, pss_pulsar, mjy_per_unit: np.ndarray) -> tuple[np.ndarray, float, float]:
@@ -224,7 +230,7 @@ class WaterfallSimulator:
 
     # ------------------------------------------------------------------ one epoch
     def epoch_waterfall(self, rng: np.random.Generator, extra_delay_s: np.ndarray | float = 0.0,
-                        *, radiometer: bool | None = None) -> EpochWaterfall:
+                        *, radiometer: bool | None = None, fine_delay_s: np.ndarray | None = None) -> EpochWaterfall:
         """Simulate one epoch's folded 1–2 GHz waterfall, shape ``(n_chan, n_bins)`` in mJy.
 
         Parameters
@@ -236,16 +242,26 @@ class WaterfallSimulator:
             the axion delay plus the epoch's red-noise shift.
         radiometer
             Add radiometer noise (default: ``noise.radiometer``).
+        fine_delay_s
+            Optional ``(n_chan, n_fine)`` delays (s) of each channel's fine frequencies, applied on top
+            of ``extra_delay_s`` inside each channel (the axion group delay, whose channel mean then
+            emerges from the simulated pulse).
         """
         obs = self.observation
         n_chan, cpt = obs.n_chan, obs.channels_per_tile
         extra = np.broadcast_to(np.asarray(extra_delay_s, dtype=float), (n_chan,))
         if not np.all(np.isfinite(extra)):
             raise ConfigError("extra_delay_s", "contains NaN or inf", "finite delays in seconds")
+        fine = None
+        if fine_delay_s is not None:
+            fine = np.asarray(fine_delay_s, dtype=float)
+            if fine.ndim != 2 or fine.shape[0] != n_chan or not np.all(np.isfinite(fine)):
+                raise ConfigError("fine_delay_s", f"shape {fine.shape} or non-finite", f"finite ({n_chan}, n_fine) s")
         use_noise = self.noise.radiometer if radiometer is None else bool(radiometer)
         pulse_rng, noise_rng = rng.spawn(2)
         with compat.global_numpy_seed(pulse_rng):   # PsrSigSim's χ² pulse draws, one seeding per epoch
-            tiles = [self._render_tile(t, extra[t * cpt:(t + 1) * cpt]) for t in range(obs.n_tiles)]
+            tiles = [self._render_tile(t, extra[t * cpt:(t + 1) * cpt],
+                                       None if fine is None else fine[t * cpt:(t + 1) * cpt]) for t in range(obs.n_tiles)]
         units = np.concatenate([t[3] for t in tiles])
         data = np.concatenate([t[2] for t in tiles]) * units[:, None]
         calibration = np.full(n_chan, np.nan)
@@ -303,7 +319,11 @@ class WaterfallSimulator:
         """Epochs of a block: from the pulsar's PEPOCH at the observation cadence (MJD)."""
         return self.observation.epochs_mjd(self.pulsar.pepoch_mjd, n_epochs)
 
-    def simulate_block(self, injected_delay_s: np.ndarray, rng: np.random.Generator) -> TimingBlock:
+    #: Fine frequencies per channel at which :meth:`simulate_block` can apply a group delay itself.
+    fine_channels = 32
+
+    def simulate_block(self, injected_delay_s: np.ndarray, rng: np.random.Generator,
+                       fine_delay_s: np.ndarray | None = None) -> TimingBlock:
         """Simulate ``n_epochs`` epochs with ``injected_delay_s`` and time every channel.
 
         Parameters
@@ -312,6 +332,10 @@ class WaterfallSimulator:
             Extra (axion) delay per epoch and channel (s), shape ``(n_epochs, n_chan)``.
         rng
             Random generator; the block is a deterministic function of its state.
+        fine_delay_s
+            Optional ``(n_epochs, n_chan, n_fine)`` delays (s) of each channel's fine frequencies; then
+            they, not ``injected_delay_s``, delay the pulse, and the channel's mean delay emerges from
+            the simulated waterfall (``injected_delay_s`` should be their mean; it is the recorded truth).
 
         Red noise needs at least two epochs (its Fourier basis is defined on their span); a
         one-epoch block has none.  Without radiometer noise (``noise.radiometer`` false or
@@ -333,6 +357,12 @@ class WaterfallSimulator:
         if not np.all(np.isfinite(injected)):
             raise ConfigError("injected_delay_s", "contains NaN or inf", "finite delays in seconds")
         n_epochs = injected.shape[0]
+        fine = None
+        if fine_delay_s is not None:
+            fine = np.asarray(fine_delay_s, dtype=float)
+            if fine.ndim != 3 or fine.shape[:2] != injected.shape or not np.all(np.isfinite(fine)):
+                raise ConfigError("fine_delay_s", f"shape {fine.shape} or non-finite",
+                                  f"finite ({n_epochs}, {self.observation.n_chan}, n_fine) s")
         epochs = self.epochs_mjd(n_epochs)
         red_rng, *epoch_rngs = rng.spawn(n_epochs + 1)
         red = (self.noise.sample_red_noise(epochs, red_rng) if n_epochs >= 2 and self.noise.red_noise
@@ -343,7 +373,10 @@ class WaterfallSimulator:
         noisy = self.noise.radiometer and self.noise.radiometer_scale > 0
         radiometer_sigma = self._radiometer_sigma_s
         for e in range(n_epochs):
-            wf = self.epoch_waterfall(epoch_rngs[e], injected[e] + red[e], radiometer=noisy)
+            if fine is None:
+                wf = self.epoch_waterfall(epoch_rngs[e], injected[e] + red[e], radiometer=noisy)
+            else:   # the red-noise shift is achromatic; the axion delay acts per fine frequency
+                wf = self.epoch_waterfall(epoch_rngs[e], red[e], radiometer=noisy, fine_delay_s=fine[e])
             delay[e], sigma[e] = self.time_epoch(wf)
             calibration = wf.noise_calibration
         if not noisy:  # as the cheaper levels do: keep the radiometer σ so whitened curves exist
