@@ -21,6 +21,16 @@ def test_peak_figure_in_the_paper_convention_with_overrides(physics_conf, tmp_pa
     assert png_ok(out / "peak.png")
 
 
+def test_peak_figure_group_default_and_paper_delay(physics_conf, tmp_path, png_ok):
+    from PIL import Image
+
+    for delay in ("group", "paper"):
+        out = tmp_path / delay
+        assert main(["figure", "peak", f"paths.figures_dir={out}", f"physics.delay={delay}"]) == 0
+        assert png_ok(out / "peak.png")
+        assert Image.open(out / "peak.png").text["Description"].startswith(f"{delay} delay")
+
+
 @pytest.mark.parametrize("override, words", [
     ("physics.convention=angular", ["physics.convention", "'physical' | 'paper'"]),
     ("physics.shape=gaussian", ["physics.shape", "'abs' | 'signed'"]),
@@ -29,6 +39,11 @@ def test_peak_figure_in_the_paper_convention_with_overrides(physics_conf, tmp_pa
     ("physics.distance_m=0", ["physics.distance_m", "> 0"]),
     ("physics.ref_freq_hz=nan", ["physics.ref_freq_hz", "> 0"]),
     ("+figure.peak.nu2_min_hz=-1", ["band.low_hz", "> 0"]),
+    ("physics.delay=phase", ["physics.delay", "'group' | 'paper'"]),
+    ("physics.bandpass=gaussian", ["physics.bandpass", "'flat' | 'raised_cosine'"]),
+    ("physics.velocity.sigma_km_s=-5", ["physics.velocity.sigma_km_s", ">= 0"]),
+    ("+physics.velocity.speed=5", ["physics.velocity", "unknown keys"]),
+    ("physics.velocity.ra=nowhere", ["physics.velocity.ra/dec"]),
     ("+figure.peak.bogus=1", ["figure.peak", "unknown"]),
 ])
 def test_bad_input_exits_2_with_one_line(physics_conf, tmp_path, capsys, override, words):

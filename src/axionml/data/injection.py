@@ -16,7 +16,10 @@ SNR definitions (DESIGN §4), for a signal ``s_k`` in channel ``k`` with noise `
 * ``matched``: ``sqrt(Σ_k (s_k/σ_k)²)`` — the optimal (matched-filter) SNR that bounds any detector.
 
 The evaluation's Bayes-optimal detector reuses this class for its template bank
-(:meth:`SignalModel.mass_grid_ev` + :meth:`SignalModel.template_s`).
+(:meth:`SignalModel.mass_grid_ev` + :meth:`SignalModel.template_s`; with the group delay also
+:meth:`SignalModel.edge_mass_grid_ev`).  With ``physics.delay=group`` (default) a template is the
+channel-mean group delay on this grid (:mod:`axionml.physics.group_delay`);
+:meth:`SignalModel.fine_template_s` gives it per fine frequency for the waterfall level.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The paper's "time delay matrix" and the sensitivity boundary 1/f_a,min(m_a) (paper §4).
+"""The "time delay matrix" and the sensitivity boundary 1/f_a,min(m_a) (paper §4), group or paper delay.
 
 For a band [ν_lo, ν_hi] channelised at a resolution Δν (channel centres ν_k = ν_lo + (k + ½)Δν),
 the detectable delay for (m_a, 1/f_a) is the largest |Δt| over the channels,
@@ -12,6 +12,15 @@ because Δt ∝ g² ∝ (1/f_a)².  The region T ≥ Δt_min is probeable, so th
 :func:`max_delay_over_band` computes T(m_a, 1) for many masses by scanning the channels in chunks
 (the 115 GHz band at 100 kHz has 1.15 M channels; a chunk of ``chunk_channels`` keeps the working
 memory at a few × n_m × chunk × 8 bytes).  :func:`delay_matrix` gives the full 2-D matrix.
+
+Group delay (``physics.delay=group``)
+-------------------------------------
+Every channel is the channel-mean group delay over the resolution Δν (what a timing channel
+measures; :func:`group_max_delay_over_band`), relative to the reference channel at ν1.  The smeared
+line is resolved by fine grids, so ``worst`` takes the smallest peak over eight grid phases, and
+``candidates`` scans the band ends plus every channel within ±8 σ_β·ν of the line.  Beside each
+boundary the largest optical depth of the line at that coupling is computed
+(:func:`max_optical_depth_over_band`, :attr:`SensitivityResult.optical_depth_at_boundary`).
 
 Grid alignment (documented choice)
 ----------------------------------
