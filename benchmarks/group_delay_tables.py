@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from axionml.physics import PhysicsSettings, Scenario, SensitivityStudy
-from axionml.physics.sensitivity import max_optical_depth_over_band
+from axionml.physics.group_sensitivity import max_optical_depth_over_band
 from axionml.physics.units import energy_per_hz_ev_s
 
 SCENARIOS = [Scenario("1e-8 s, 1-2 GHz", 1e-8, 1e9, 2e9, 1e5), Scenario("1e-19 s, 1-116 GHz", 1e-19, 1e9, 1.16e11, 1e5)]

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from axionml.physics import ChannelGrid, PhysicsSettings, SensitivityStudy, max_delay_over_band
-from axionml.physics.sensitivity import Scenario, max_optical_depth_over_band
+from axionml.physics.group_sensitivity import max_optical_depth_over_band
+from axionml.physics.sensitivity import Scenario
 
 GRID = ChannelGrid(1e9, 2e9, 1e6)
 MASSES = np.concatenate([np.geomspace(1e-7, 1e-3, 7), np.geomspace(8.5e-6, 1.6e-5, 23)])

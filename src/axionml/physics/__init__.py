@@ -47,6 +47,7 @@ _EXPORTS = {
     "optical_depth": "axionml.physics.group_delay",
     "phase_s_ev": "axionml.physics.group_delay",
     "max_delay_over_band": "axionml.physics.sensitivity",
+    "max_optical_depth_over_band": "axionml.physics.group_sensitivity",
     "plasma_delay": "axionml.physics.delay",
     "read_limit_file": "axionml.physics.limits",
     "resolve_limits_dir": "axionml.physics.limits",
