@@ -151,10 +151,25 @@ def test_optical_depth_is_the_gaussian_line_and_vanishes_far_away():
     from axionml.physics.units import HBAR_EV_S
     lo, hi = energy(1.3999e9), energy(1.4001e9)
     tau = optical_depth(lo, hi, M_A, SIGMA_B, 0.0, 1.0)
-    assert tau == pytest.approx(1 / (8 * (M_A / 2)) * np.sqrt(2 * np.pi) / SIGMA_B / HBAR_EV_S, rel=1e-12, abs=0)
-    # the Dawson form's imaginary partner: Im of the PV-plus-delta average, by quadrature of the Gaussian
+    pdf_at_centre = 1 / (np.sqrt(2 * np.pi) * SIGMA_B)          # Im ⟨1/(a − β − i0)⟩ = π·pdf(a)
+    assert tau == pytest.approx(1 / (8 * (M_A / 2)) * np.pi * pdf_at_centre / HBAR_EV_S, rel=1e-12, abs=0)
     far = optical_depth(energy(1.5e9), energy(1.51e9), M_A, SIGMA_B, 0.0, 1.0)
     assert far < 1e-100 * tau
+
+
+def test_phase_and_optical_depth_are_one_faddeeva_function():
+    """(√2/σ)(√π/2)·w(z) = Gaussian line + i·(√2/σ)F(z): the real phase and the line from scipy's wofz."""
+    from scipy.special import wofz
+
+    from axionml.physics.units import HBAR_EV_S
+    for nu in (1.3997e9, 1.4e9, 1.4004e9):
+        e = energy(nu)
+        z = [(1 - M_A / (2 * e) - BETA_SUN) / (np.sqrt(2) * SIGMA_B), (1 + M_A / (2 * e) - BETA_SUN) / (np.sqrt(2) * SIGMA_B)]
+        w = [np.sqrt(2) / SIGMA_B * np.sqrt(np.pi) / 2 * wofz(zz) for zz in z]
+        assert smeared_phase_s_ev(e, M_A, SIGMA_B, BETA_SUN) == pytest.approx(
+            -1 / (8 * e) * (w[0].imag + w[1].imag), rel=1e-10, abs=0)
+        assert optical_depth(e, e, M_A, SIGMA_B, BETA_SUN, 1.0) == pytest.approx(
+            1 / (8 * e) * w[0].real / HBAR_EV_S, rel=1e-10, abs=0)
 
 
 def test_bad_group_inputs_name_the_field():

@@ -28,7 +28,8 @@ raised-cosine bandpass of roll-off α is a flat channel convolved with a cosine 
 half-width αΔE/2, so its mean is ∫ p(u)·[Φ_s(E_hi + u) − Φ_s(E_lo + u)]/ΔE du (Gauss–Legendre).
 
 The same pole has an imaginary part, a Gaussian line of width σ_β·ν_r: |Im Φ_s|/ħ =
-(P/(8Eħ))·(√(2π)/σ_β)·exp(−z₋²) e-folds of field amplitude (:func:`optical_depth`).  Where it is
+(P/(8Eħ))·(√(π/2)/σ_β)·exp(−z₋²) e-folds of field amplitude (π times the Gaussian
+density of the pole) (:func:`optical_depth`).  Where it is
 not small the medium is no small perturbation and a delay-only model does not describe the data.
 
 Every function broadcasts its array arguments; ``sigma_beta = 0`` gives the unsmeared line.
@@ -164,7 +165,7 @@ def optical_depth(e_lo_ev, e_hi_ev, m_a_ev, sigma_beta, beta0=0.0, prefactor_s_e
     if np.all(sig == 0):
         return np.where((lo <= line) & (line <= hi), np.inf, 0.0) + 0 * e
     z_minus = (1 - m / (2 * e) - b0) / (np.sqrt(2.0) * sig)
-    im = prefactor_s_ev2 / (8 * e) * (np.sqrt(2 * np.pi) / sig) * np.exp(-z_minus**2)
+    im = prefactor_s_ev2 / (8 * e) * (np.sqrt(np.pi / 2) / sig) * np.exp(-z_minus**2)   # π × the Gaussian pdf
     return im / HBAR_EV_S
 
 
