@@ -189,3 +189,16 @@ def test_bad_group_inputs_name_the_field():
         PhysicsSettings(velocity={"sigma_km_s": -1.0})
     with pytest.raises(ConfigError, match="ra/dec"):
         PhysicsSettings(velocity={"ra": "not a place", "dec": "x"})
+
+
+def test_per_toa_delays_broadcast_frequency_width_and_epoch():
+    """Real data: one delay per TOA at its own frequency, channel width and epoch (annual Earth motion)."""
+    physics = PhysicsSettings(velocity={"annual": True, "ra": "18:57:36.39", "dec": "09:43:17.2"})
+    freqs = np.array([1.38e9, 1.41e9, 1.52e9, 0.43e9])
+    widths = np.array([1.5625e6, 1.5625e6, 12.5e6, 1.5625e6])
+    mjd = np.array([55000.0, 55100.0, 55200.0, 55300.0])
+    together = physics.delay(freqs, 1.16e-5, 1e-3, widths, mjd=mjd)
+    one_by_one = [physics.delay(f, 1.16e-5, 1e-3, w, mjd=t) for f, w, t in zip(freqs, widths, mjd)]
+    np.testing.assert_allclose(together, np.ravel(one_by_one), rtol=1e-13)
+    still = PhysicsSettings(velocity={"ra": "18:57:36.39", "dec": "09:43:17.2"}).delay(freqs, 1.16e-5, 1e-3, widths)
+    assert not np.allclose(together, still, rtol=1e-6, atol=0)   # the Earth's motion moves the line
