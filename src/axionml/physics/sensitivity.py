@@ -1,4 +1,4 @@
-"""The paper's "time delay matrix" and the sensitivity boundary 1/f_a,min(m_a) (paper §4).
+"""The "time delay matrix" and the sensitivity boundary 1/f_a,min(m_a) (paper §4), group or paper delay.
 
 For a band [ν_lo, ν_hi] channelised at a resolution Δν (channel centres ν_k = ν_lo + (k + ½)Δν),
 the detectable delay for (m_a, 1/f_a) is the largest |Δt| over the channels,
@@ -12,6 +12,15 @@ because Δt ∝ g² ∝ (1/f_a)².  The region T ≥ Δt_min is probeable, so th
 :func:`max_delay_over_band` computes T(m_a, 1) for many masses by scanning the channels in chunks
 (the 115 GHz band at 100 kHz has 1.15 M channels; a chunk of ``chunk_channels`` keeps the working
 memory at a few × n_m × chunk × 8 bytes).  :func:`delay_matrix` gives the full 2-D matrix.
+
+Group delay (``physics.delay=group``)
+-------------------------------------
+Every channel is the channel-mean group delay over the resolution Δν (what a timing channel
+measures; :func:`~axionml.physics.group_sensitivity.group_max_delay_over_band`), relative to the reference channel at ν1.  The smeared
+line is resolved by fine grids, so ``worst`` takes the smallest peak over eight grid phases, and
+``candidates`` scans the band ends plus every channel within ±8 σ_β·ν of the line.  Beside each
+boundary the largest optical depth of the line at that coupling is computed
+(:func:`~axionml.physics.group_sensitivity.max_optical_depth_over_band`, :attr:`SensitivityResult.optical_depth_at_boundary`).
 
 Grid alignment (documented choice)
 ----------------------------------
@@ -37,7 +46,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from axionml.exceptions import ConfigError, require_choice, require_int
-from axionml.physics.delay import PhysicsSettings, delay_prefactor_s_ev2, delay_unit_coupling_s
+from axionml.physics.delay import delay_prefactor_s_ev2, delay_unit_coupling_s
+from axionml.physics.settings import PhysicsSettings
 from axionml.physics.units import energy_per_hz_ev_s, require_positive_finite
 
 #: Allowed values of ``alignment``.
@@ -132,6 +142,10 @@ def _max_delay_over_band(m_a_ev, grid, physics, inv_fa_gev, alignment, chunk_cha
     inv_fa = float(require_positive_finite("inv_fa_gev", inv_fa_gev))
     require_int("sensitivity.chunk_channels", chunk_channels, ge=1)
     require_choice("sensitivity.method", method, METHODS)
+    if getattr(physics, "is_group", False):
+        from axionml.physics.group_sensitivity import group_max_delay_over_band
+
+        return group_max_delay_over_band(m, grid, physics, inv_fa, alignment, chunk_channels, method)
     flat = m.reshape(-1)
     shifts = grid_shifts_hz(grid, flat, physics, alignment)[:, None]
     masses = flat[:, None]
@@ -214,9 +228,18 @@ class SensitivityResult:
     max_delay_unit_s: np.ndarray
     inv_fa_min_gev: np.ndarray
 
+    #: Largest optical depth |Im Φ_s|/ħ over the band at the boundary 1/f_a,min, per mass (NaN: not computed).
+    optical_depth_at_boundary: np.ndarray | None = None
+
     def matrix(self, inv_fa_gev) -> np.ndarray:
         """Time delay matrix (n_m, n_fa) in seconds on the given 1/f_a grid."""
         return delay_matrix(self.max_delay_unit_s, inv_fa_gev)
+
+    def opaque_inv_fa_gev(self, threshold: float = 0.1) -> np.ndarray:
+        """Per mass, the 1/f_a above which the optical depth exceeds ``threshold`` (it grows as (1/f_a)²)."""
+        tau = self.optical_depth_at_boundary
+        with np.errstate(divide="ignore"):
+            return self.inv_fa_min_gev * np.sqrt(threshold / tau)
 
 
 def _as_records(value, cls, field_name):
@@ -319,7 +342,12 @@ class SensitivityStudy:
         masses = self.m_a_grid_ev if m_a_ev is None else require_positive_finite("m_a_ev", m_a_ev)
         t_unit = max_delay_over_band(masses, scenario.grid, physics, alignment=self.alignment,
                                      chunk_channels=self.chunk_channels, method=self.method)
-        return SensitivityResult(scenario, masses, t_unit, boundary_inv_fa_gev(t_unit, scenario.dt_min_s))
+        bound = boundary_inv_fa_gev(t_unit, scenario.dt_min_s)
+        finite = np.where(np.isfinite(bound), bound, 1.0)
+        from axionml.physics.group_sensitivity import max_optical_depth_over_band
+
+        tau = np.where(np.isfinite(bound), max_optical_depth_over_band(masses, scenario.grid, physics, finite), np.nan)
+        return SensitivityResult(scenario, masses, t_unit, bound, tau)
 
     def run(self, physics: PhysicsSettings, m_a_ev=None) -> list[SensitivityResult]:
         """:meth:`run_scenario` for every scenario."""
@@ -337,8 +365,8 @@ def peak_contrast(freqs_hz, m_a_ev, physics: PhysicsSettings) -> dict[str, float
     m = float(require_positive_finite("m_a_ev", m_a_ev))
     energy = freqs * energy_per_hz_ev_s(physics.convention)
     single = 1.0 / np.abs(4 * energy**2 - m**2)
-    dt = np.abs(physics.delay(freqs, m, 1.0, channel_width_hz=None if physics.channel_response == "sample"
-                              else float(np.median(np.diff(freqs)))))
+    average = getattr(physics, "is_group", False) or physics.channel_response != "sample"
+    dt = np.abs(physics.delay(freqs, m, 1.0, channel_width_hz=float(np.median(np.diff(freqs))) if average else None))
     return {
         "single_frequency_ratio": float(single.max() / single.min()),
         "delay_ratio": float(dt.max() / dt[dt > 0].min()),
