@@ -18,15 +18,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from axionml.building import instantiate_checked
 from axionml.commands.common import evaluate_settings, physics_settings
-from axionml.config import instantiate_checked
 from axionml.data.build import ensure_curve_set, load_spec
 from axionml.data.curves import CurveSet
 from axionml.evaluate import report
 from axionml.evaluate.ablation import ablation_rows, markdown_ablation
 from axionml.evaluate.scoring import (
     check_grid,
-    load_model,
     network_scores,
     operating_threshold,
     optimal_detector,
@@ -87,6 +86,8 @@ def run(cfg: DictConfig) -> list[Path]:
     runs = find_runs(sweep_dir)
     check_output_dir("sweep_dir", sweep_dir)   # the table and figure go there: writable before any work
     check_output_dir("paths.data_dir", Path(str(cfg.paths.data_dir)) / "curves")
+    from axionml.training.checkpoint import load_model  # deferred: torch + Lightning (~2 s) once checkpoints are read
+
     modules = {name: load_model(str(path)) for name, path in runs.items()}  # every checkpoint checked first
     info = {name: run_info(path.parent.parent) for name, path in runs.items()}   # and every curriculum.json
     grid = instantiate_checked(cfg.observation, "observation").freqs_hz
@@ -118,8 +119,9 @@ def run(cfg: DictConfig) -> list[Path]:
     variants = list(modules)
     text = (f"Ablation on {test_path.name} ({len(curves)} curves, {definition} SNR). Cells: ROC AUC / TPR at 5% FPR; "
             f"last column: mean over tiers of the FPR at each network's calibrated threshold. Optimal detector: "
-            f"{detector.kind}.\n\n" + markdown_ablation(rows, variants, tiers,
-                                                       {n: f"{info[n]['stages']}, {100 * info[n]['label_fraction']:g}% labels" for n in variants}))
+            f"{detector.kind}.\n\n")
+    notes = {n: f"{info[n]['stages']}, {100 * info[n]['label_fraction']:g}% labels" for n in variants}
+    text += markdown_ablation(rows, variants, tiers, notes)
     return [report.write_text_atomic(sweep_dir / "ablation.md", text),
             report.write_csv_atomic(sweep_dir / "ablation.csv", rows),
             plot_ablation(rows, variants, list(tiers), sweep_dir, "ablation", f"{sweep_dir.name} · {definition} SNR")]

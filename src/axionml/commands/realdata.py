@@ -23,17 +23,17 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from axionml.building import instantiate_checked
 from axionml.commands.common import evaluate_settings
-from axionml.config import instantiate_checked
-from axionml.evaluate import report
 from axionml.data.curves import check_same_grid
-from axionml.evaluate.scoring import check_grid, load_model, network_scores, operating_threshold
+from axionml.evaluate import report
+from axionml.evaluate.scoring import check_grid, network_scores, operating_threshold
 from axionml.exceptions import AxionMLError, ConfigError, DataFileError
 from axionml.io.paths import check_output_dir
 from axionml.realdata.combine import combined_limits, combined_summary, split_by_whiteness, three_masses
 from axionml.realdata.grids import backend_grids
-from axionml.realdata.outputs import staged_outputs, write_pulsar
 from axionml.realdata.jobs import Failed, analyse_job, job_seeds, load_pair, run_all
+from axionml.realdata.outputs import staged_outputs, write_pulsar
 from axionml.realdata.pipeline import bank_templates, clopper_pearson, pulsar_limits
 from axionml.realdata.settings import RealDataSettings
 
@@ -45,17 +45,19 @@ log = logging.getLogger(__name__)
 
 def _load_network(cfg: DictConfig):
     """The ``ckpt`` model, loaded before any TOA is read (a bad checkpoint is refused before the analysis)."""
+    from axionml.training.checkpoint import load_model  # deferred: torch + Lightning (~2 s), only with ckpt=
+
     try:
         return load_model(cfg.get("ckpt"))
     except AxionMLError:
         raise
-    except Exception as err:  # noqa: BLE001 - any loader failure means "not a usable axionml checkpoint"
+    except Exception as err:  # any loader failure means "not a usable axionml checkpoint"
         raise DataFileError("ckpt", f"{cfg.ckpt} could not be loaded ({type(err).__name__})",
                             "a checkpoint written by axionml training") from err
 
 
 def _network(module, result, settings: RealDataSettings, fixed: float | None, rng: np.random.Generator):
-    """Network scores of the real epochs at the checkpoint's calibrated operating threshold (issue 9:
+    """Network scores of the real epochs at the checkpoint's calibrated operating threshold (it is
     set on the validation noise curves of its training sets; ``evaluate.threshold`` overrides it), the
     fraction of real epochs above it beside the fraction of ``realdata.n_sim`` fresh simulated nulls of
     the fitted noise model (the real σ and masks) above it, both with 95% binomial intervals; and, for

@@ -71,7 +71,7 @@ from axionml.physics.units import (
 SHAPES: tuple[str, ...] = ("abs", "signed")
 #: Which delay: the group delay a timing channel measures (default) or the paper's formula.
 DELAYS: tuple[str, ...] = ("group", "paper")
-#: Allowed channel responses of :class:`PhysicsSettings`.
+#: Allowed channel responses of :class:`~axionml.physics.settings.PhysicsSettings`.
 CHANNEL_RESPONSES: tuple[str, ...] = ("sample", "average")
 
 #: Dispersion constant k_DM = e²/(8π² ε0 m_e c) in s Hz² (pc cm⁻³)⁻¹: SI m² s⁻¹ times the column
@@ -387,11 +387,3 @@ def plasma_delay(freqs_hz, dm_pc_cm3, *, ref_freq_hz=DEFAULT_REF_FREQ_HZ, consta
     ref = require_positive_finite("ref_freq_hz", ref_freq_hz)
     return (dispersion_delay_s(freqs_hz, dm_pc_cm3, constant=constant)
             - dispersion_delay_s(ref, dm_pc_cm3, constant=constant))
-
-
-def __getattr__(name: str):
-    if name == "PhysicsSettings":   # moved to axionml.physics.settings; kept importable from here
-        from axionml.physics.settings import PhysicsSettings
-
-        return PhysicsSettings
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

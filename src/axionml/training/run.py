@@ -14,6 +14,7 @@ mechanism, in the run folder the checkpoint belongs to.
 
 from __future__ import annotations
 
+import inspect
 import logging
 import os
 from collections.abc import Sequence
@@ -22,31 +23,39 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
+import lightning as L
 import numpy as np
+from hydra.core.hydra_config import HydraConfig
+from hydra.utils import get_class, instantiate
+from lightning.pytorch.callbacks import ProgressBar
+from omegaconf import OmegaConf
 
+from axionml.building import instantiate_checked
+from axionml.data.build import load_spec
+from axionml.data.datamodule import CurveDataModule
+from axionml.data.tiers import TEST
 from axionml.exceptions import ConfigError, require_int
+from axionml.models.spec import NetworkSpec
+from axionml.training.checkpoint import check_checkpoint_fits, read_checkpoint
+from axionml.training.curriculum import Curriculum, check_resumable
+from axionml.training.module import AxionModule
+from axionml.training.operating_point import OperatingPoint
+from axionml.training.protocol import Protocol
 
 log = logging.getLogger(__name__)
 
 
 def model_grid_hz(cfg: Any) -> np.ndarray:
     """Channel centres (Hz) of ``cfg.observation`` — the grid a new model is built for."""
-    from axionml.config import instantiate_checked
-
     return np.asarray(instantiate_checked(cfg.observation, "observation").freqs_hz, dtype=np.float64)
 
 
 def load_protocol(cfg: Any):
     """``cfg.stage`` as a validated :class:`~axionml.training.protocol.Protocol`."""
-    from axionml.config import instantiate_checked
-    from axionml.training.protocol import Protocol
-
     return instantiate_checked(cfg.get("stage"), "stage", Protocol, _convert_="all")
 
 
 def _optional_path(cfg: Any, key: str) -> str | None:
-    from omegaconf import OmegaConf
-
     if OmegaConf.is_missing(cfg, key):  # (a `???` key is not `in` the config)
         raise ConfigError(key, f"required by stage={cfg.stage.get('name')}",
                           f"a checkpoint written by train.py, e.g. {key}=outputs/<run>/checkpoints/final.ckpt")
@@ -67,10 +76,8 @@ def run_dir_of(ckpt: Path) -> Path | None:
 def default_run_dir(cfg: Any) -> Path:
     """Hydra's run folder under ``@hydra.main``; otherwise ``<paths.output_dir>/train/<timestamp>``."""
     try:
-        from hydra.core.hydra_config import HydraConfig
-
         return Path(HydraConfig.get().runtime.output_dir)
-    except (ImportError, ValueError):
+    except ValueError:   # not under @hydra.main
         stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S-%f")
         return Path(str(cfg.paths.output_dir)) / "train" / stamp
 
@@ -79,9 +86,9 @@ def default_run_dir(cfg: Any) -> Path:
 class RunPlan:
     """What :func:`run_curriculum` will do, fixed (and validated) before any training."""
 
-    protocol: Any
-    module: Any
-    datamodule: Any
+    protocol: Protocol
+    module: AxionModule
+    datamodule: CurveDataModule
     run_dir: Path
     seed: int
     resume_ckpt: str | None = None
@@ -90,9 +97,6 @@ class RunPlan:
 
 def _check_stage_data(protocol, cfg: Any) -> list[str]:
     """Every curve set the stages use, in first-use order; unknown names name their stage."""
-    from axionml.data.build import load_spec
-    from axionml.data.tiers import TEST
-
     allowed = [n for n in load_spec(cfg.data).set_names() if n != TEST]
     used: list[str] = []
     for spec in protocol.stages:
@@ -107,13 +111,10 @@ def _check_stage_data(protocol, cfg: Any) -> list[str]:
 def check_input_channels(cfg: Any, spec) -> None:
     """A simulator whose curves carry masks (``draws_masks``, e.g. ``simulator=realgrid``) needs a model
     with the mask as its second input channel; :class:`ConfigError` naming ``model.in_channels`` otherwise."""
-    from hydra.utils import get_class
-    from omegaconf import OmegaConf
-
     target = OmegaConf.select(cfg, "simulator._target_", default=None)
     try:
         draws_masks = bool(getattr(get_class(str(target)), "draws_masks", False)) if target else False
-    except Exception:  # noqa: BLE001 - an unknown simulator is reported when it is built
+    except Exception:  # an unknown simulator is reported when it is built
         return
     if draws_masks and spec.in_channels != 2:
         raise ConfigError("model.in_channels", f"{spec.in_channels}, but simulator {target.rsplit('.', 1)[-1]} "
@@ -122,14 +123,6 @@ def check_input_channels(cfg: Any, spec) -> None:
 
 def plan_run(cfg: Any, run_dir: str | os.PathLike | None = None) -> RunPlan:
     """Validate the whole run (stages, checkpoints, data grids) and build the module and data."""
-    import lightning as L
-    from hydra.utils import instantiate
-
-    from axionml.config import instantiate_checked
-    from axionml.models.spec import NetworkSpec
-    from axionml.training.checkpoint import check_checkpoint_fits, read_checkpoint
-    from axionml.training.curriculum import check_resumable
-    from axionml.training.module import AxionModule
 
     protocol = load_protocol(cfg)
     sets = _check_stage_data(protocol, cfg)
@@ -172,44 +165,92 @@ class CurriculumResult:
     """What a run produced."""
 
     run_dir: Path
-    final_ckpt: Path
+    final_ckpt: Path | None
     stage_ckpts: dict[str, Path]
     summary: dict[str, dict]
     metric: float
-    operating_point: Any = None
+    operating_point: OperatingPoint | None = None
+    debug_run: bool = False   # trainer.fast_dev_run: the plumbing ran, nothing was written
 
 
-def build_callbacks(cfg: Any, curriculum, ckpt_dir: Path, with_logger: bool) -> list:
-    """The curriculum first (its lr is what the lr monitor logs), then ``cfg.callbacks``."""
-    from hydra.utils import instantiate
+#: Callbacks that need a logger; without one (``logger=null``) they are left out.
+NEEDS_LOGGER = ("lightning.pytorch.callbacks.LearningRateMonitor",)
 
-    callbacks_cfg = cfg.get("callbacks") or {}
-    callbacks = [curriculum]
-    if with_logger and "lr_monitor" in callbacks_cfg:
-        callbacks.append(instantiate(callbacks_cfg.lr_monitor))
-    if "model_checkpoint" in callbacks_cfg:
-        callbacks.append(instantiate(callbacks_cfg.model_checkpoint, dirpath=str(ckpt_dir)))
+
+def build_callbacks(cfg: Any, curriculum: Curriculum, ckpt_dir: Path, with_logger: bool) -> list:
+    """The curriculum first (its lr is what an lr monitor logs), then every ``_target_`` node of
+    ``cfg.callbacks`` in order; a ``ModelCheckpoint`` writes into ``ckpt_dir``."""
+    callbacks: list = [curriculum]
+    for name, node in (cfg.get("callbacks") or {}).items():
+        if node is None:
+            continue
+        if not OmegaConf.is_dict(node) or "_target_" not in node:
+            raise ConfigError(f"callbacks.{name}", f"got {node!r:.80}", "a node with _target_ (conf/callbacks/)")
+        target = str(node._target_)
+        if target in NEEDS_LOGGER and not with_logger:
+            continue
+        extra = {"dirpath": str(ckpt_dir)} if target.endswith(".ModelCheckpoint") else {}
+        callback = instantiate_checked(node, f"callbacks.{name}", **extra)
+        if isinstance(callback, ProgressBar):
+            if not OmegaConf.select(cfg, "trainer.enable_progress_bar", default=True):
+                continue   # Lightning refuses a progress bar with enable_progress_bar=false
+            callbacks = [cb for cb in callbacks if not isinstance(cb, ProgressBar)]   # the last one given wins
+        callbacks.append(callback)
     return callbacks
+
+
+def build_loggers(cfg: Any, run_dir: Path) -> list:
+    """The ``cfg.logger`` node (one logger, or a list from ``logger=many``) built under ``run_dir``; [] for none."""
+    if not cfg.get("logger"):
+        return []
+    built = instantiate_checked(cfg.logger, "logger", save_dir=str(run_dir))
+    return list(built) if isinstance(built, (list, tuple)) else [built]
+
+
+def log_run_hyperparams(loggers: Sequence[Any], cfg: Any, stages: Sequence[str]) -> None:
+    """The flat config as every logger's hyper-parameters, with one metric per stage, ``hp/<stage>_best``
+    (NaN until the stage ends: :class:`~axionml.training.stage_figures.StageFigures` logs its value), so
+    sweeps and the ablation line up in TensorBoard's HParams tab."""
+    params = {key: value for key, value in _flat(OmegaConf.to_container(cfg, resolve=False))
+              if not key.startswith("hydra.")}
+    metrics = {f"hp/{name}_best": float("nan") for name in stages}
+    for logger in loggers:
+        if "metrics" in inspect.signature(logger.log_hyperparams).parameters:   # TensorBoard's HParams
+            logger.log_hyperparams(params, metrics)
+        else:   # CSV, MLflow, W&B: the stage values arrive as ordinary metrics
+            logger.log_hyperparams(params)
+
+
+def _flat(node: Any, prefix: str = ""):
+    if isinstance(node, dict):
+        for key, value in node.items():
+            yield from _flat(value, f"{prefix}{key}.")
+    elif isinstance(node, list):
+        yield prefix[:-1], str(node)
+    else:
+        yield prefix[:-1], node if isinstance(node, (int, float, str, bool)) else str(node)
 
 
 def run_curriculum(cfg: Any, run_dir: str | os.PathLike | None = None,
                    extra_callbacks: Sequence[Any] = ()) -> CurriculumResult:
     """Train the stages of ``cfg.stage.run`` in one fit (validated first by :func:`plan_run`)."""
-    from hydra.utils import instantiate
-
-    from axionml.training.curriculum import Curriculum
 
     plan = plan_run(cfg, run_dir)
     curriculum = Curriculum(plan.protocol, plan.run_dir, plan.seed, init_ckpt=plan.init_ckpt)
-    logger = instantiate(cfg.logger, save_dir=str(plan.run_dir)) if cfg.get("logger") else False
-    callbacks = [*build_callbacks(cfg, curriculum, plan.run_dir / "checkpoints", logger is not False),
+    loggers = build_loggers(cfg, plan.run_dir)
+    callbacks = [*build_callbacks(cfg, curriculum, plan.run_dir / "checkpoints", bool(loggers)),
                  *extra_callbacks]
-    trainer = instantiate(cfg.trainer, max_epochs=plan.protocol.total_epochs(), logger=logger,
+    trainer = instantiate(cfg.trainer, max_epochs=plan.protocol.total_epochs(), logger=loggers or False,
                           callbacks=callbacks, default_root_dir=str(plan.run_dir),
                           reload_dataloaders_every_n_epochs=1)
     log.info("training %s on %s (run folder %s)", " -> ".join(plan.protocol.names), ", ".join(plan.datamodule.sets),
              plan.run_dir)
+    log_run_hyperparams(loggers, cfg, plan.protocol.names)
     trainer.fit(plan.module, datamodule=plan.datamodule, ckpt_path=plan.resume_ckpt, weights_only=True)
+    if trainer.fast_dev_run:   # debug=fast_dev_run: one batch each way, by design no checkpoint
+        log.info("fast_dev_run: one training and one validation batch ran; nothing was written")
+        return CurriculumResult(run_dir=plan.run_dir, final_ckpt=None, stage_ckpts={}, summary={},
+                                metric=float("nan"), debug_run=True)
     if trainer.interrupted or not curriculum.finished:
         raise KeyboardInterrupt(f"training interrupted in stage {curriculum.current.name}; resume with "
                                 f"ckpt_path={plan.run_dir / 'checkpoints' / 'last.ckpt'}")
