@@ -31,15 +31,18 @@ def train(cfg: DictConfig) -> float:
     if rank_zero_only.rank != 0:  # DDP: the other ranks return the same metric, silently
         return result.metric
     for name, stats in result.summary.items():
-        print(f"stage {name:>13}: {stats['epochs']:3d} epochs ({stats.get('reason')}), best {stats['best']:.4f}, "
-              f"last {stats['last']:.4f}")
+        best, last = (f"{v:.4f}" if v is not None else "not logged" for v in (stats["best"], stats["last"]))
+        print(f"stage {name:>13}: {stats['epochs']:3d} epochs ({stats.get('reason')}), best {best}, last {last}")
+    if result.cut_short:
+        print(f"cut short by {result.cut_short} (the curriculum did not finish)"
+              + (f"; not logged: {', '.join(result.unlogged)}" if result.unlogged else ""))
     point = result.operating_point
     if point is not None:
         print(f"operating threshold {point.threshold:.4g} (FPR {point.target_fpr:g} on {point.n_null} validation "
               f"noise curves)")
     print(f"TensorBoard logs: {result.run_dir / 'tensorboard'}  (tensorboard --logdir {result.run_dir / 'tensorboard'})")
     print(f"checkpoints:      {result.run_dir / 'checkpoints'}")
-    print(f"final checkpoint: {result.final_ckpt}")
+    print(f"{'last' if result.cut_short else 'final'} checkpoint: {result.final_ckpt}")
     return result.metric
 
 

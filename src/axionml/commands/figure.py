@@ -9,23 +9,18 @@ simulators) and hands them with the output folder ``paths.figures_dir`` to the d
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from omegaconf import DictConfig, OmegaConf
 
 from axionml.commands.common import physics_settings
 from axionml.config import instantiate_checked, settings_from
-from axionml.data.build import build_context, relevant_config
-from axionml.figures.peak import PeakFigure, plot_peak
-from axionml.figures.realdata_overlay import read_overlays
-from axionml.figures.sensitivity import check_colours, plot_sensitivity
-from axionml.figures.snr import plot_snr
-from axionml.figures.style import prepare_folder
-from axionml.figures.waterfall import WaterfallFigure, plot_waterfall
-from axionml.physics import SensitivityStudy, load_limits
-from axionml.simulate.observation import Observation
-from axionml.simulate.pulsar import Pulsar
-from axionml.simulate.rednoise import NoiseModel
-from axionml.simulate.waterfall import WaterfallSimulator
+
+if TYPE_CHECKING:
+    from axionml.simulate.waterfall import WaterfallSimulator
+
+# Each figure imports only what it draws (inside its function): `figure peak` needs neither the
+# waterfall simulator (PsrSigSim, astropy) nor the data builder nor the published limits.
 
 #: The config field that names the output folder.
 FIGURES_DIR = "paths.figures_dir"
@@ -33,11 +28,15 @@ FIGURES_DIR = "paths.figures_dir"
 
 def figures_dir(cfg: DictConfig) -> Path:
     """``cfg.paths.figures_dir``, created if missing (``ConfigError`` naming the field otherwise)."""
+    from axionml.figures.style import prepare_folder
+
     return prepare_folder(OmegaConf.select(cfg, FIGURES_DIR, default=None), FIGURES_DIR)
 
 
 def peak(cfg: DictConfig) -> Path:
     """``axionml figure peak``: ``<paths.figures_dir>/peak.png`` (settings: ``figure.peak.*``)."""
+    from axionml.figures.peak import PeakFigure, plot_peak
+
     physics = physics_settings(cfg)
     settings = settings_from(cfg, "figure.peak", PeakFigure)
     return plot_peak(physics, settings, figures_dir(cfg))
@@ -45,6 +44,10 @@ def peak(cfg: DictConfig) -> Path:
 
 def sensitivity(cfg: DictConfig) -> Path:
     """``axionml figure sensitivity``: ``<paths.figures_dir>/sensitivity.png`` with the published bounds."""
+    from axionml.figures.realdata_overlay import read_overlays
+    from axionml.figures.sensitivity import check_colours, plot_sensitivity
+    from axionml.physics import SensitivityStudy, load_limits
+
     physics = physics_settings(cfg)
     study = instantiate_checked(OmegaConf.select(cfg, "sensitivity"), "sensitivity", SensitivityStudy)
     check_colours(study)
@@ -55,6 +58,11 @@ def sensitivity(cfg: DictConfig) -> Path:
 
 def waterfall_simulator(cfg: DictConfig) -> WaterfallSimulator:
     """The waterfall simulator from ``cfg.observation``, ``cfg.pulsar`` and ``cfg.noise``."""
+    from axionml.simulate.observation import Observation
+    from axionml.simulate.pulsar import Pulsar
+    from axionml.simulate.rednoise import NoiseModel
+    from axionml.simulate.waterfall import WaterfallSimulator
+
     observation = instantiate_checked(OmegaConf.select(cfg, "observation"), "observation", Observation)
     pulsar = instantiate_checked(OmegaConf.select(cfg, "pulsar"), "pulsar", Pulsar)
     noise = instantiate_checked(OmegaConf.select(cfg, "noise"), "noise", NoiseModel)
@@ -63,6 +71,8 @@ def waterfall_simulator(cfg: DictConfig) -> WaterfallSimulator:
 
 def waterfall(cfg: DictConfig) -> Path:
     """``axionml figure waterfall``: ``<paths.figures_dir>/waterfall.png`` (settings: ``figure.waterfall.*``)."""
+    from axionml.figures.waterfall import WaterfallFigure, plot_waterfall
+
     settings = settings_from(cfg, "figure.waterfall", WaterfallFigure)
     sim = waterfall_simulator(cfg)
     return plot_waterfall(sim, settings, int(OmegaConf.select(cfg, "seed", default=0)), figures_dir(cfg))
@@ -77,6 +87,9 @@ def paper_convention_config(cfg: DictConfig) -> DictConfig:
 
 def snr(cfg: DictConfig) -> Path:
     """``axionml figure snr``: ``<paths.figures_dir>/snr.png``, always in the paper convention."""
+    from axionml.data.build import build_context, relevant_config
+    from axionml.figures.snr import plot_snr
+
     forced = paper_convention_config(cfg)
     ctx = build_context(relevant_config(forced))
     return plot_snr(ctx, int(forced.get("seed", 0)), figures_dir(cfg))

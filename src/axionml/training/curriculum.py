@@ -88,6 +88,8 @@ class Curriculum(Callback):
         self.history: dict[str, list[float]] = {}
         self.best: dict[str, dict[str, float | int]] = {}
         self.ended: dict[str, dict[str, Any]] = {}
+        self.cut_short: str | None = None   # the trainer cap that ended the fit before the last stage did
+        self.unlogged: list[str] = []       # monitors a cut-short stage did not log
 
     # ------------------------------------------------------------------ helpers
     @property
@@ -100,6 +102,17 @@ class Curriculum(Callback):
 
     def stage_dir(self, position: int) -> Path:
         return self.run_dir / "checkpoints" / self.protocol.folder(position)
+
+    def cut_short_by(self, trainer: L.Trainer) -> str | None:
+        """The trainer cap (``trainer.max_steps=N`` / ``trainer.max_epochs=N``) that ends this fit before
+        the curriculum does, or None."""
+        if trainer.max_steps is not None and trainer.max_steps >= 0 and trainer.global_step >= trainer.max_steps:
+            return f"trainer.max_steps={trainer.max_steps}"
+        max_epochs = trainer.max_epochs
+        if max_epochs is not None and 0 <= max_epochs < self.protocol.total_epochs() \
+                and trainer.current_epoch + 1 >= max_epochs:
+            return f"trainer.max_epochs={max_epochs}"
+        return None
 
     def _activate_upcoming(self, trainer: L.Trainer) -> None:
         upcoming = self.stages[min(self.position + int(self.pending), len(self.stages) - 1)]
@@ -151,6 +164,10 @@ class Curriculum(Callback):
     def on_train_epoch_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         spec = self.current
         value = trainer.callback_metrics.get(spec.monitor)
+        if value is None and self.cut_short_by(trainer):   # a smoke run of a big config: report, don't fail
+            if spec.monitor not in self.unlogged:
+                self.unlogged.append(spec.monitor)
+            return
         if value is None:
             raise ConfigError(f"stage.protocol.{spec.name}.monitor", f"{spec.monitor!r} was not logged",
                               ", ".join(sorted(trainer.callback_metrics)) or "a validation metric")
@@ -211,6 +228,7 @@ class Curriculum(Callback):
                    "settings": {s.name: {"data": list(s.data), "mode": s.mode, "label_fraction": s.label_fraction,
                                          "monitor": s.monitor, "max_epochs": s.max_epochs} for s in self.stages},
                    "final_ckpt": str(self.run_dir / "checkpoints" / "final.ckpt") if self.finished else None,
+                   "cut_short": self.cut_short, "unlogged": list(self.unlogged),
                    "operating_point": None if point is None else point.to_state()}
         path = self.run_dir / "curriculum.json"
         atomic_write(path, (json.dumps(payload, indent=2) + "\n").encode())

@@ -177,6 +177,8 @@ class CurriculumResult:
     summary: dict[str, dict]
     metric: float
     operating_point: Any = None
+    cut_short: str | None = None   # the trainer cap that ended the run before the curriculum did
+    unlogged: tuple[str, ...] = ()  # monitors that cut-short stages did not log
 
 
 def build_callbacks(cfg: Any, curriculum, ckpt_dir: Path, with_logger: bool) -> list:
@@ -204,12 +206,18 @@ def run_curriculum(cfg: Any, run_dir: str | os.PathLike | None = None,
     logger = instantiate(cfg.logger, save_dir=str(plan.run_dir)) if cfg.get("logger") else False
     callbacks = [*build_callbacks(cfg, curriculum, plan.run_dir / "checkpoints", logger is not False),
                  *extra_callbacks]
-    trainer = instantiate(cfg.trainer, max_epochs=plan.protocol.total_epochs(), logger=logger,
+    total_epochs = plan.protocol.total_epochs()
+    cap = cfg.trainer.get("max_epochs")   # trainer.max_epochs caps the whole run (null = every stage's epochs)
+    max_epochs = total_epochs if cap is None else min(total_epochs, require_int("trainer.max_epochs", cap, ge=1))
+    trainer = instantiate(cfg.trainer, max_epochs=max_epochs, logger=logger,
                           callbacks=callbacks, default_root_dir=str(plan.run_dir),
                           reload_dataloaders_every_n_epochs=1)
     log.info("training %s on %s (run folder %s)", " -> ".join(plan.protocol.names), ", ".join(plan.datamodule.sets),
              plan.run_dir)
     trainer.fit(plan.module, datamodule=plan.datamodule, ckpt_path=plan.resume_ckpt, weights_only=True)
+    cut_short = None if trainer.interrupted or curriculum.finished else curriculum.cut_short_by(trainer)
+    if cut_short:
+        return _cut_short_result(plan, curriculum, cut_short)
     if trainer.interrupted or not curriculum.finished:
         raise KeyboardInterrupt(f"training interrupted in stage {curriculum.current.name}; resume with "
                                 f"ckpt_path={plan.run_dir / 'checkpoints' / 'last.ckpt'}")
@@ -219,3 +227,17 @@ def run_curriculum(cfg: Any, run_dir: str | os.PathLike | None = None,
         run_dir=plan.run_dir, final_ckpt=plan.run_dir / "checkpoints" / "final.ckpt",
         stage_ckpts={name: curriculum.stage_dir(i) / "stage_end.ckpt" for i, name in enumerate(plan.protocol.names)},
         summary=summary, metric=float(summary[last]["best"]), operating_point=plan.module.operating_point)
+
+
+def _cut_short_result(plan: RunPlan, curriculum, reason: str) -> CurriculumResult:
+    """A run that a trainer cap (``trainer.max_steps`` / ``max_epochs``) ended on purpose, mid-curriculum."""
+    curriculum.cut_short = reason
+    if curriculum.unlogged:
+        log.warning("run cut short by %s in stage %s; not logged: %s", reason, curriculum.current.name,
+                    ", ".join(curriculum.unlogged))
+    curriculum.write_summary(plan.module)
+    summary = curriculum.summary()
+    best = [s["best"] for s in summary.values() if s.get("best") is not None]
+    return CurriculumResult(run_dir=plan.run_dir, final_ckpt=plan.run_dir / "checkpoints" / "last.ckpt",
+                            stage_ckpts={}, summary=summary, metric=float(best[-1]) if best else float("nan"),
+                            cut_short=reason, unlogged=tuple(curriculum.unlogged))

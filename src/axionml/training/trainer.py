@@ -28,6 +28,9 @@ def build_trainer(torch_threads: int | None = None, compile: bool = False, compi
 
     from axionml.training.checkpoint_io import AtomicCheckpointIO
 
+    if trainer_kwargs.get("max_steps", -1) is None:   # conf/trainer: null = no cap (Lightning's -1)
+        trainer_kwargs["max_steps"] = -1
+    require_int("trainer.max_steps", trainer_kwargs.get("max_steps", -1), ge=-1)
     if torch_threads is not None:
         torch.set_num_threads(require_int("trainer.torch_threads", torch_threads, ge=1, allow_none=True))
     if not isinstance(compile, bool):
