@@ -10,9 +10,11 @@ tiers:                        # name: [low, high) — ordered; the `tier` field 
   medium: [6.0, 8.0]
   low: [4.0, 6.0]
   extremely_low: [2.0, 4.0]
-n_per_tier: 10000             # curves per tier set, half with a signal; 80/20 train/val via `split`
-n_test_per_tier: 2000         # curves of each tier in the test set
-n_pretrain_pairs: 1000        # the paper's 1,000 pure-noise / noiseless-signal pairs
+# Each key bounds one kind of set, and only that one: a small build sets all three, e.g.
+#   data.n_per_tier=40 data.n_test_per_tier=8 data.n_pretrain_pairs=20 (docs/performance.md)
+n_per_tier: 10000             # curves per TIER set (not pretrain/test), half with a signal; 80/20 train/val via `split`
+n_test_per_tier: 2000         # curves of each tier in the test set (the test set holds tiers x this)
+n_pretrain_pairs: 1000        # the paper's 1,000 pure-noise / noiseless-signal pairs (2 curves each)
 pretrain_snr: null            # [low, high] SNR of the noiseless signals; null = span of all tiers
 val_fraction: 0.2             # share of each label in validation (split = 1)
 edge_margin_channels: 2.0     # resonance kept this many channels inside the band edges
