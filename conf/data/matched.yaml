@@ -19,5 +19,5 @@ pretrain_snr: null            # [low, high] SNR of the noiseless signals; null =
 val_fraction: 0.2             # share of each label in validation (split = 1)
 edge_margin_channels: 2.0     # resonance kept this many channels inside the band edges
 epochs_per_block: ${observation.epochs_per_block}   # epochs simulated + denoised together
-n_workers: null               # worker processes; null = all local cores (never changes the arrays)
+n_workers: null               # worker processes; null = up to all local cores, as many as the work pays for (never changes the arrays)
 which: all                    # set written by `axionml build-data`: pretrain | <tier> | test | all

@@ -151,3 +151,26 @@ def test_slurm_config_builds_a_jobqueue_cluster_lazily():
         cluster.close()
     assert "#SBATCH -p compute" in script and "distributed.cli.dask_worker" in script
     assert "--nthreads 1" in script and "8GB" in script.replace("7.45GiB", "8GB")
+
+
+def _pid(item):
+    return item, os.getpid()
+
+
+def test_auto_worker_count_keeps_a_short_map_in_this_process():
+    with LocalExecutor(n_workers=None) as executor:
+        out = list(executor.map(_pid, list(range(6))))
+    assert [i for i, _ in out] == list(range(6)) and [r[0] for _, r in out] == list(range(6))
+    assert {r[1] for _, r in out} == {os.getpid()}   # microseconds of work: no pool pays for itself
+
+
+def test_auto_worker_count_starts_a_pool_when_the_work_pays_for_it(monkeypatch):
+    import axionml.data.executor as executor_module
+
+    monkeypatch.setattr(executor_module, "POOL_START_S", -1.0)   # any work pays
+    monkeypatch.setattr(executor_module.os, "cpu_count", lambda: 2)
+    with LocalExecutor(n_workers=None) as executor:
+        out = list(executor.map(_pid, list(range(6))))
+    assert [r[0] for _, r in out] == list(range(6))   # order kept
+    pids = [r[1] for _, r in out]
+    assert pids[:2] == [os.getpid()] * 2 and os.getpid() not in pids[2:]   # two probes here, the rest in the pool

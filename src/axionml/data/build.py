@@ -228,7 +228,7 @@ def build_curve_set(cfg: DictConfig, which: str, executor: Any = None) -> CurveS
         n_workers = max(1, min(executor.workers(), len(blocks)))
         n_tasks = len(blocks) if ctx.simulator.needs_denoise else min(len(blocks), 8 * n_workers)
         chunks = [blocks[i::n_tasks] for i in range(n_tasks)]   # strided: every task mixes the set
-        log.info("building %s curve set %r: %d curves in %d blocks on %d %s worker(s)",
+        log.info("building %s curve set %r: %d curves in %d blocks on up to %d %s worker(s)",
                  ctx.simulator.name, which, n, len(blocks), n_workers, executor.name)
         task = progress.add_task(f"{which} ({ctx.simulator.name})", total=n)
         outputs = executor.map(partial(_run_blocks, relevant_json, which, operator_dir=operator_dir), chunks)

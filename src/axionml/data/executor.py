@@ -26,12 +26,17 @@ from __future__ import annotations
 
 import logging
 import os
+import time
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 from axionml.exceptions import AxionMLError, ConfigError
 
 log = logging.getLogger(__name__)
+
+#: Seconds a local process pool costs a set (spawn, imports, results pickled back), measured on the
+#: 2-core reference machine (docs/performance.md); below it one process is faster.
+POOL_START_S = 1.5
 
 #: Extra to install for ``executor=dask``.
 DASK_HINT = "pip install -e '.[dask]' (dask.distributed; dask-jobqueue for Slurm/PBS/SGE/LSF clusters)"
@@ -97,7 +102,8 @@ class LocalExecutor(_Reentrant):
     Parameters
     ----------
     n_workers
-        Worker processes; ``None`` = every core (``os.cpu_count()``); 1 runs in this process.
+        Worker processes; ``None`` = up to every core (``os.cpu_count()``), as many as the amount of
+        work pays for (:meth:`map`); 1 runs in this process.
     """
 
     name = "local"
@@ -111,15 +117,37 @@ class LocalExecutor(_Reentrant):
         return self.n_workers or os.cpu_count() or 1
 
     def map(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
-        """Yield ``(i, fn(items[i]))`` in order of ``i``; ``fn`` must be picklable (module-level)."""
+        """Yield ``(i, fn(items[i]))`` in order of ``i``; ``fn`` must be picklable (module-level).
+
+        With ``n_workers=None`` the worker count follows the amount of work: the first item (and,
+        when that one says a pool pays, a second, warm one) runs here, timed, and the rest go to a process pool only if they would take longer in this
+        process than a pool costs to start (:data:`POOL_START_S` per set: spawning, re-importing,
+        pickling results back); a short set is faster in one process.
+        """
         n_jobs = max(1, min(self.workers(), len(items)))
+        start = 0
+        if n_jobs > 1 and self.n_workers is None:
+            # the first item pays this process's warm-up (lazy imports, caches): if it says "pool",
+            # a second, warm item decides
+            while start < min(2, len(items)):
+                t0 = time.perf_counter()
+                out = fn(items[start])
+                remaining_s = (time.perf_counter() - t0) * (len(items) - start - 1)
+                yield start, out
+                start += 1
+                if remaining_s * (1.0 - 1.0 / n_jobs) <= POOL_START_S:
+                    n_jobs = 1
+                    break
+            log.debug("local executor: %.2f s of work left -> %d worker(s)", remaining_s, n_jobs)
+        rest = items[start:]
         if n_jobs == 1:
-            outputs = (fn(item) for item in items)
+            outputs = (fn(item) for item in rest)
         else:
             from joblib import Parallel, delayed
 
-            outputs = Parallel(n_jobs=n_jobs, return_as="generator")(delayed(fn)(item) for item in items)
-        yield from enumerate(outputs)
+            outputs = Parallel(n_jobs=n_jobs, return_as="generator")(delayed(fn)(item) for item in rest)
+        for offset, out in enumerate(outputs):
+            yield start + offset, out
 
 
 class DaskExecutor(_Reentrant):

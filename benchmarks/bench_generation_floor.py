@@ -1,0 +1,110 @@
+"""Curve generation against its floor, main's code and this tree's code in the same run.
+
+    .venv/bin/python benchmarks/bench_generation_floor.py [--levels analytic toa] [--compare SRC] [--json]
+
+The floor of a set is what no generator can avoid: drawing its normals (numpy's default generator)
+and writing the set's float32 arrays ``x`` and ``template`` with h5py.  Each level is then built end
+to end by the ``axionml build-data`` command (a fresh process: imports, the plan, simulation,
+denoise, the checked HDF5 write) and timed on the wall clock.  ``--compare SRC`` also times the
+same command with ``PYTHONPATH=SRC`` (e.g. another checkout's ``src``), interleaved with this
+tree's runs, and checks that both wrote byte-identical sets (the SHA-256 of every dataset).
+Bounded: every command has a timeout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+#: level -> (build-data overrides, curves)
+LEVELS = {
+    "analytic": (["simulator=analytic", "observation.channels_per_tile=32"], 20_000),
+    "toa": (["simulator=toa", "denoise.fast_path=true", "observation.channels_per_tile=8",
+             "data.epochs_per_block=32"], 4_000),
+}
+
+
+def floor_s(n_curves: int, n_chan: int, folder: Path) -> float:
+    """Seconds to draw ``n_curves x n_chan`` normals and write x and template (float32) with h5py."""
+    import h5py
+    import numpy as np
+
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(0)
+    x = rng.standard_normal((n_curves, n_chan)).astype(np.float32)
+    template = np.zeros_like(x)
+    with h5py.File(folder / "floor.h5", "w") as h5:
+        h5.create_dataset("x", data=x)
+        h5.create_dataset("template", data=template)
+    return time.perf_counter() - t0
+
+
+def build_s(src: Path, level: str, folder: Path, timeout_s: float) -> tuple[float, dict[str, str]]:
+    """Wall seconds of ``axionml build-data`` for ``level`` with ``PYTHONPATH=src``; the set's digests."""
+    overrides, n = LEVELS[level]
+    data_dir = folder / f"data-{abs(hash(str(src)))}"
+    command = [sys.executable, "-m", "axionml.cli", "build-data", *overrides, "data.which=high",
+               f"data.n_per_tier={n}", f"paths.data_dir={data_dir}"]
+    env = {**os.environ, "PYTHONPATH": str(src)}
+    t0 = time.perf_counter()
+    subprocess.run(command, env=env, check=True, capture_output=True, timeout=timeout_s)
+    wall = time.perf_counter() - t0
+    import h5py
+
+    from axionml.io.checksum import array_sha256
+
+    (path,) = sorted((data_dir / "curves").glob("high-*.h5"))
+    with h5py.File(path, "r") as h5:
+        digests = {name: array_sha256(h5[name][()]) for name in sorted(h5) if hasattr(h5[name], "shape")}
+    return wall, digests
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--levels", nargs="+", choices=list(LEVELS), default=list(LEVELS))
+    parser.add_argument("--compare", type=Path, default=None, help="another tree's src/ (timed interleaved)")
+    parser.add_argument("--repeats", type=int, default=2)
+    parser.add_argument("--timeout", type=float, default=240.0)
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    rows = []
+    for level in args.levels:
+        overrides, n = LEVELS[level]
+        n_chan = 20 * int(next(o for o in overrides if "channels_per_tile" in o).split("=")[1])
+        with tempfile.TemporaryDirectory(prefix="axionml-floor-") as tmp:
+            folder = Path(tmp)
+            floor = min(floor_s(n, n_chan, folder) for _ in range(3))
+            trees = [("this tree", SRC)] + ([("compare", args.compare)] if args.compare else [])
+            walls: dict[str, list[float]] = {name: [] for name, _ in trees}
+            digests: dict[str, dict] = {}
+            for _ in range(args.repeats):
+                for name, src in trees:
+                    for old in folder.glob("data-*"):
+                        subprocess.run(["rm", "-rf", str(old)], check=True)
+                    wall, digests[name] = build_s(src, level, folder, args.timeout)
+                    walls[name].append(wall)
+        for name, _ in trees:
+            best = min(walls[name])
+            row = {"section": "generation_floor", "level": level, "tree": name, "name": f"{level}: build-data / floor"
+                   f" ({name})", "value": best / floor, "unit": "x floor",
+                   "note": f"{n} curves x {n_chan} ch: build-data {best:.2f} s (best of {len(walls[name])}), "
+                           f"floor {floor:.2f} s"}
+            if args.compare:
+                row["identical_to_compare"] = digests[name] == digests["compare"]
+            rows.append(row)
+            print(json.dumps(row) if args.json else f"{row['name']:<44} {row['value']:6.2f}x  {row['note']}"
+                  + (f"  bytes identical: {row['identical_to_compare']}" if args.compare else ""), flush=True)
+    if not args.json:
+        print(f"load average {os.getloadavg()[0]:.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
