@@ -226,7 +226,7 @@ def build_curve_set(cfg: DictConfig, which: str, executor: Any = None) -> CurveS
     executor = executor if executor is not None else executor_from_config(cfg)
     with executor, _progress() as progress:
         n_workers = max(1, min(executor.workers(), len(blocks)))
-        n_tasks = len(blocks) if ctx.simulator.needs_denoise else min(len(blocks), 8 * n_workers)
+        n_tasks = min(len(blocks), 8 * n_workers)   # fewer, larger tasks: per-task cost matters on Dask
         chunks = [blocks[i::n_tasks] for i in range(n_tasks)]   # strided: every task mixes the set
         log.info("building %s curve set %r: %d curves in %d blocks on up to %d %s worker(s)",
                  ctx.simulator.name, which, n, len(blocks), n_workers, executor.name)

@@ -214,17 +214,26 @@ class DaskExecutor(_Reentrant):
         if self.address is not None:
             self.client = Client(self.address, timeout=self.wait_timeout_s)
         else:
+            import dask
+
+            # distributed sets MALLOC_TRIM_THRESHOLD_=65536 in the workers it spawns: glibc then returns
+            # every freed block array to the kernel and faults it back in (3.2x slower chunks here);
+            # the workers keep glibc's own dynamic threshold instead
+            trim = dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None})
             if self.cluster_factory is not None:
-                self._cluster = self.cluster_factory()
-                self._cluster.scale(self.n_workers or 1)
+                with trim:
+                    self._cluster = self.cluster_factory()
+                    self._cluster.scale(self.n_workers or 1)
             else:
-                self._cluster = LocalCluster(
-                    n_workers=self.n_workers or os.cpu_count() or 1, threads_per_worker=self.threads_per_worker,
-                    processes=self.processes, dashboard_address=self.dashboard_address,
-                    host="127.0.0.1" if self.processes else None,   # threads talk in-process (inproc://)
-                    scheduler_kwargs={"allowed_failures": self.retries, "dashboard": self.dashboard_address is not None,
-                                      # the scheduler's HTTP routes on a free port, not on a busy :8787
-                                      "dashboard_address": self.dashboard_address or "127.0.0.1:0"})
+                with trim:
+                    self._cluster = LocalCluster(
+                        n_workers=self.n_workers or os.cpu_count() or 1, threads_per_worker=self.threads_per_worker,
+                        processes=self.processes, dashboard_address=self.dashboard_address,
+                        host="127.0.0.1" if self.processes else None,   # threads talk in-process (inproc://)
+                        scheduler_kwargs={"allowed_failures": self.retries,
+                                          "dashboard": self.dashboard_address is not None,
+                                          # the scheduler's HTTP routes on a free port, not on a busy :8787
+                                          "dashboard_address": self.dashboard_address or "127.0.0.1:0"})
             self.client = Client(self._cluster)
         try:
             self.client.wait_for_workers(1, timeout=self.wait_timeout_s)
