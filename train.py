@@ -95,4 +95,7 @@ def cli(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
+    from axionml.launch import reexec_with_allocator
+
+    reexec_with_allocator()   # CPU training's allocator setting (docs/performance.md); AXIONML_ALLOCATOR=default: off
     sys.exit(cli())
