@@ -34,8 +34,8 @@ from pathlib import Path
 
 import numpy as np
 import scipy.linalg
-import scipy.optimize
 
+from axionml.denoise.neldermead import minimize_bounded
 from axionml.denoise.nuisance import HYPERPARAMETER_BOUNDS
 from axionml.exceptions import ConfigError, DataFileError
 
@@ -262,7 +262,6 @@ class LinearGlsOperator:
         bounds = [HYPERPARAMETER_BOUNDS["TNREDAMP"], HYPERPARAMETER_BOUNDS["TNREDGAM"]]
         lo, hi = np.array(bounds).T
         x0 = np.clip(x0, lo + 1e-6, hi - 1e-6)
-        result = scipy.optimize.minimize(lambda x: self._neg2_loglike(rnr, d, x[0], x[1]), x0,
-                                         method="Nelder-Mead", bounds=bounds,
-                                         options={"xatol": 1e-4, "fatol": 1e-6, "maxiter": 2000})
-        return float(result.x[0]), float(result.x[1])
+        best = minimize_bounded(lambda x: self._neg2_loglike(rnr, d, x[0], x[1]), x0, lo, hi,
+                                xatol=1e-4, fatol=1e-6, maxiter=2000)   # scipy's bounded Nelder–Mead, numpy only
+        return float(best[0]), float(best[1])

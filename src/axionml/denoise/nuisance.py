@@ -353,7 +353,7 @@ class StructuredGls:
                             start: tuple[float, float]) -> tuple[float, float]:
         """Maximum-likelihood ``(TNREDAMP, TNREDGAM)`` of one block ``r`` ``(n_epochs, n_chan)``, bounded
         Nelder–Mead inside :data:`HYPERPARAMETER_BOUNDS` (the bounds PINT's noise fit uses here too)."""
-        import scipy.optimize
+        from axionml.denoise.neldermead import minimize_bounded
 
         if self.n_noise == 0:
             raise ConfigError("denoise.fit_noise", "true without red-noise terms", "fit_noise=false, or red noise on")
@@ -363,10 +363,9 @@ class StructuredGls:
         bounds = [HYPERPARAMETER_BOUNDS["TNREDAMP"], HYPERPARAMETER_BOUNDS["TNREDGAM"]]
         lo, hi = np.array(bounds).T
         x0 = np.clip(np.asarray(start, dtype=float), lo + 1e-6, hi - 1e-6)
-        result = scipy.optimize.minimize(lambda x: self.neg2_log_likelihood(rwr, b, normal, x[0], x[1]), x0,
-                                         method="Nelder-Mead", bounds=bounds,
-                                         options={"xatol": 1e-3, "fatol": 1e-3, "maxiter": 2000})   # −2 ln L to 1e-3
-        return float(result.x[0]), float(result.x[1])
+        best = minimize_bounded(lambda x: self.neg2_log_likelihood(rwr, b, normal, x[0], x[1]), x0, lo, hi,
+                                xatol=1e-3, fatol=1e-3, maxiter=2000)   # −2 ln L to 1e-3
+        return float(best[0]), float(best[1])
 
 
 def _cho_solve(lower: np.ndarray, b: np.ndarray) -> np.ndarray:
