@@ -13,6 +13,12 @@ waterfall; Dask within 15% of local at 2 workers), and the machine: CPU model, c
 before and after, the commit.  The table replaces the block between the ``bench:begin`` and
 ``bench:end`` markers of benchmarks/README.md (added at the top if missing); the rest of the file
 (notes from single scripts) is kept.
+
+Ratios against floors measured in the same run: ``bench_generation_floor.py`` (build-data / the
+numpy+h5py floor of the same set: ≤ 3× analytic, ≤ 4× toa), ``bench_dask.py`` (Dask / local on a
+long analytic build, fixed cost reported apart: ≥ 0.85) and ``bench_cpu_recipe.py`` (paper-model
+training FLOP/s / the fp32 matmul rate of the same process: ≥ 0.5).  The machine's CPU model heads
+the table: numbers from two different CPUs are never compared.
 """
 
 from __future__ import annotations
@@ -106,6 +112,19 @@ def ratios(rows: list[dict]) -> list[tuple[str, float, str]]:
         if two and dask:
             verdict = ("meets" if dask / two >= 0.85 else "misses") + " ≥ 0.85"
             out.append((f"{level}: Dask 2 workers / local 2 workers", dask / two, verdict))
+    for row in rows:   # ratios against floors measured in the same run (each script's own floor)
+        section = row.get("section")
+        if section == "generation_floor" and row.get("tree", "this tree") == "this tree":
+            bound = 3.0 if row["level"] == "analytic" else 4.0
+            verdict = ("meets" if row["value"] <= bound else "misses") + f" ≤ {bound:g}× its floor"
+            out.append((f"{row['level']}: build-data / numpy+h5py floor", row["value"], verdict))
+        elif section == "dask" and row.get("tree", "this tree") == "this tree":
+            verdict = ("meets" if row["value"] >= 0.85 else "misses") + " ≥ 0.85"
+            out.append((f"Dask / local, long analytic build (fixed cost apart; with it {row['with_fixed']:.2f})",
+                        row["value"], verdict))
+        elif section == "cpu_recipe":
+            verdict = ("meets" if row["value"] >= 0.5 else "misses") + " ≥ 0.5"
+            out.append((f"paper model training / matmul rate: {row['name']}", row["value"], verdict))
     train = {(r["model"], r["world"]): r["value"] for r in rows if r.get("section") == "training"}
     for model in sorted({key[0] for key in train}):
         if (model, 1) in train and (model, 2) in train:
@@ -125,7 +144,8 @@ def table(rows: list[dict], info: dict[str, str], load: tuple[tuple[float, ...],
              "the ratios.", "",
              "| section | measurement | value | unit | notes |", "|---|---|---:|---|---|"]
     for row in rows:
-        lines.append(f"| {row.get('section', '-')} | {row['name']} | {row['value']:,.1f} | {row['unit']} "
+        value = f"{row['value']:,.2f}" if abs(row["value"]) < 10 else f"{row['value']:,.1f}"
+        lines.append(f"| {row.get('section', '-')} | {row['name']} | {value} | {row['unit']} "
                      f"| {row.get('note', '')} |")
     for what, ratio, verdict in ratios(rows):
         lines.append(f"| ratio | {what} | {ratio:.2f} | × | {verdict} |")

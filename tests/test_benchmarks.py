@@ -91,3 +91,19 @@ def test_gpu_check_cpu_fallback_runs_the_curriculum_and_prints_the_tables(gpu_ch
     for stage in ("pretrain", "high", "medium", "low", "extremely_low"):
         assert f"\n{stage} " in out
     assert "| SNR tier |" in out and "extremely_low (0.1–0.5)" in out
+
+
+def test_ratios_against_the_same_run_floors(run_all):
+    rows = [{"section": "generation_floor", "level": "analytic", "tree": "this tree", "name": "a", "value": 2.5,
+             "unit": "x floor"},
+            {"section": "generation_floor", "level": "toa", "tree": "this tree", "name": "t", "value": 4.5,
+             "unit": "x floor"},
+            {"section": "generation_floor", "level": "toa", "tree": "compare", "name": "t0", "value": 9.0,
+             "unit": "x floor"},
+            {"section": "dask", "tree": "this tree", "name": "d", "value": 0.9, "with_fixed": 0.7, "unit": "x local"},
+            {"section": "cpu_recipe", "name": "batch 32, fp32", "value": 0.46, "unit": "x matmul"}]
+    got = {what: (ratio, verdict) for what, ratio, verdict in run_all.ratios(rows)}
+    assert got["analytic: build-data / numpy+h5py floor"] == (2.5, "meets ≤ 3× its floor")
+    assert got["toa: build-data / numpy+h5py floor"] == (4.5, "misses ≤ 4× its floor")   # the compare row is not judged
+    assert got["Dask / local, long analytic build (fixed cost apart; with it 0.70)"] == (0.9, "meets ≥ 0.85")
+    assert got["paper model training / matmul rate: batch 32, fp32"] == (0.46, "misses ≥ 0.5")

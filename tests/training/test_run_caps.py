@@ -65,3 +65,17 @@ def test_the_paper_experiment_starts_and_stops_after_three_steps(tmp_path):
     assert "cut short by trainer.max_steps=3" in done.stdout and "not logged: val/acc" in done.stdout
     assert (tmp_path / "run" / "checkpoints" / "last.ckpt").exists()
     print(f"experiment=paper trainer.max_steps=3: {wall_s:.0f} s")
+
+
+def test_auto_precision_follows_the_cpu(tmp_path, monkeypatch):
+    from axionml.training import trainer as trainer_module
+
+    with_bf16, without = tmp_path / "bf16", tmp_path / "plain"
+    with_bf16.write_text("flags\t\t: fpu avx512f avx512_bf16 avx512_vnni\n")
+    without.write_text("flags\t\t: fpu avx2\n")
+    assert trainer_module.cpu_has_bf16(str(with_bf16)) and not trainer_module.cpu_has_bf16(str(without))
+    monkeypatch.setattr(trainer_module, "cpu_has_bf16", lambda: False)
+    assert trainer_module.auto_precision("cpu") == "32-true" and trainer_module.auto_precision("gpu") == "bf16-mixed"
+    monkeypatch.setattr(trainer_module, "cpu_has_bf16", lambda: True)
+    assert trainer_module.auto_precision("cpu") == "bf16-mixed"
+    assert compose_config(["experiment=paper", "trainer=cpu_fast"]).trainer.precision == "auto"

@@ -15,11 +15,32 @@ from typing import Any
 from axionml.exceptions import ConfigError, require_choice, require_int
 
 
+def cpu_has_bf16(cpuinfo: str = "/proc/cpuinfo") -> bool:
+    """Whether the CPU computes bf16 natively (the ``avx512_bf16`` or ``amx_bf16`` flag of /proc/cpuinfo)."""
+    try:
+        with open(cpuinfo, encoding="utf-8") as handle:
+            flags = handle.read()
+    except OSError:
+        return False
+    return "avx512_bf16" in flags or "amx_bf16" in flags
+
+
+def auto_precision(accelerator: str | None) -> str:
+    """``precision: auto``: ``bf16-mixed`` on a GPU and on a CPU with native bf16, ``32-true`` otherwise
+    (bf16 emulated in software is slower than fp32; docs/performance.md has the measurements)."""
+    if accelerator in (None, "auto"):
+        import torch
+
+        accelerator = "gpu" if torch.cuda.is_available() else "cpu"
+    return "32-true" if accelerator == "cpu" and not cpu_has_bf16() else "bf16-mixed"
+
+
 def build_trainer(torch_threads: int | None = None, compile: bool = False, compile_mode: str | None = None,
                   **trainer_kwargs: Any):
     """``lightning.pytorch.Trainer(**trainer_kwargs)`` after ``torch.set_num_threads(torch_threads)``.
 
-    ``torch_threads=None`` leaves torch's default (one thread per core).  ``compile=True`` adds
+    ``torch_threads=None`` leaves torch's default (one thread per core).  ``precision="auto"`` is
+    :func:`auto_precision`; ``max_steps=None`` is no cap.  ``compile=True`` adds
     :class:`~axionml.training.compile.CompileNetwork` (``torch.compile`` of the network with
     ``compile_mode``) to the callbacks.
     """
@@ -28,6 +49,8 @@ def build_trainer(torch_threads: int | None = None, compile: bool = False, compi
 
     from axionml.training.checkpoint_io import AtomicCheckpointIO
 
+    if trainer_kwargs.get("precision") == "auto":
+        trainer_kwargs["precision"] = auto_precision(trainer_kwargs.get("accelerator"))
     if trainer_kwargs.get("max_steps", -1) is None:   # conf/trainer: null = no cap (Lightning's -1)
         trainer_kwargs["max_steps"] = -1
     require_int("trainer.max_steps", trainer_kwargs.get("max_steps", -1), ge=-1)
