@@ -97,5 +97,5 @@ def cli(argv: list[str] | None = None) -> int:
 if __name__ == "__main__":
     from axionml.launch import reexec_with_allocator
 
-    reexec_with_allocator()   # CPU training's allocator setting (docs/performance.md); AXIONML_ALLOCATOR=default: off
+    reexec_with_allocator(__file__)   # CPU training's allocator setting (docs/performance.md); AXIONML_ALLOCATOR=default: off
     sys.exit(cli())

@@ -140,8 +140,8 @@ def table(rows: list[dict], info: dict[str, str], load: tuple[tuple[float, ...],
     before, after = (" / ".join(f"{x:.1f}" for x in avg) for avg in load)
     lines = [f"Latest `make bench` ({when}, commit `{info['commit']}`, {wall_s / 60:.1f} min): **{info['cpu']}**, "
              f"{info['cores']} cores, {info['memory']}, Python {info['python']}; load average (1/5/15 min) "
-             f"{before} before, {after} after. The machine is shared, so absolute rates are noisy: compare "
-             "the ratios.", "",
+             f"{before} before, {after} after. Absolute rates follow the load: compare the ratios, each "
+             "against a floor measured in the same run on this CPU.", "",
              "| section | measurement | value | unit | notes |", "|---|---|---:|---|---|"]
     for row in rows:
         value = f"{row['value']:,.2f}" if abs(row["value"]) < 10 else f"{row['value']:,.1f}"

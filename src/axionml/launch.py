@@ -18,14 +18,20 @@ import sys
 ALLOCATOR_TUNABLES = "glibc.malloc.mmap_max=0:glibc.malloc.trim_threshold=68719476736"
 
 
-def reexec_with_allocator() -> None:
+def reexec_with_allocator(script: str) -> None:
     """Re-execute this command with :data:`ALLOCATOR_TUNABLES` unless it is set (or opted out of).
 
-    Only on Linux with glibc; a no-op when ``GLIBC_TUNABLES`` is already set (by the user, the
-    Makefile or a previous re-exec) or ``AXIONML_ALLOCATOR=default``.
+    Only when the interpreter was started to run ``script`` itself (``python train.py ...``, not a
+    test runner that runs the file in its own process), on Linux with glibc; a no-op when
+    ``GLIBC_TUNABLES`` is already set (by the user, the Makefile or a previous re-exec) or
+    ``AXIONML_ALLOCATOR=default``.
     """
     if os.environ.get("GLIBC_TUNABLES") is not None or os.environ.get("AXIONML_ALLOCATOR") == "default":
         return
+    started, argv = list(getattr(sys, "orig_argv", [])), list(sys.argv)
+    if not argv or len(started) <= len(argv) or started[-len(argv):] != argv \
+            or not os.path.exists(argv[0]) or not os.path.samefile(argv[0], script):
+        return   # the interpreter's own command line is not `python [options] <script> <args>`
     try:
         libc = os.confstr("CS_GNU_LIBC_VERSION") or ""
     except (ValueError, OSError, AttributeError):   # not glibc (musl, macOS, Windows)
