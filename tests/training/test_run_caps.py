@@ -59,7 +59,7 @@ def test_the_paper_experiment_starts_and_stops_after_three_steps(tmp_path):
                f"paths.root_dir={tmp_path}", f"paths.data_dir={tmp_path / 'data'}",
                f"hydra.run.dir={tmp_path / 'run'}", "trainer.enable_progress_bar=false"]
     start = time.perf_counter()
-    done = subprocess.run(command, capture_output=True, text=True, timeout=1500)
+    done = subprocess.run(command, capture_output=True, text=True, timeout=1500, check=False)
     wall_s = time.perf_counter() - start
     assert done.returncode == 0, done.stderr[-3000:]
     assert "cut short by trainer.max_steps=3" in done.stdout and "not logged: val/acc" in done.stdout
