@@ -1,6 +1,6 @@
 """The CPU training recipe against the machine's matmul rate, every variant measured in the same run.
 
-    .venv/bin/python benchmarks/bench_cpu_recipe.py [--steps 4] [--batch 32] [--json]
+    .venv/bin/python benchmarks/bench_cpu_recipe.py [--steps 3] [--batches 128 32] [--json]
 
 Each variant is a fresh process (an allocator setting acts only from interpreter start) on ONE torch
 thread: it first measures the fp32 matmul rate (2048^3, best of 3), then trains the paper network
@@ -81,9 +81,10 @@ def child(batch: int, steps: int, warmup: int, bf16: bool) -> dict:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=4)
-    parser.add_argument("--warmup", type=int, default=2)
-    parser.add_argument("--batches", type=int, nargs="+", default=[32, 128])
+    parser.add_argument("--steps", type=int, default=3)
+    parser.add_argument("--warmup", type=int, default=1)
+    parser.add_argument("--batches", type=int, nargs="+", default=[128],
+                        help="batch sizes (the paper's 128 by default; bf16 runs at the first)")
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--timeout", type=float, default=300.0)
     parser.add_argument("--child", nargs=2, metavar=("BATCH", "BF16"), help=argparse.SUPPRESS)
