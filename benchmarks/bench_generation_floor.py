@@ -2,6 +2,8 @@
 
     .venv/bin/python benchmarks/bench_generation_floor.py [--levels analytic toa] [--compare SRC] [--json]
 
+Wall-clock ratio (the value) and CPU-time ratio (user + system of the command and its workers, over
+the floor's CPU time: less sensitive to the machine's load) are both reported.
 The floor of a set is what no generator can avoid: drawing its normals (numpy's default generator)
 and writing the set's float32 arrays ``x`` and ``template`` with h5py.  Each level is then built end
 to end by the ``axionml build-data`` command (a fresh process: imports, the plan, simulation,
@@ -31,31 +33,36 @@ LEVELS = {
 }
 
 
-def floor_s(n_curves: int, n_chan: int, folder: Path) -> float:
-    """Seconds to draw ``n_curves x n_chan`` normals and write x and template (float32) with h5py."""
+def floor_s(n_curves: int, n_chan: int, folder: Path) -> tuple[float, float]:
+    """Wall and CPU seconds to draw ``n_curves x n_chan`` normals and write x and template (float32) with h5py."""
     import h5py
     import numpy as np
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     rng = np.random.default_rng(0)
     x = rng.standard_normal((n_curves, n_chan)).astype(np.float32)
     template = np.zeros_like(x)
     with h5py.File(folder / "floor.h5", "w") as h5:
         h5.create_dataset("x", data=x)
         h5.create_dataset("template", data=template)
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
 
 
-def build_s(src: Path, level: str, folder: Path, timeout_s: float) -> tuple[float, dict[str, str]]:
-    """Wall seconds of ``axionml build-data`` for ``level`` with ``PYTHONPATH=src``; the set's digests."""
+def build_s(src: Path, level: str, folder: Path, timeout_s: float) -> tuple[float, float, dict[str, str]]:
+    """Wall and CPU (user + system, the command and its workers) seconds of ``axionml build-data`` for
+    ``level`` with ``PYTHONPATH=src``; the set's digests."""
+    import resource
     overrides, n = LEVELS[level]
     data_dir = folder / f"data-{abs(hash(str(src)))}"
     command = [sys.executable, "-m", "axionml.cli", "build-data", *overrides, "data.which=high",
                f"data.n_per_tier={n}", f"paths.data_dir={data_dir}"]
     env = {**os.environ, "PYTHONPATH": str(src)}
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(command, env=env, check=True, capture_output=True, timeout=timeout_s)
     wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     import h5py
 
     from axionml.io.checksum import array_sha256
@@ -63,7 +70,7 @@ def build_s(src: Path, level: str, folder: Path, timeout_s: float) -> tuple[floa
     (path,) = sorted((data_dir / "curves").glob("high-*.h5"))
     with h5py.File(path, "r") as h5:
         digests = {name: array_sha256(h5[name][()]) for name in sorted(h5) if hasattr(h5[name], "shape")}
-    return wall, digests
+    return wall, cpu, digests
 
 
 def main(argv=None) -> int:
@@ -80,22 +87,27 @@ def main(argv=None) -> int:
         n_chan = 20 * int(next(o for o in overrides if "channels_per_tile" in o).split("=")[1])
         with tempfile.TemporaryDirectory(prefix="axionml-floor-") as tmp:
             folder = Path(tmp)
-            floor = min(floor_s(n, n_chan, folder) for _ in range(3))
+            floors = [floor_s(n, n_chan, folder) for _ in range(3)]
+            floor, floor_cpu = min(f[0] for f in floors), min(f[1] for f in floors)
             trees = [("this tree", SRC)] + ([("compare", args.compare)] if args.compare else [])
             walls: dict[str, list[float]] = {name: [] for name, _ in trees}
+            cpus: dict[str, list[float]] = {name: [] for name, _ in trees}
             digests: dict[str, dict] = {}
             for _ in range(args.repeats):
                 for name, src in trees:
                     for old in folder.glob("data-*"):
                         subprocess.run(["rm", "-rf", str(old)], check=True)
-                    wall, digests[name] = build_s(src, level, folder, args.timeout)
+                    wall, cpu, digests[name] = build_s(src, level, folder, args.timeout)
                     walls[name].append(wall)
+                    cpus[name].append(cpu)
         for name, _ in trees:
-            best = min(walls[name])
+            best, best_cpu = min(walls[name]), min(cpus[name])
             row = {"section": "generation_floor", "level": level, "tree": name, "name": f"{level}: build-data / floor"
                    f" ({name})", "value": best / floor, "unit": "x floor",
-                   "note": f"{n} curves x {n_chan} ch: build-data {best:.2f} s (best of {len(walls[name])}), "
-                           f"floor {floor:.2f} s"}
+                   "cpu_ratio": best_cpu / floor_cpu,
+                   "note": f"{n} curves x {n_chan} ch: build-data {best:.2f} s wall / {best_cpu:.2f} CPU-s (best of "
+                           f"{len(walls[name])}), floor {floor:.2f} s / {floor_cpu:.2f} CPU-s; CPU ratio "
+                           f"{best_cpu / floor_cpu:.2f}x, load {os.getloadavg()[0]:.1f}"}
             if args.compare:
                 row["identical_to_compare"] = digests[name] == digests["compare"]
             rows.append(row)
