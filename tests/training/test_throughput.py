@@ -42,3 +42,14 @@ def test_throughput_scalars_reach_tensorboard(tiny_cfg_factory, tiny_root):
     tags = set(events.Tags()["scalars"])
     assert {"train/samples_per_sec", "train/flops_per_sec"} <= tags, sorted(tags)
     assert all(e.value > 0 for e in events.Scalars("train/flops_per_sec"))
+
+
+def test_the_callback_file_builds_the_monitor():
+    from hydra.utils import instantiate
+
+    from axionml.config import compose_config
+
+    cfg = compose_config(["callbacks=[default,throughput]"])
+    monitor = instantiate(cfg.callbacks.throughput)
+    assert isinstance(monitor, CountedThroughputMonitor)
+    assert "model_checkpoint" in cfg.callbacks   # added to the default callbacks, not instead of them
