@@ -9,4 +9,7 @@ import sys
 from axionml.commands.train import cli, main, train  # noqa: F401 - main/train for tests and `import train`
 
 if __name__ == "__main__":
+    from axionml.launch import reexec_with_allocator
+
+    reexec_with_allocator(__file__)   # CPU training's allocator setting (docs/performance.md); AXIONML_ALLOCATOR=default: off
     sys.exit(cli())
