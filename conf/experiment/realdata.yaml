@@ -4,7 +4,7 @@
 # tails), its epochs' masks and its per-epoch nuisance projection (simulator=realgrid, reading the
 # <PSR>_<backend>.noise.json file `axionml realdata` writes), persistent signals per simulated pulsar
 # (injection.per=pulsar) in the matched-SNR tiers, and the mask as the network's second input channel.
-#   axionml realdata                       # B1855+09 L-wide_PUPPI: writes data/real/*.noise.json
+#   axionml realdata realdata.grid.flag_value=L-wide_PUPPI   # the hand-set grid below: data/real/*.noise.json
 #   python train.py experiment=realdata    # this file: ~10 minutes on 2 shared CPU cores
 #   axionml realdata ckpt=outputs/<run>/checkpoints/final.ckpt
 # For any other par/tim, `axionml realdata-train par=... tim=...` fits the noise model and sets the

@@ -5,10 +5,11 @@ _target_: axionml.realdata.settings.RealDataSettings
 par: ${par}
 tim: ${tim}
 grid:
-  flag: f                     # TOA flag that selects one receiver/backend ...
-  flag_value: L-wide_PUPPI    # ... (B1855+09: 430_ASP | 430_PUPPI | L-wide_ASP | L-wide_PUPPI), or auto:
-                              # every backend on its own grid from its TOAs (axionml.realdata.grids;
-                              # first_centre_hz, channel_width_hz, n_chan are then derived, not read)
+  flag: auto                  # tim flag naming the backend; auto: enterprise's ranking -group, -g, -sys, -i,
+                              # -f, else -fe_-be (axionml.realdata.backends); or one flag name (f, sys, ...)
+  flag_value: auto            # every backend on its own grid from its TOAs (axionml.realdata.grids;
+                              # first_centre_hz, channel_width_hz, n_chan are then derived, not read), or one
+                              # backend (B1855+09: 430_ASP | 430_PUPPI | L-wide_ASP | L-wide_PUPPI) on the grid below
   first_centre_hz: 1.1495e+9  # evenly spaced grid: 1149.5 ... 1762.0 MHz (PUPPI's 12.5 MHz channels)
   channel_width_hz: 1.25e+7
   n_chan: 50

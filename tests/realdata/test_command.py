@@ -42,7 +42,8 @@ def test_bad_settings_and_missing_files(tmp_path, capsys, write_pair):
     status, out, cap = run_cli(tmp_path, capsys, f"par={p}", f"tim={p.with_suffix('.tim')}", "realdata.grid.flag_value=X",
                                "realdata.grid.first_centre_hz=1.4e9", "realdata.grid.channel_width_hz=1e7",
                                "realdata.grid.n_chan=4")
-    assert status == 2 and "no TOA has -f 'X'" in cap.err and not out.exists()
+    assert status == 2 and "no TOA has backend key" in cap.err and "'X'" in cap.err and "-f" in cap.err
+    assert "'L' (12 TOAs)" in cap.err and not out.exists()
 
 
 def test_tiny_pair_end_to_end_with_a_hostile_pulsar_name(tmp_path, capsys, write_pair):

@@ -30,6 +30,7 @@ from axionml.data.curves import check_same_grid
 from axionml.evaluate.scoring import check_grid, load_model, network_scores, operating_threshold
 from axionml.exceptions import AxionMLError, ConfigError, DataFileError
 from axionml.io.paths import check_output_dir
+from axionml.realdata.backends import analysis_line, backend_table, carried_flags, check_flag_value
 from axionml.realdata.combine import combined_limits, combined_summary, split_by_whiteness, three_masses
 from axionml.realdata.grids import backend_grids
 from axionml.realdata.outputs import staged_outputs, write_pulsar
@@ -92,6 +93,7 @@ def run(cfg: DictConfig) -> list[Path]:
         raise ConfigError("output", f"got {str(folder)!r}", "a folder (the files are named after each pulsar)")
     check_output_dir("output" if cfg.get("output") else "paths.data_dir", folder)
     pairs = settings.pairs()
+    check_flag_value(pairs, settings.grid.flag, settings.grid.flag_value)   # on the tim text, before PINT
     module = _load_network(cfg) if cfg.get("ckpt") else None    # before any TOA is read
     datasets, skipped = [], []
     for (par, tim), data in zip(pairs, run_all(load_pair, pairs, settings.n_workers)):   # all checked first
@@ -106,6 +108,8 @@ def run(cfg: DictConfig) -> list[Path]:
         raise DataFileError("par", f"no readable par/tim pair in {settings.par}", "a folder with usable pairs")
     grids, no_grid = backend_grids(datasets, settings.grid)
     skipped += no_grid
+    log.info("backends (realdata.grid.flag=%s):\n%s", settings.grid.flag,
+             backend_table(datasets, grids, no_grid, settings.grid.flag))
     jobs = [(data, replace(settings, grid=grid)) for data in datasets for value, grid in grids.items()
             if value in set(data.flag_values(settings.grid.flag).tolist())]
     if not jobs and len(datasets) == 1 and len(grids) == 1:
@@ -124,7 +128,10 @@ def run(cfg: DictConfig) -> list[Path]:
     for (data, job), outcome in zip(jobs, done):
         if isinstance(outcome, Failed):
             if len(jobs) == 1:
-                raise outcome.error
+                err = outcome.error
+                raise type(err)(err.field, f"{err.problem} (TOA flags {carried_flags(data.flags)}"
+                                + "".join(f"; skipped {s.get('backend', '')}: {s['reason']}" for s in skipped)
+                                + ")", err.allowed) from err
             skipped.append({"psr": data.psr, "backend": job.grid.flag_value, "par": str(data.par),
                             "reason": str(outcome.error)})
             log.warning("%s %s: skipped (%s)", data.psr, job.grid.flag_value, outcome.error)
@@ -146,7 +153,7 @@ def run(cfg: DictConfig) -> list[Path]:
             limits = pulsar_limits(result, job, physics, rng, score_fn) if job.limits.enabled else []
         result.summary["limits_at_three_masses"] = three_masses(limits, job.limits.report_positions)
         results.append((result, network, limits))
-        log.info("%s %s: %d epochs analysed", result.psr, result.flag_value, result.curves.n_epochs)
+        log.info("%s", analysis_line(result, limits))
         if network is not None:
             low, high = network["positive_fraction_95ci"]
             nlow, nhigh = network["null_fpr_95ci"]
@@ -155,8 +162,12 @@ def run(cfg: DictConfig) -> list[Path]:
                      network["n_epochs"], 100 * network["positive_fraction"], 100 * low, 100 * high,
                      100 * network["null_fpr"], 100 * nlow, 100 * nhigh, network["n_null"])
     if not results:
-        raise DataFileError("par", f"no pulsar has usable {settings.grid.flag_value} epochs",
-                            "realdata.grid.flag_value=auto or a backend the pulsars share")
+        reasons = "; ".join(f"{' '.join(str(s[k]) for k in ('psr', 'backend') if k in s) or s.get('par', '')}: "
+                            f"{s['reason']}" for s in skipped)
+        flags = carried_flags([f for data in datasets for f in data.flags])
+        raise DataFileError("par", f"no pulsar has usable epochs on backend {settings.grid.flag_value!r} (TOA flags "
+                            f"{flags}; {reasons or 'no backend'})", "narrowband per-channel TOAs (several channels per "
+                            "epoch) on a backend with a usable grid; realdata.grid.flag_value=auto or a backend they share")
     written: list[Path] = []
     with staged_outputs(folder, written) as stage:      # all files or none (axionml.realdata.outputs)
         for result, network, limits in results:

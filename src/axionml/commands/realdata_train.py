@@ -14,7 +14,8 @@ The one-command form of ``axionml realdata`` + ``python train.py experiment=real
    curriculum runs (:func:`axionml.training.run.run_curriculum`) in ``<paths.output_dir>/train/<time>``.
 
 It prints the noise-model file and the final checkpoint, which ``axionml realdata ckpt=...`` (same
-par/tim) then uses.  ``realdata.grid.flag_value=auto`` works only when the pair has one backend grid.
+par/tim) then uses.  With ``realdata.grid.flag_value=auto`` (the default) and several backends, the one
+with the most TOAs is used.
 """
 
 from __future__ import annotations
@@ -52,8 +53,18 @@ def fit_noise_model(cfg: DictConfig) -> Path:
         raise ConfigError("par", f"a folder of {len(pairs)} pairs", "one par/tim pair (one matched model per grid)")
     folder = Path(str(cfg.paths.data_dir)) / "real"
     check_output_dir("paths.data_dir", folder)
+    from axionml.realdata.backends import check_flag_value, check_pair_text
+
+    check_flag_value(pairs, settings.grid.flag, settings.grid.flag_value)   # on the tim text, before PINT
+    check_pair_text(*pairs[0])
     data = load_timing_data(*pairs[0])
     grids, _ = backend_grids([data], settings.grid)
+    if len(grids) > 1:          # flag_value=auto with several backends: the one with the most TOAs
+        counts = {value: int(np.sum(data.flag_values(settings.grid.flag) == value)) for value in grids}
+        best = max(sorted(counts), key=counts.get)
+        log.info("%s: backends %s; training on %s (the most TOAs; realdata.grid.flag_value=<backend> picks "
+                 "another)", data.psr, ", ".join(f"{k} ({n} TOAs)" for k, n in counts.items()), best)
+        grids = {best: grids[best]}
     if len(grids) != 1:
         raise ConfigError("realdata.grid.flag_value", f"{len(grids)} backend grids ({', '.join(grids) or 'none'})",
                           "one backend, e.g. realdata.grid.flag_value=" + (next(iter(grids), "L-wide_PUPPI")))

@@ -26,7 +26,9 @@ class EpochGrid:
     Parameters
     ----------
     flag, flag_value
-        The tim flag and value selecting one receiver/backend (e.g. ``f`` = ``L-wide_PUPPI``).
+        The tim flag and value selecting one receiver/backend (e.g. ``f`` = ``L-wide_PUPPI``); ``flag=auto``:
+        the backend key of :mod:`axionml.realdata.backends` (enterprise's ranking of ``-group``, ``-sys``,
+        ``-f``, ``-fe``+``-be``); ``flag_value=auto``: every backend (:mod:`axionml.realdata.grids`).
     first_centre_hz, channel_width_hz, n_chan
         The channel grid: centres ``first_centre_hz + k·channel_width_hz`` in Hz.
     epoch_gap_days
@@ -58,6 +60,7 @@ class EpochGrid:
         value = self.min_coverage
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 < float(value) <= 1.0:
             raise ConfigError("realdata.grid.min_coverage", f"got {value!r}", "a fraction in (0, 1]")
+        object.__setattr__(self, "flag", str(self.flag).strip().lstrip("-").lower())   # as PINT stores flag names
         if not str(self.flag) or not str(self.flag_value):
             raise ConfigError("realdata.grid.flag", f"got {self.flag!r}={self.flag_value!r}", "a tim flag and its value")
 
@@ -106,7 +109,8 @@ def select_toas(flag_values: np.ndarray, grid: EpochGrid) -> np.ndarray:
     select = values == grid.flag_value
     if not select.any():
         found = sorted(set(values.tolist()) - {""})[:8]
-        raise ConfigError("realdata.grid.flag_value", f"no TOA has -{grid.flag} {grid.flag_value!r}",
+        raise ConfigError("realdata.grid.flag_value", f"no TOA has {'backend' if grid.flag == 'auto' else '-' + grid.flag} "
+                          f"{grid.flag_value!r}",
                           ", ".join(repr(v) for v in found) or f"(no TOA carries -{grid.flag})")
     return select
 

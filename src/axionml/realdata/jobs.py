@@ -49,9 +49,11 @@ def run_all(fn: Callable[[Any], Any], items: Sequence[Any], n_workers: int | Non
 
 def load_pair(pair: tuple[Any, Any]):
     """``load_timing_data(par, tim)``, or :class:`Failed` with its DataFileError."""
+    from axionml.realdata.backends import check_pair_text
     from axionml.realdata.toas import load_timing_data
 
     try:
+        check_pair_text(*pair)          # wideband TOAs are refused before PINT reads them
         return load_timing_data(*pair)
     except (ConfigError, DataFileError) as err:
         return Failed(err)

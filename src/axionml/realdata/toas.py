@@ -51,10 +51,13 @@ _TIM_COMMANDS = {"FORMAT", "MODE", "C", "INCLUDE", "JUMP", "TIME", "PHASE", "EFA
 
 
 def example_paths() -> tuple[Path, Path]:
-    """PINT's bundled NANOGrav 9-year B1855+09 narrowband par and tim files."""
-    import pint.config
+    """PINT's bundled NANOGrav 9-year B1855+09 narrowband par and tim files (found without importing
+    PINT, whose import takes seconds: a bad setting is refused before it)."""
+    import importlib.util
 
-    return Path(pint.config.examplefile(DEFAULT_PAR)), Path(pint.config.examplefile(DEFAULT_TIM))
+    spec = importlib.util.find_spec("pint")
+    folder = Path(spec.origin).parent / "data" / "examples" if spec and spec.origin else Path(".")
+    return folder / DEFAULT_PAR, folder / DEFAULT_TIM
 
 
 def read_text(path: Path, field: str) -> str:
@@ -131,8 +134,11 @@ class TimingData:
     tim: str
 
     def flag_values(self, flag: str) -> np.ndarray:
-        """The value of tim flag ``-flag`` for every TOA ('' where absent)."""
-        return np.array([str(f.get(flag, "")) for f in self.flags])
+        """The value of tim flag ``-flag`` for every TOA ('' where absent); ``auto``: the backend key
+        (:func:`axionml.realdata.backends.backend_keys`)."""
+        from axionml.realdata.backends import backend_keys
+
+        return backend_keys(self.flags, flag)
 
 
 def safe_name(name: str, fallback: str = "pulsar") -> str:
