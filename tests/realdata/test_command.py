@@ -57,7 +57,8 @@ def test_tiny_pair_end_to_end_with_a_hostile_pulsar_name(tmp_path, capsys, write
                                "physics.distance_m=3e19")
     assert status == 0, cap.err
     files = sorted(f.name for f in out.iterdir())
-    assert all(f.startswith("evil_name_L") for f in files) and len(files) == 6
+    assert files[0] == "evil_name.noisedict.json"            # the par's noise in enterprise's names (none here)
+    assert all(f.startswith("evil_name_L") for f in files[1:]) and len(files) == 7
     from axionml.data.curves import CurveSet
 
     curves = CurveSet.load(out / "evil_name_L.h5")

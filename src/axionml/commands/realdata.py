@@ -33,7 +33,9 @@ from axionml.io.paths import check_output_dir
 from axionml.realdata.backends import analysis_line, backend_table, carried_flags, check_flag_value
 from axionml.realdata.combine import combined_limits, combined_summary, split_by_whiteness, three_masses
 from axionml.realdata.grids import backend_grids
-from axionml.realdata.outputs import staged_outputs, write_pulsar
+from axionml.realdata.noisedict import enterprise_noise_dict
+from axionml.realdata.outputs import output_stem, staged_outputs, write_pulsar
+from axionml.realdata.toas import safe_name
 from axionml.realdata.jobs import Failed, analyse_job, job_seeds, load_pair, run_all
 from axionml.realdata.pipeline import bank_templates, clopper_pearson, pulsar_limits
 from axionml.realdata.settings import RealDataSettings
@@ -174,6 +176,9 @@ def run(cfg: DictConfig) -> list[Path]:
             mid = bank_templates(physics, result.curves.freqs_hz, 1, first_offset=0.25)[1]
             write_pulsar(result, stage, str(physics.convention), limits, mid[mid.shape[0] // 2], network,
                          evaluate.ensemble.min_epochs)
+        for data in {r.psr: d for d in datasets for r, _, _ in results if r.psr == d.psr}.values():
+            report.write_json_atomic(output_stem(stage, data.psr, "x").with_name(f"{safe_name(data.psr)}.noisedict.json"),
+                                     enterprise_noise_dict(data.psr, data.white_noise))   # enterprise's names
         if len(results) > 1 or skipped:
             white, excluded = split_by_whiteness([r for r, _, _ in results], settings.check)   # realdata.robust
             rows = combined_limits(white, settings, physics) if settings.limits.enabled and white else []

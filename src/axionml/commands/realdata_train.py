@@ -38,7 +38,7 @@ def fit_noise_model(cfg: DictConfig) -> Path:
     """Steps 1–2 of the module docstring; the path of the written noise-model file."""
     from axionml.evaluate import report
     from axionml.io.paths import check_output_dir
-    from axionml.realdata.epochs import bin_epochs, select_toas
+    from axionml.realdata.epochs import select_toas
     from axionml.realdata.grids import backend_grids
     from axionml.realdata.noise import fit_noise
     from axionml.realdata.noisefile import noise_model_dict
@@ -70,7 +70,9 @@ def fit_noise_model(cfg: DictConfig) -> Path:
                           "one backend, e.g. realdata.grid.flag_value=" + (next(iter(grids), "L-wide_PUPPI")))
     grid = next(iter(grids.values()))
     select = select_toas(data.flag_values(grid.flag), grid)
-    curves = bin_epochs(data.resid_s[select], data.sigma_s[select], data.freq_hz[select], data.mjd[select], grid)
+    from axionml.realdata.ecorr import epoch_curves
+
+    curves = epoch_curves(data, select, grid, settings.nuisance, settings.ecorr)[0]   # as axionml realdata
     # the same outlier-epoch rule as `axionml realdata` (realdata.check), so both see the same epochs
     curves, outliers = drop_outlier_epochs(curves, settings.nuisance, settings.noise, settings.check, grid.min_epochs)
     if outliers["n_dropped"]:

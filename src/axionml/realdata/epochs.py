@@ -92,6 +92,9 @@ class EpochCurves:
     mask: np.ndarray
     n_toa: np.ndarray
     mjd: np.ndarray
+    #: (E, n_chan, n_chan) s², the par's ECORR term of each epoch's binned covariance
+    #: (:func:`axionml.realdata.ecorr.binned_ecorr_cov`); None: no ECORR.
+    ecorr_cov_s2: np.ndarray | None = None
 
     @property
     def n_epochs(self) -> int:
@@ -116,11 +119,16 @@ def select_toas(flag_values: np.ndarray, grid: EpochGrid) -> np.ndarray:
 
 
 def bin_epochs(resid_s: np.ndarray, sigma_s: np.ndarray, freq_hz: np.ndarray, mjd: np.ndarray,
-               grid: EpochGrid) -> EpochCurves:
-    """Per-epoch, per-channel weighted means of the selected TOAs (module docstring)."""
+               grid: EpochGrid, ecorr_column: np.ndarray | None = None,
+               ecorr_s: np.ndarray | None = None) -> EpochCurves:
+    """Per-epoch, per-channel weighted means of the selected TOAs (module docstring); with each TOA's ECORR
+    column and value (:func:`axionml.realdata.ecorr.ecorr_per_toa`) also the epochs' ECORR covariance."""
     resid_s, sigma_s, freq_hz, mjd = (np.asarray(a, dtype=np.float64) for a in (resid_s, sigma_s, freq_hz, mjd))
     order = np.argsort(mjd, kind="stable")
     resid_s, sigma_s, freq_hz, mjd = resid_s[order], sigma_s[order], freq_hz[order], mjd[order]
+    has_ecorr = ecorr_column is not None and ecorr_s is not None and np.any(np.asarray(ecorr_column) >= 0)
+    if has_ecorr:
+        ecorr_column, ecorr_s = np.asarray(ecorr_column)[order], np.asarray(ecorr_s, dtype=np.float64)[order]
     chan = np.rint((freq_hz - grid.first_centre_hz) / grid.channel_width_hz).astype(np.int64)
     inside = (chan >= 0) & (chan < grid.n_chan)
     if not inside.any():
@@ -128,6 +136,8 @@ def bin_epochs(resid_s: np.ndarray, sigma_s: np.ndarray, freq_hz: np.ndarray, mj
                             f"{grid.freqs_hz[-1] / 1e6:.1f} MHz (TOAs at {freq_hz.min() / 1e6:.1f}–"
                             f"{freq_hz.max() / 1e6:.1f} MHz)", "realdata.grid.first_centre_hz/n_chan covering the TOAs")
     resid_s, sigma_s, mjd, chan = resid_s[inside], sigma_s[inside], mjd[inside], chan[inside]
+    if has_ecorr:
+        ecorr_column, ecorr_s = ecorr_column[inside], ecorr_s[inside]
     epoch_id = np.concatenate([[0], np.cumsum(np.diff(mjd) > grid.epoch_gap_days)])
     n_epochs = int(epoch_id[-1]) + 1
     wsum = np.zeros((n_epochs, grid.n_chan))
@@ -152,4 +162,10 @@ def bin_epochs(resid_s: np.ndarray, sigma_s: np.ndarray, freq_hz: np.ndarray, mj
     fill = np.where(np.isfinite(fill), fill, np.nanmedian(sigma))
     sigma = np.where(mask, sigma, fill[None, :])
     epoch_mjd = np.array([mjd[epoch_id == e].mean() for e in np.flatnonzero(keep)])
-    return EpochCurves(freqs_hz=grid.freqs_hz, resid_s=resid, sigma_s=sigma, mask=mask, n_toa=count, mjd=epoch_mjd)
+    cov = None
+    if has_ecorr:
+        from axionml.realdata.ecorr import binned_ecorr_cov
+
+        cov = binned_ecorr_cov(ecorr_column, ecorr_s, weight, epoch_id, chan, n_epochs, grid.n_chan)[keep]
+    return EpochCurves(freqs_hz=grid.freqs_hz, resid_s=resid, sigma_s=sigma, mask=mask, n_toa=count, mjd=epoch_mjd,
+                       ecorr_cov_s2=cov)

@@ -18,7 +18,8 @@ import numpy as np
 from axionml.data.injection import SignalModel
 from axionml.physics.delay import mass_for_resonance_ev, resonance_frequency_hz
 from axionml.realdata.detect import ProjectedOptimalDetector, masked_peak_score, peak_score_threshold
-from axionml.realdata.epochs import EpochCurves, bin_epochs, select_toas
+from axionml.realdata.ecorr import epoch_curves
+from axionml.realdata.epochs import EpochCurves, select_toas
 from axionml.realdata.limits import per_epoch_limit, stacked_amplitude, upper_limit
 from axionml.realdata.noise import FittedNoise, NoiseSettings, fit_noise
 from axionml.realdata.nuisance import Nuisance
@@ -157,7 +158,7 @@ def analyse(data: TimingData, settings: RealDataSettings, physics, rng: np.rando
     """The whole single-backend analysis of the module docstring."""
     grid = settings.grid
     select = select_toas(data.flag_values(grid.flag), grid)
-    curves = bin_epochs(data.resid_s[select], data.sigma_s[select], data.freq_hz[select], data.mjd[select], grid)
+    curves, ecorr = epoch_curves(data, select, grid, settings.nuisance, settings.ecorr)   # realdata.ecorr
     n_binned = curves.n_epochs
     curves, outliers = drop_outlier_epochs(curves, settings.nuisance, settings.noise, settings.check, grid.min_epochs)
     distance_m, distance_source = pulsar_distance_m(data.px_mas, data.px_err_mas, data.dm_pc_cm3)
@@ -197,7 +198,7 @@ def analyse(data: TimingData, settings: RealDataSettings, physics, rng: np.rando
         "distance_source": distance_source, "optimal_prior": f"matched SNR uniform in {list(settings.prior_snr)}, "
         f"{settings.bank_offsets_per_channel} masses per channel, {physics.convention} convention",
         "before_simulation_assumption": before, "after_fitted_noise_model": after,
-        "held_out_check": held_out_check(curves, settings, detectors, rng),
+        "held_out_check": held_out_check(curves, settings, detectors, rng), "ecorr": ecorr,
     }
     result.summary["whiteness_gate"] = whiteness_gate(result.summary, settings.check) or "pass"
     return result

@@ -60,7 +60,8 @@ class NoiseCheck:
 def subset(curves: EpochCurves, keep: np.ndarray) -> EpochCurves:
     """The epochs ``keep`` (boolean (E,)) of ``curves``."""
     return EpochCurves(curves.freqs_hz, curves.resid_s[keep], curves.sigma_s[keep], curves.mask[keep],
-                       curves.n_toa[keep], curves.mjd[keep])
+                       curves.n_toa[keep], curves.mjd[keep],
+                       None if curves.ecorr_cov_s2 is None else curves.ecorr_cov_s2[keep])
 
 
 def null_drop_probability(dof: float, sigma: float, n_chan: float) -> float:

@@ -91,6 +91,9 @@ class RealDataSettings:
         error before anything runs; ``true`` — such pairs are listed under ``skipped`` in
         ``combined.summary.json`` and the others are analysed (a Tempo2 ``BINARY T2`` par, like the
         9-year J1713+0747's, is converted by PINT, not skipped: :func:`~axionml.realdata.toas.load_model`).
+    ecorr
+        ``true`` (default): the par's ECORR as a covariance within each binned epoch
+        (:mod:`axionml.realdata.ecorr`); ``false``: ignored (the behaviour before it was modelled).
     n_workers
         Local processes that read the pairs and run the pulsar/backend analyses
         (:mod:`axionml.realdata.jobs`); ``None``: every core, 1: in this process.  The numbers do not
@@ -111,6 +114,7 @@ class RealDataSettings:
     seed: int = 0
     skip_bad_pairs: bool = False
     n_workers: int | None = None
+    ecorr: bool = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "grid", _build(EpochGrid, self.grid, "realdata.grid"))
@@ -126,6 +130,8 @@ class RealDataSettings:
         _positive_int("realdata.seed", self.seed, 0)
         if self.n_workers is not None:
             _positive_int("realdata.n_workers", self.n_workers)
+        if not isinstance(self.ecorr, bool):
+            raise ConfigError("realdata.ecorr", f"got {self.ecorr!r}", "true | false")
         if not isinstance(self.skip_bad_pairs, bool):
             raise ConfigError("realdata.skip_bad_pairs", f"got {self.skip_bad_pairs!r}", "true | false")
         _fraction("realdata.target_fpr", self.target_fpr)

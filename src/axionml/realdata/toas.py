@@ -132,6 +132,11 @@ class TimingData:
     dm_pc_cm3: float
     par: str
     tim: str
+    #: per TOA: the par's ECORR column and value in s (:func:`axionml.realdata.ecorr.ecorr_per_toa`); None: none
+    ecorr_column: np.ndarray | None = None
+    ecorr_s: np.ndarray | None = None
+    #: the par's EFAC/EQUAD/ECORR per backend and red noise (:func:`axionml.realdata.ecorr.white_noise_per_backend`)
+    white_noise: tuple = ()
 
     def flag_values(self, flag: str) -> np.ndarray:
         """The value of tim flag ``-flag`` for every TOA ('' where absent); ``auto``: the backend key
@@ -222,6 +227,9 @@ def load_timing_data(par: Path, tim: Path) -> TimingData:
             toas.compute_posvels(ephem="builtin", planets=False)
             resid = Residuals(toas, model, subtract_mean=False).time_resids.to_value("s")
             sigma = model.scaled_toa_uncertainty(toas).to_value("s")
+            from axionml.realdata.ecorr import ecorr_per_toa, white_noise_per_backend
+
+            ecorr_column, ecorr_s = ecorr_per_toa(model, toas)
     except Exception as err:  # noqa: BLE001 - PINT's residual path raises many types for inconsistent pairs
         raise DataFileError("par/tim", f"PINT could not compute residuals of {tim.name} against {par.name} "
                             f"offline ({type(err).__name__}: {str(err)[:100]})", "a matching par/tim pair") from err
@@ -232,7 +240,8 @@ def load_timing_data(par: Path, tim: Path) -> TimingData:
     px, px_err = _param(model, "PX")
     return TimingData(resid_s=resid, sigma_s=sigma, freq_hz=freq, mjd=np.asarray(toas.get_mjds().value, dtype=float),
                       flags=[dict(f) for f in toas.table["flags"]], psr=str(model.PSR.value).strip(),
-                      px_mas=px, px_err_mas=px_err, dm_pc_cm3=_param(model, "DM")[0], par=str(par), tim=str(tim))
+                      px_mas=px, px_err_mas=px_err, dm_pc_cm3=_param(model, "DM")[0], par=str(par), tim=str(tim),
+                      ecorr_column=ecorr_column, ecorr_s=ecorr_s, white_noise=tuple(white_noise_per_backend(model)))
 
 
 def pulsar_distance_m(px_mas: float, px_err_mas: float, dm_pc_cm3: float) -> tuple[float, str]:
