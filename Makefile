@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test test-all figures bench clean-venv
+.PHONY: demo test test-all figures bench pta clean-venv
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -50,6 +50,15 @@ figures: $(STAMP)
 # benchmarks/README.md.  Each script is bounded (3 min); run a single benchmarks/bench_*.py for its details.
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run_all.py
+
+# The PTA extras: enterprise (the yardstick of axionml.realdata.enterprise_check, and NANOGrav's 9-year
+# par/tim files) and mwprop (NE2001 distances). enterprise's scikit-sparse compiles against SuiteSparse,
+# which this target does not install (it needs root): on Debian/Ubuntu run first
+#   apt-get update && apt-get install -y libsuitesparse-dev
+pta: $(STAMP)
+	@test -e /usr/include/suitesparse/cholmod.h || { echo "make pta: SuiteSparse headers not found; run (as root) 'apt-get install -y libsuitesparse-dev' first" >&2; exit 2; }
+	$(BIN)/python -m pip install --quiet -e '.[pta,ne]'
+	$(BIN)/python -c "import enterprise, sksparse, mwprop; print('enterprise', enterprise.__version__, 'ready')"
 
 clean-venv:
 	rm -rf $(VENV)

@@ -42,5 +42,6 @@ prior_snr: [3.0, 8.0]         # optimal detector: matched SNR prior per epoch
 bank_offsets_per_channel: 4
 seed: ${seed}
 skip_bad_pairs: false         # folder of pairs: true lists unreadable pairs as skipped instead of stopping
+distance_model: ne2001        # no >= 3 sigma parallax: ne2001 | ne2025 (mwprop, extra `ne`) | dm (DM/0.03 cm^-3, x2)
 ecorr: true                   # the par's ECORR as a covariance within each binned epoch (false: ignored, as before)
 n_workers: null               # processes reading pairs and analysing pulsar/backends (null = every core, 1 = here)

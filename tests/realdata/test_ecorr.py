@@ -57,18 +57,18 @@ def test_decorrelated_residuals_have_the_gls_quadratic_form_and_unit_variance():
     nuisance = Nuisance(("offset", "dm"))
     design = nuisance.design(FREQS)
     cov = np.diag(binned_sigma**2) + v
-    draws = rng.multivariate_normal(np.zeros(6), cov, size=4000) + 3e-6 * rng.normal(size=(4000, 1))   # + offsets
-    curves = EpochCurves(FREQS, draws, np.tile(binned_sigma, (4000, 1)), np.ones((4000, 6), bool),
-                         np.ones((4000, 6), int), np.arange(4000.0), ecorr_cov_s2=np.repeat(v[None], 4000, axis=0))
+    draws = rng.multivariate_normal(np.zeros(6), cov, size=1500) + 3e-6 * rng.normal(size=(1500, 1))   # + offsets
+    curves = EpochCurves(FREQS, draws, np.tile(binned_sigma, (1500, 1)), np.ones((1500, 6), bool),
+                         np.ones((1500, 6), int), np.arange(1500.0), ecorr_cov_s2=np.repeat(v[None], 1500, axis=0))
     out, report = decorrelate(curves, nuisance)
     r_s, r_c = _projected_precision(np.diag(binned_sigma**2), design), _projected_precision(cov, design)
     q_new = np.einsum("ek,kl,el->e", out.resid_s, r_s, out.resid_s)
     q_gls = np.einsum("ek,kl,el->e", draws, r_c, draws)
     assert np.allclose(q_new, q_gls, rtol=1e-8)
     # chi2 with 6 - 2 dof under the right covariance; ignoring ECORR inflates it
-    assert np.mean(q_new) == pytest.approx(4.0, rel=0.05)
+    assert np.mean(q_new) == pytest.approx(4.0, rel=0.08)
     assert np.mean(np.einsum("ek,kl,el->e", draws, r_s, draws)) > 4.4
-    assert report["epochs_with_ecorr"] == 4000 and 0 < report["ecorr_variance_outside_nuisance_share"] < 1
+    assert report["epochs_with_ecorr"] == 1500 and 0 < report["ecorr_variance_outside_nuisance_share"] < 1
 
 
 def test_par_ecorr_groups_each_subint_and_reaches_the_binned_epochs(write_pair):

@@ -33,6 +33,7 @@ from axionml.io.paths import check_output_dir
 from axionml.realdata.backends import analysis_line, backend_table, carried_flags, check_flag_value
 from axionml.realdata.combine import combined_limits, combined_summary, split_by_whiteness, three_masses
 from axionml.realdata.grids import backend_grids
+from axionml.realdata.distance import add_distance_limits
 from axionml.realdata.noisedict import enterprise_noise_dict
 from axionml.realdata.outputs import output_stem, staged_outputs, write_pulsar
 from axionml.realdata.toas import safe_name
@@ -153,6 +154,7 @@ def run(cfg: DictConfig) -> list[Path]:
             score_fn = (lambda sim, m=module: network_scores(m, sim["x"], mask=sim["mask"]), network["threshold"])
         if limits is None:                  # with a network (scored here) or without limits
             limits = pulsar_limits(result, job, physics, rng, score_fn) if job.limits.enabled else []
+        add_distance_limits(limits, result.distance)     # uniform prior, fixed and marginalised distance
         result.summary["limits_at_three_masses"] = three_masses(limits, job.limits.report_positions)
         results.append((result, network, limits))
         log.info("%s", analysis_line(result, limits))

@@ -18,6 +18,7 @@ import numpy as np
 from axionml.data.injection import SignalModel
 from axionml.physics.delay import mass_for_resonance_ev, resonance_frequency_hz
 from axionml.realdata.detect import ProjectedOptimalDetector, masked_peak_score, peak_score_threshold
+from axionml.realdata.distance import pulsar_distance
 from axionml.realdata.ecorr import epoch_curves
 from axionml.realdata.epochs import EpochCurves, select_toas
 from axionml.realdata.limits import per_epoch_limit, stacked_amplitude, upper_limit
@@ -25,7 +26,7 @@ from axionml.realdata.noise import FittedNoise, NoiseSettings, fit_noise
 from axionml.realdata.nuisance import Nuisance
 from axionml.realdata.robust import drop_outlier_epochs, whiteness_gate
 from axionml.realdata.settings import RealDataSettings
-from axionml.realdata.toas import TimingData, pulsar_distance_m
+from axionml.realdata.toas import TimingData
 
 log = logging.getLogger(__name__)
 
@@ -161,7 +162,8 @@ def analyse(data: TimingData, settings: RealDataSettings, physics, rng: np.rando
     curves, ecorr = epoch_curves(data, select, grid, settings.nuisance, settings.ecorr)   # realdata.ecorr
     n_binned = curves.n_epochs
     curves, outliers = drop_outlier_epochs(curves, settings.nuisance, settings.noise, settings.check, grid.min_epochs)
-    distance_m, distance_source = pulsar_distance_m(data.px_mas, data.px_err_mas, data.dm_pc_cm3)
+    distance = pulsar_distance(data, settings.distance_model)       # axionml.realdata.distance
+    distance_m, distance_source = distance.distance_m, f"{distance.source}: {distance.detail}"
     masses, templates = bank_templates(physics, curves.freqs_hz, settings.bank_offsets_per_channel)
     detectors = Detectors(ProjectedOptimalDetector(settings.nuisance, curves.freqs_hz, templates, "matched"),
                           settings.prior_snr, peak_score_threshold(settings.target_fpr))
@@ -198,8 +200,11 @@ def analyse(data: TimingData, settings: RealDataSettings, physics, rng: np.rando
         "distance_source": distance_source, "optimal_prior": f"matched SNR uniform in {list(settings.prior_snr)}, "
         f"{settings.bank_offsets_per_channel} masses per channel, {physics.convention} convention",
         "before_simulation_assumption": before, "after_fitted_noise_model": after,
-        "held_out_check": held_out_check(curves, settings, detectors, rng), "ecorr": ecorr,
+        "held_out_check": held_out_check(curves, settings, detectors, rng),
     }
+    result.summary["ecorr"] = ecorr
+    result.summary["distance"] = distance.summary()
+    result.distance = distance
     result.summary["whiteness_gate"] = whiteness_gate(result.summary, settings.check) or "pass"
     return result
 

@@ -94,6 +94,9 @@ class RealDataSettings:
     ecorr
         ``true`` (default): the par's ECORR as a covariance within each binned epoch
         (:mod:`axionml.realdata.ecorr`); ``false``: ignored (the behaviour before it was modelled).
+    distance_model
+        Distances without a ≥ 3σ parallax: ``ne2001`` (default) | ``ne2025`` (``mwprop``, the ``ne`` extra)
+        | ``dm`` (DM / 0.03 cm⁻³; also the fallback), :mod:`axionml.realdata.distance`.
     n_workers
         Local processes that read the pairs and run the pulsar/backend analyses
         (:mod:`axionml.realdata.jobs`); ``None``: every core, 1: in this process.  The numbers do not
@@ -115,6 +118,7 @@ class RealDataSettings:
     skip_bad_pairs: bool = False
     n_workers: int | None = None
     ecorr: bool = True
+    distance_model: str = "ne2001"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "grid", _build(EpochGrid, self.grid, "realdata.grid"))
@@ -130,6 +134,9 @@ class RealDataSettings:
         _positive_int("realdata.seed", self.seed, 0)
         if self.n_workers is not None:
             _positive_int("realdata.n_workers", self.n_workers)
+        from axionml.realdata.distance import check_distance_model
+
+        check_distance_model(self.distance_model)
         if not isinstance(self.ecorr, bool):
             raise ConfigError("realdata.ecorr", f"got {self.ecorr!r}", "true | false")
         if not isinstance(self.skip_bad_pairs, bool):

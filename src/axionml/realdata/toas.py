@@ -137,6 +137,8 @@ class TimingData:
     ecorr_s: np.ndarray | None = None
     #: the par's EFAC/EQUAD/ECORR per backend and red noise (:func:`axionml.realdata.ecorr.white_noise_per_backend`)
     white_noise: tuple = ()
+    #: Galactic (l, b) in degrees from the par's astrometry (NaN when it has none)
+    galactic_deg: tuple[float, float] = (float("nan"), float("nan"))
 
     def flag_values(self, flag: str) -> np.ndarray:
         """The value of tim flag ``-flag`` for every TOA ('' where absent); ``auto``: the backend key
@@ -230,6 +232,7 @@ def load_timing_data(par: Path, tim: Path) -> TimingData:
             from axionml.realdata.ecorr import ecorr_per_toa, white_noise_per_backend
 
             ecorr_column, ecorr_s = ecorr_per_toa(model, toas)
+            galactic = _galactic_deg(model)
     except Exception as err:  # noqa: BLE001 - PINT's residual path raises many types for inconsistent pairs
         raise DataFileError("par/tim", f"PINT could not compute residuals of {tim.name} against {par.name} "
                             f"offline ({type(err).__name__}: {str(err)[:100]})", "a matching par/tim pair") from err
@@ -241,7 +244,17 @@ def load_timing_data(par: Path, tim: Path) -> TimingData:
     return TimingData(resid_s=resid, sigma_s=sigma, freq_hz=freq, mjd=np.asarray(toas.get_mjds().value, dtype=float),
                       flags=[dict(f) for f in toas.table["flags"]], psr=str(model.PSR.value).strip(),
                       px_mas=px, px_err_mas=px_err, dm_pc_cm3=_param(model, "DM")[0], par=str(par), tim=str(tim),
-                      ecorr_column=ecorr_column, ecorr_s=ecorr_s, white_noise=tuple(white_noise_per_backend(model)))
+                      ecorr_column=ecorr_column, ecorr_s=ecorr_s, white_noise=tuple(white_noise_per_backend(model)),
+                      galactic_deg=galactic)
+
+
+def _galactic_deg(model) -> tuple[float, float]:
+    """Galactic (l, b) in degrees of the model's position; NaN when it has no astrometry."""
+    try:
+        gal = model.coords_as_ICRS().galactic
+    except Exception:  # noqa: BLE001 - a model without astrometry component
+        return float("nan"), float("nan")
+    return float(gal.l.deg), float(gal.b.deg)
 
 
 def pulsar_distance_m(px_mas: float, px_err_mas: float, dm_pc_cm3: float) -> tuple[float, str]:
@@ -278,5 +291,5 @@ def ng9_folder() -> Path:
     folder = Path(spec.origin).parent / "datafiles" / "ng9" if spec and spec.origin else None
     if folder is None or not folder.is_dir():
         raise DataFileError("par", "the NANOGrav 9-year files are not installed",
-                            "pip install --no-deps 'enterprise-pulsar>=3.4' (axionml's pta extra)")
+                            "make pta (axionml's pta extra: enterprise-pulsar, after apt-get install libsuitesparse-dev)")
     return folder
