@@ -172,19 +172,25 @@ def line_of_sight_column(data, rho_gev_cm3: float, halo=None, model: str = "ne20
 def marginalised_upper_limit(a_hat: float, a_sigma: float, factors: np.ndarray, weights: np.ndarray,
                              level: float = 0.95) -> float:
     """Upper limit on ``a`` (uniform prior ``a ≥ 0``) when the data give ``â ± σ`` for the signal ``a·f·t`` at
-    ``f = 1`` and the distance factor ``f = D/D_central`` has quadrature ``(factors, weights)``:
-    ``P(a < A) = Σ w/f [Φ((A f − â)/σ) − Φ(−â/σ)] / Σ w/f [1 − Φ(−â/σ)] = level``."""
+    ``f = 1`` and the distance factor ``f = D/D_central`` has quadrature ``(factors, weights)``.
+
+    At each ``f`` the posterior of ``a`` is a normal ``N(â/f, (σ/f)²)`` truncated to ``a ≥ 0`` with evidence
+    ``∝ Φ(â/σ)/f`` (the ``Φ`` is the same for every ``f``), so the posterior is the mixture of those truncated
+    normals with weights ``w/f``; ``A`` solves ``P(a < A) = level`` (scipy's ``truncnorm``: exact far in the tails).
+    """
     from scipy.optimize import brentq
-    from scipy.special import ndtr
+    from scipy.stats import truncnorm
 
     f, w = np.asarray(factors, dtype=np.float64), np.asarray(weights, dtype=np.float64)
-    low = ndtr(-a_hat / a_sigma)
-    norm = float(np.sum(w / f) * (1.0 - low))
-    cdf = lambda a: float(np.sum(w / f * (ndtr((a * f - a_hat) / a_sigma) - low))) / norm - level  # noqa: E731
-    high = (max(a_hat, 0.0) + 10.0 * a_sigma) / float(f.min())
-    while cdf(high) < 0:
-        high *= 2.0
-    return float(brentq(cdf, 0.0, high, xtol=1e-12 * high))
+    mix = w / f / np.sum(w / f)
+    loc, scale = a_hat / f, a_sigma / f
+    parts = truncnorm(-loc / scale, np.inf, loc=loc, scale=scale)
+    cdf = lambda a: float(np.sum(mix * parts.cdf(a))) - level  # noqa: E731
+    high = float(np.max(parts.ppf(level)))          # the widest component's quantile bounds the mixture's
+    if cdf(high) <= 0:
+        return high
+    low = float(np.min(parts.ppf(level)))
+    return low if cdf(low) >= 0 else float(brentq(cdf, low, high, xtol=1e-12 * high))
 
 
 def add_distance_limits(rows: list[dict[str, object]], distance: Distance, n_nodes: int = 24) -> list[dict[str, object]]:
