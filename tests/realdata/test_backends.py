@@ -5,12 +5,11 @@ from __future__ import annotations
 import logging
 
 import pytest
-from realdata_helpers import PAR, tim_text
+from realdata_helpers import tim_text
 
 from axionml.cli import main
 from axionml.exceptions import ConfigError, DataFileError
-from axionml.realdata.backends import (backend_keys, check_flag_value, check_pair_text, describe_backends,
-                                       scan_tim_flags)
+from axionml.realdata.backends import backend_keys, check_flag_value, check_pair_text, describe_backends, scan_tim_flags
 
 pytestmark = pytest.mark.filterwarnings("ignore")
 

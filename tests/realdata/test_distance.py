@@ -11,11 +11,16 @@ import numpy as np
 import pytest
 
 from axionml.exceptions import ConfigError
-from axionml.realdata.distance import (KPC_M, add_distance_limits, line_of_sight_column, marginalised_upper_limit,
-                                       pulsar_distance)
+from axionml.realdata.distance import (
+    KPC_M,
+    add_distance_limits,
+    line_of_sight_column,
+    marginalised_upper_limit,
+    pulsar_distance,
+)
 from axionml.realdata.settings import RealDataSettings
 
-B1855 = dict(dm_pc_cm3=13.3, galactic_deg=(42.29, 3.06))
+B1855 = {"dm_pc_cm3": 13.3, "galactic_deg": (42.29, 3.06)}
 
 
 def pulsar(px=float("nan"), px_err=float("nan"), **kw):

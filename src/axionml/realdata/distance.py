@@ -185,7 +185,7 @@ def marginalised_upper_limit(a_hat: float, a_sigma: float, factors: np.ndarray, 
     mix = w / f / np.sum(w / f)
     loc, scale = a_hat / f, a_sigma / f
     parts = truncnorm(-loc / scale, np.inf, loc=loc, scale=scale)
-    cdf = lambda a: float(np.sum(mix * parts.cdf(a))) - level  # noqa: E731
+    cdf = lambda a: float(np.sum(mix * parts.cdf(a))) - level
     high = float(np.max(parts.ppf(level)))          # the widest component's quantile bounds the mixture's
     if cdf(high) <= 0:
         return high
@@ -207,3 +207,34 @@ def add_distance_limits(rows: list[dict[str, object]], distance: Distance, n_nod
                     "persistent_inv_fa_95_gev_fixed_distance": math.sqrt(fixed),
                     "persistent_inv_fa_95_gev_distance_marginalised": math.sqrt(marg)})
     return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m axionml.realdata.distance [FOLDER] [MODEL]``: the distance of every par in a folder (default:
+    NANOGrav 9-year files of enterprise's data folder), read from the par files alone, as a Markdown table."""
+    import sys
+    from pathlib import Path
+    from types import SimpleNamespace
+
+    from axionml.realdata.toas import _galactic_deg, _param, load_model, ng9_folder
+
+    args = list(sys.argv[1:] if argv is None else argv)
+    folder = Path(args[0]) if args else ng9_folder()
+    model_name = check_distance_model(args[1] if len(args) > 1 else "ne2001")
+    print("| pulsar | PX [mas] | DM | l, b [deg] | distance [kpc] | source | 1σ rel. |")
+    print("|---|---|---|---|---|---|---|")
+    for par in sorted(folder.glob("*.par")):
+        model = load_model(par)
+        px, px_err = _param(model, "PX")
+        dm = _param(model, "DM")[0]
+        gal = _galactic_deg(model)
+        d = pulsar_distance(SimpleNamespace(px_mas=px, px_err_mas=px_err, dm_pc_cm3=dm, galactic_deg=gal), model_name)
+        note = " (PX not used)" if "not used" in d.detail else ""
+        px_text = f"{px:.3g} ± {px_err:.2g}" if math.isfinite(px) else "-"
+        print(f"| {model.PSR.value} | {px_text} | {dm:.4g} | {gal[0]:.1f}, {gal[1]:.1f} | {d.distance_m / KPC_M:.3g} "
+              f"| {d.source}{note} | {d.fractional_error:.2f} |", flush=True)
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

@@ -81,7 +81,7 @@ def white_noise_per_backend(model) -> list[dict[str, object]]:
         amp, gam = getattr(model, "TNREDAMP", None), getattr(model, "TNREDGAM", None)
         if amp is not None and amp.value is not None and gam is not None and gam.value is not None:
             out.append({"kind": "red_noise", "log10_A": float(amp.value), "gamma": float(gam.value),
-                        "n_components": int(getattr(model, "TNREDC").value or 30)})
+                        "n_components": int(model.TNREDC.value or 30)})
         elif getattr(model, "RNAMP", None) is not None and model.RNAMP.value is not None:
             # tempo's RNAMP (µs yr^1/2) and RNIDX: log10 A = log10(2π√3 RNAMP / (86400·365.25·1e6))
             log10_a = float(np.log10(2 * np.pi * np.sqrt(3.0) / (86400.0 * 365.25 * 1e6) * model.RNAMP.value))

@@ -111,8 +111,15 @@ def epoch_quantisation(toas_s: np.ndarray, gap_days: float) -> np.ndarray:
 def build_pta(psr, noisedict: dict[str, float], template_toa_s: np.ndarray, gap_days: float,
               red_components: int = 30, epoch_offsets: bool = True):
     """The enterprise PTA object of the module docstring for one template; returns ``(pta, amplitude name)``."""
-    from enterprise.signals import deterministic_signals, gp_signals, parameter, selections, signal_base, utils, \
-        white_signals
+    from enterprise.signals import (
+        deterministic_signals,
+        gp_signals,
+        parameter,
+        selections,
+        signal_base,
+        utils,
+        white_signals,
+    )
 
     by_backend = selections.Selection(selections.by_backend)
     model = white_signals.MeasurementNoise(efac=parameter.Constant(), log10_t2equad=parameter.Constant(),
