@@ -33,3 +33,22 @@ def test_network_verdict_on_the_models_grid(tmp_path, capsys, tiny_ckpt, tiny_fr
     assert net["n_epochs"] == 5 and 0.0 <= net["sim_null_fpr"] <= 0.1
     assert "simulated null" in summary["network"]["null_source"] and 0 <= net["sim_null_fpr_95ci"][0] <= net["sim_null_fpr"]
     assert "network_score" in (out / "J1000+1000_L.scores.csv").read_text().splitlines()[0]
+
+
+@pytest.mark.slow
+def test_a_model_scores_only_the_backends_of_its_grid(tmp_path, capsys, tiny_ckpt, tiny_freqs_hz):
+    """flag_value=auto with two backends: the one on the model's grid is scored, the other is listed as skipped."""
+    par, tim = tmp_path / "p.par", tmp_path / "p.tim"
+    par.write_text(PAR)
+    other = tim_text(n_epochs=5, freqs_mhz=tuple(2000.0 + 4.0 * k for k in range(6))).replace("-f L", "-f S")
+    tim.write_text(tim_text(n_epochs=5, freqs_mhz=tuple(tiny_freqs_hz / 1e6))
+                   + other.replace("FORMAT 1\n", "").replace(" 1.000  ao", " 2.000  ao"))
+    out = tmp_path / "out"
+    status = main(["realdata", f"par={par}", f"tim={tim}", f"ckpt={tiny_ckpt}", f"output={out}",
+                   "realdata.n_sim=200", "realdata.limits.enabled=false", "realdata.bank_offsets_per_channel=2",
+                   "realdata.grid.min_epochs=3"])
+    cap = capsys.readouterr()
+    assert status == 0, cap.err
+    assert "network" in json.loads((out / "J1000+1000_L.summary.json").read_text())["verdict"]
+    skipped = json.loads((out / "combined.summary.json").read_text())["skipped"]
+    assert any(s.get("backend") == "S" and "another channel grid" in s["reason"] for s in skipped)

@@ -30,7 +30,7 @@ from axionml.data.curves import check_same_grid
 from axionml.evaluate.scoring import check_grid, load_model, network_scores, operating_threshold
 from axionml.exceptions import AxionMLError, ConfigError, DataFileError
 from axionml.io.paths import check_output_dir
-from axionml.realdata.backends import analysis_line, backend_table, carried_flags, check_flag_value
+from axionml.realdata.backends import analysis_line, backend_table, carried_flags, check_flag_value, check_pair_text
 from axionml.realdata.combine import combined_limits, combined_summary, split_by_whiteness, three_masses
 from axionml.realdata.grids import backend_grids
 from axionml.realdata.distance import add_distance_limits
@@ -97,6 +97,12 @@ def run(cfg: DictConfig) -> list[Path]:
     check_output_dir("output" if cfg.get("output") else "paths.data_dir", folder)
     pairs = settings.pairs()
     check_flag_value(pairs, settings.grid.flag, settings.grid.flag_value)   # on the tim text, before PINT
+    for pair in pairs:              # missing, binary, wideband files: refused in seconds, not after PINT's reads
+        try:
+            check_pair_text(*pair)
+        except DataFileError:
+            if len(pairs) == 1 or not settings.skip_bad_pairs:
+                raise
     module = _load_network(cfg) if cfg.get("ckpt") else None    # before any TOA is read
     datasets, skipped = [], []
     for (par, tim), data in zip(pairs, run_all(load_pair, pairs, settings.n_workers)):   # all checked first
@@ -121,9 +127,24 @@ def run(cfg: DictConfig) -> list[Path]:
         if not any(d is data for d, _ in jobs):
             skipped.append({"psr": data.psr, "par": str(data.par), "reason": f"no TOA on the backends "
                             f"{', '.join(grids) or '(none with a usable grid)'}"})
-    if module is not None and len(jobs) == 1:   # one grid: a model trained on another is refused before the analysis
-        check_same_grid("ckpt", module.freqs_hz, jobs[0][1].grid.freqs_hz, error=DataFileError,
-                        allowed="a model trained on the realdata.grid channels")
+    if module is not None and jobs:     # a model scores the backends of its own grid; none: refused before the analysis
+        def fits(job) -> bool:
+            try:
+                check_same_grid("ckpt", module.freqs_hz, job.grid.freqs_hz, error=DataFileError)
+            except ConfigError:
+                return False
+            return True
+
+        ok = [fits(j) for _, j in jobs]
+        matching = [job for job, good in zip(jobs, ok) if good]
+        if not matching:
+            check_same_grid("ckpt", module.freqs_hz, jobs[0][1].grid.freqs_hz, error=DataFileError,
+                            allowed="a model trained on the realdata.grid channels of one backend (the hand-set grid: "
+                                    "realdata.grid.flag_value=<backend>)")
+        skipped += [{"psr": d.psr, "backend": j.grid.flag_value, "par": str(d.par),
+                     "reason": "the checkpoint was trained on another channel grid"}
+                    for (d, j), good in zip(jobs, ok) if not good]
+        jobs = matching
     seeds = job_seeds(settings.seed, len(jobs))     # per-job streams: the same numbers on any n_workers
     done = run_all(analyse_job, [(data, job, physics, seed, module is None and job.limits.enabled)
                                  for (data, job), seed in zip(jobs, seeds)], settings.n_workers)
