@@ -47,7 +47,8 @@ def test_train_on_the_real_grid_and_score_b1855(tmp_path, capsys):
     predicted = [float(r["score"]) for r in csv.DictReader((tmp_path / "scores.csv").open())]
     assert predicted == pytest.approx([float(r["network_score"]) for r in rows], abs=1e-6)
     # a model trained on another grid is refused before the analysis: one line, exit 2
-    status = main(["realdata", f"ckpt={ckpt}", f"output={tmp_path / 'other'}", "realdata.grid.n_chan=40",
+    status = main(["realdata", f"ckpt={ckpt}", f"output={tmp_path / 'other'}", "realdata.grid.flag_value=L-wide_PUPPI",
+                   "realdata.grid.n_chan=40",
                    "realdata.limits.enabled=false"])
     cap = capsys.readouterr()
     assert status == 2 and "ckpt" in cap.err and len(cap.err.strip().splitlines()) == 1
