@@ -122,7 +122,7 @@ def test_two_pulsars_two_backends_combined_limits_and_summary(tmp_path, capsys, 
     (pta_folder / "A0000+0000.tim").write_text(tim_text())
     out = tmp_path / "out"
     status = main(["realdata", f"par={pta_folder}", f"output={out}", "realdata.skip_bad_pairs=true", *FAST,
-                   "realdata.n_workers=2"])                  # pairs read and analysed on two processes
+                   "realdata.n_workers=2", "realdata.distance_model=dm"])   # two processes; distances DM/<n_e>
     assert status == 0, capsys.readouterr().err
     names = sorted(f.name for f in out.iterdir())
     assert {f"{p}_{b}.summary.json" for p in ("J1000+1000", "J1100+1100") for b in "LS"} <= set(names)
