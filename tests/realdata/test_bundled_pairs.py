@@ -35,6 +35,14 @@ def test_bundled_pair(tmp_path, capsys, caplog, par, tim, status, expect):
     err = capsys.readouterr().err
     assert got == status, err[-2000:]
     assert expect in err + caplog.text
+    if par.startswith("B1855+09_NANOGrav_9yv1"):   # the par's ECORR is applied, its noise written in enterprise's names
+        import json
+
+        summary = json.loads((tmp_path / "out" / "B1855+09_L-wide_PUPPI.summary.json").read_text())
+        assert summary["ecorr"]["applied"] and summary["ecorr"]["ecorr_us"] == [0.31843]
+        assert summary["distance"]["distance_source"] in ("ne2001", "dm")
+        noise = json.loads((tmp_path / "out" / "B1855+09.noisedict.json").read_text())
+        assert noise["B1855+09_L-wide_PUPPI_efac"] == 1.507
     if status == 2:
         assert len(err.strip().splitlines()) == 1 and err.startswith("axionml: error")
         assert not (tmp_path / "out").exists()
