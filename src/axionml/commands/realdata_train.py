@@ -70,7 +70,7 @@ def fit_noise_model(cfg: DictConfig) -> Path:
                           "one backend, e.g. realdata.grid.flag_value=" + (next(iter(grids), "L-wide_PUPPI")))
     grid = next(iter(grids.values()))
     select = select_toas(data.flag_values(grid.flag), grid)
-    from axionml.realdata.ecorr import epoch_curves
+    from axionml.realdata.binning import epoch_curves
 
     curves = epoch_curves(data, select, grid, settings.nuisance, settings.ecorr)[0]   # as axionml realdata
     # the same outlier-epoch rule as `axionml realdata` (realdata.check), so both see the same epochs

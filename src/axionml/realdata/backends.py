@@ -27,13 +27,8 @@ from pathlib import Path
 import numpy as np
 
 from axionml.exceptions import ConfigError, DataFileError
+from axionml.realdata.backendkey import AUTO, backend_keys, normalise_flag
 
-#: ``realdata.grid.flag`` that asks for the backend key of the module docstring.
-AUTO = "auto"
-#: Backend flags in order of preference (enterprise's ranking), before the ``fe``+``be`` fallback.
-BACKEND_FLAG_ORDER = ("group", "g", "sys", "i", "f")
-#: The backend of TOAs without any backend flag.
-NO_FLAG_BACKEND = "all"
 #: Flags that mark a wideband TOA (PINT's and Tempo's names).
 WIDEBAND_FLAGS = ("pp_dm", "pp_dme")
 #: Flags PINT adds itself when it reads a tim file (not the observer's).
@@ -41,37 +36,6 @@ PINT_OWN_FLAGS = frozenset({"format", "name", "ddm"})
 #: How to get TOAs this search can use.
 NARROWBAND_FIX = ("needs narrowband per-channel TOAs (one TOA per frequency channel and sub-integration, "
                   "e.g. a NANOGrav narrowband release)")
-
-
-def normalise_flag(name: object) -> str:
-    """A tim flag name as PINT stores it: lower case, no leading dash."""
-    return str(name).strip().lstrip("-").lower()
-
-
-def backend_keys(flags: Sequence[Mapping[str, str]], flag: str = AUTO) -> np.ndarray:
-    """The backend of every TOA (``flags``: one mapping of flag name → value per TOA; module docstring).
-
-    ``flag`` other than ``auto``: that flag's value ('' where absent).
-    """
-    flag = normalise_flag(flag)
-    if flag != AUTO:
-        return np.array([str(f.get(flag, "")) for f in flags], dtype=object).astype(str)
-    keys = []
-    for f in flags:
-        key = next((str(f[name]) for name in BACKEND_FLAG_ORDER if str(f.get(name, ""))), "")
-        if not key and str(f.get("fe", "")) and str(f.get("be", "")):
-            key = f"{f['fe']}_{f['be']}"
-        keys.append(key)
-    keys = np.array(keys, dtype=object).astype(str) if keys else np.array([], dtype=str)
-    if keys.size and not np.any(keys != ""):
-        return np.full(keys.size, NO_FLAG_BACKEND)
-    fe = np.array([str(f.get("fe", "")) for f in flags], dtype=object).astype(str)
-    for key in set(keys.tolist()) - {""}:
-        sel = keys == key
-        receivers = set(fe[sel].tolist()) - {""}
-        if len(receivers) > 1:          # one key, two receivers: one grid per receiver
-            keys = np.where(sel & (fe != ""), np.char.add(f"{key}@", fe), keys)
-    return keys
 
 
 def scan_tim_flags(text: str) -> list[dict[str, str]]:

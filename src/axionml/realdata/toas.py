@@ -142,8 +142,8 @@ class TimingData:
 
     def flag_values(self, flag: str) -> np.ndarray:
         """The value of tim flag ``-flag`` for every TOA ('' where absent); ``auto``: the backend key
-        (:func:`axionml.realdata.backends.backend_keys`)."""
-        from axionml.realdata.backends import backend_keys
+        (:func:`axionml.realdata.backendkey.backend_keys`)."""
+        from axionml.realdata.backendkey import backend_keys
 
         return backend_keys(self.flags, flag)
 
