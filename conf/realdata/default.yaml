@@ -5,10 +5,11 @@ _target_: axionml.realdata.settings.RealDataSettings
 par: ${par}
 tim: ${tim}
 grid:
-  flag: f                     # TOA flag that selects one receiver/backend ...
-  flag_value: L-wide_PUPPI    # ... (B1855+09: 430_ASP | 430_PUPPI | L-wide_ASP | L-wide_PUPPI), or auto:
-                              # every backend on its own grid from its TOAs (axionml.realdata.grids;
-                              # first_centre_hz, channel_width_hz, n_chan are then derived, not read)
+  flag: auto                  # tim flag naming the backend; auto: enterprise's ranking -group, -g, -sys, -i,
+                              # -f, else -fe_-be (axionml.realdata.backends); or one flag name (f, sys, ...)
+  flag_value: auto            # every backend on its own grid from its TOAs (axionml.realdata.grids;
+                              # first_centre_hz, channel_width_hz, n_chan are then derived, not read), or one
+                              # backend (B1855+09: 430_ASP | 430_PUPPI | L-wide_ASP | L-wide_PUPPI) on the grid below
   first_centre_hz: 1.1495e+9  # evenly spaced grid: 1149.5 ... 1762.0 MHz (PUPPI's 12.5 MHz channels)
   channel_width_hz: 1.25e+7
   n_chan: 50
@@ -41,4 +42,6 @@ prior_snr: [3.0, 8.0]         # optimal detector: matched SNR prior per epoch
 bank_offsets_per_channel: 4
 seed: ${seed}
 skip_bad_pairs: false         # folder of pairs: true lists unreadable pairs as skipped instead of stopping
+distance_model: ne2001        # no >= 3 sigma parallax: ne2001 | ne2025 (mwprop, extra `ne`) | dm (DM/0.03 cm^-3, x2)
+ecorr: true                   # the par's ECORR as a covariance within each binned epoch (false: ignored, as before)
 n_workers: null               # processes reading pairs and analysing pulsar/backends (null = every core, 1 = here)

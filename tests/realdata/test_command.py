@@ -42,7 +42,8 @@ def test_bad_settings_and_missing_files(tmp_path, capsys, write_pair):
     status, out, cap = run_cli(tmp_path, capsys, f"par={p}", f"tim={p.with_suffix('.tim')}", "realdata.grid.flag_value=X",
                                "realdata.grid.first_centre_hz=1.4e9", "realdata.grid.channel_width_hz=1e7",
                                "realdata.grid.n_chan=4")
-    assert status == 2 and "no TOA has -f 'X'" in cap.err and not out.exists()
+    assert status == 2 and "no TOA has backend key" in cap.err and "'X'" in cap.err and "-f" in cap.err
+    assert "'L' (12 TOAs)" in cap.err and not out.exists()
 
 
 def test_tiny_pair_end_to_end_with_a_hostile_pulsar_name(tmp_path, capsys, write_pair):
@@ -56,7 +57,8 @@ def test_tiny_pair_end_to_end_with_a_hostile_pulsar_name(tmp_path, capsys, write
                                "physics.distance_m=3e19")
     assert status == 0, cap.err
     files = sorted(f.name for f in out.iterdir() if f.suffix != ".pdf")   # every PNG has its PDF beside it
-    assert all(f.startswith("evil_name_L") for f in files) and len(files) == 6
+    assert files[0] == "evil_name.noisedict.json"            # the par's noise in enterprise's names (none here)
+    assert all(f.startswith("evil_name_L") for f in files[1:]) and len(files) == 7
     from axionml.data.curves import CurveSet
 
     curves = CurveSet.load(out / "evil_name_L.h5")

@@ -30,8 +30,13 @@ from axionml.evaluate import report
 from axionml.evaluate.scoring import check_grid, network_scores, operating_threshold
 from axionml.exceptions import AxionMLError, ConfigError, DataFileError
 from axionml.io.paths import check_output_dir
+from axionml.realdata.backends import analysis_line, backend_table, carried_flags, check_flag_value, check_pair_text
 from axionml.realdata.combine import combined_limits, combined_summary, split_by_whiteness, three_masses
 from axionml.realdata.grids import backend_grids
+from axionml.realdata.distance import add_distance_limits
+from axionml.realdata.noisedict import enterprise_noise_dict
+from axionml.realdata.outputs import output_stem
+from axionml.realdata.toas import safe_name
 from axionml.realdata.jobs import Failed, analyse_job, job_seeds, load_pair, run_all
 from axionml.realdata.outputs import staged_outputs, write_pulsar
 from axionml.realdata.pipeline import bank_templates, clopper_pearson, pulsar_limits
@@ -94,6 +99,13 @@ def run(cfg: DictConfig) -> list[Path]:
         raise ConfigError("output", f"got {str(folder)!r}", "a folder (the files are named after each pulsar)")
     check_output_dir("output" if cfg.get("output") else "paths.data_dir", folder)
     pairs = settings.pairs()
+    check_flag_value(pairs, settings.grid.flag, settings.grid.flag_value)   # on the tim text, before PINT
+    for pair in pairs:              # missing, binary, wideband files: refused in seconds, not after PINT's reads
+        try:
+            check_pair_text(*pair)
+        except DataFileError:
+            if len(pairs) == 1 or not settings.skip_bad_pairs:
+                raise
     module = _load_network(cfg) if cfg.get("ckpt") else None    # before any TOA is read
     datasets, skipped = [], []
     for (par, tim), data in zip(pairs, run_all(load_pair, pairs, settings.n_workers)):   # all checked first
@@ -108,6 +120,8 @@ def run(cfg: DictConfig) -> list[Path]:
         raise DataFileError("par", f"no readable par/tim pair in {settings.par}", "a folder with usable pairs")
     grids, no_grid = backend_grids(datasets, settings.grid)
     skipped += no_grid
+    log.info("backends (realdata.grid.flag=%s):\n%s", settings.grid.flag,
+             backend_table(datasets, grids, no_grid, settings.grid.flag))
     jobs = [(data, replace(settings, grid=grid)) for data in datasets for value, grid in grids.items()
             if value in set(data.flag_values(settings.grid.flag).tolist())]
     if not jobs and len(datasets) == 1 and len(grids) == 1:
@@ -116,9 +130,24 @@ def run(cfg: DictConfig) -> list[Path]:
         if not any(d is data for d, _ in jobs):
             skipped.append({"psr": data.psr, "par": str(data.par), "reason": f"no TOA on the backends "
                             f"{', '.join(grids) or '(none with a usable grid)'}"})
-    if module is not None and len(jobs) == 1:   # one grid: a model trained on another is refused before the analysis
-        check_same_grid("ckpt", module.freqs_hz, jobs[0][1].grid.freqs_hz, error=DataFileError,
-                        allowed="a model trained on the realdata.grid channels")
+    if module is not None and jobs:     # a model scores the backends of its own grid; none: refused before the analysis
+        def fits(job) -> bool:
+            try:
+                check_same_grid("ckpt", module.freqs_hz, job.grid.freqs_hz, error=DataFileError)
+            except ConfigError:
+                return False
+            return True
+
+        ok = [fits(j) for _, j in jobs]
+        matching = [job for job, good in zip(jobs, ok) if good]
+        if not matching:
+            check_same_grid("ckpt", module.freqs_hz, jobs[0][1].grid.freqs_hz, error=DataFileError,
+                            allowed="a model trained on the realdata.grid channels of one backend (the hand-set grid: "
+                                    "realdata.grid.flag_value=<backend>)")
+        skipped += [{"psr": d.psr, "backend": j.grid.flag_value, "par": str(d.par),
+                     "reason": "the checkpoint was trained on another channel grid"}
+                    for (d, j), good in zip(jobs, ok) if not good]
+        jobs = matching
     seeds = job_seeds(settings.seed, len(jobs))     # per-job streams: the same numbers on any n_workers
     done = run_all(analyse_job, [(data, job, physics, seed, module is None and job.limits.enabled)
                                  for (data, job), seed in zip(jobs, seeds)], settings.n_workers)
@@ -126,7 +155,10 @@ def run(cfg: DictConfig) -> list[Path]:
     for (data, job), outcome in zip(jobs, done):
         if isinstance(outcome, Failed):
             if len(jobs) == 1:
-                raise outcome.error
+                err = outcome.error
+                raise type(err)(err.field, f"{err.problem} (TOA flags {carried_flags(data.flags)}"
+                                + "".join(f"; skipped {s.get('backend', '')}: {s['reason']}" for s in skipped)
+                                + ")", err.allowed) from err
             skipped.append({"psr": data.psr, "backend": job.grid.flag_value, "par": str(data.par),
                             "reason": str(outcome.error)})
             log.warning("%s %s: skipped (%s)", data.psr, job.grid.flag_value, outcome.error)
@@ -146,9 +178,10 @@ def run(cfg: DictConfig) -> list[Path]:
             score_fn = (lambda sim, m=module: network_scores(m, sim["x"], mask=sim["mask"]), network["threshold"])
         if limits is None:                  # with a network (scored here) or without limits
             limits = pulsar_limits(result, job, physics, rng, score_fn) if job.limits.enabled else []
+        add_distance_limits(limits, result.distance)     # uniform prior, fixed and marginalised distance
         result.summary["limits_at_three_masses"] = three_masses(limits, job.limits.report_positions)
         results.append((result, network, limits))
-        log.info("%s %s: %d epochs analysed", result.psr, result.flag_value, result.curves.n_epochs)
+        log.info("%s", analysis_line(result, limits))
         if network is not None:
             low, high = network["positive_fraction_95ci"]
             nlow, nhigh = network["null_fpr_95ci"]
@@ -157,14 +190,21 @@ def run(cfg: DictConfig) -> list[Path]:
                      network["n_epochs"], 100 * network["positive_fraction"], 100 * low, 100 * high,
                      100 * network["null_fpr"], 100 * nlow, 100 * nhigh, network["n_null"])
     if not results:
-        raise DataFileError("par", f"no pulsar has usable {settings.grid.flag_value} epochs",
-                            "realdata.grid.flag_value=auto or a backend the pulsars share")
+        reasons = "; ".join(f"{' '.join(str(s[k]) for k in ('psr', 'backend') if k in s) or s.get('par', '')}: "
+                            f"{s['reason']}" for s in skipped)
+        flags = carried_flags([f for data in datasets for f in data.flags])
+        raise DataFileError("par", f"no pulsar has usable epochs on backend {settings.grid.flag_value!r} (TOA flags "
+                            f"{flags}; {reasons or 'no backend'})", "narrowband per-channel TOAs (several channels per "
+                            "epoch) on a backend with a usable grid; realdata.grid.flag_value=auto or a backend they share")
     written: list[Path] = []
     with staged_outputs(folder, written) as stage:      # all files or none (axionml.realdata.outputs)
         for result, network, limits in results:
             mid = bank_templates(physics, result.curves.freqs_hz, 1, first_offset=0.25)[1]
             write_pulsar(result, stage, str(physics.convention), limits, mid[mid.shape[0] // 2], network,
                          evaluate.ensemble.min_epochs)
+        for data in {r.psr: d for d in datasets for r, _, _ in results if r.psr == d.psr}.values():
+            report.write_json_atomic(output_stem(stage, data.psr, "x").with_name(f"{safe_name(data.psr)}.noisedict.json"),
+                                     enterprise_noise_dict(data.psr, data.white_noise))   # enterprise's names
         if len(results) > 1 or skipped:
             white, excluded = split_by_whiteness([r for r, _, _ in results], settings.check)   # realdata.robust
             rows = combined_limits(white, settings, physics) if settings.limits.enabled and white else []

@@ -14,7 +14,8 @@ The one-command form of ``axionml realdata`` + ``axionml train experiment=realda
    curriculum runs (:func:`axionml.training.run.run_curriculum`) in ``<paths.output_dir>/train/<time>``.
 
 It prints the noise-model file and the final checkpoint, which ``axionml realdata ckpt=...`` (same
-par/tim) then uses.  ``realdata.grid.flag_value=auto`` works only when the pair has one backend grid.
+par/tim) then uses.  With ``realdata.grid.flag_value=auto`` (the default) and several backends, the one
+with the most TOAs is used.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from axionml.building import instantiate_checked
 from axionml.evaluate import report
 from axionml.exceptions import ConfigError
 from axionml.io.paths import check_output_dir
-from axionml.realdata.epochs import bin_epochs, select_toas
+from axionml.realdata.epochs import select_toas
 from axionml.realdata.grids import backend_grids
 from axionml.realdata.noise import fit_noise
 from axionml.realdata.noisefile import noise_model_dict, read_noise_model
@@ -54,14 +55,26 @@ def fit_noise_model(cfg: DictConfig) -> Path:
         raise ConfigError("par", f"a folder of {len(pairs)} pairs", "one par/tim pair (one matched model per grid)")
     folder = Path(str(cfg.paths.data_dir)) / "real"
     check_output_dir("paths.data_dir", folder)
+    from axionml.realdata.backends import check_flag_value, check_pair_text
+
+    check_flag_value(pairs, settings.grid.flag, settings.grid.flag_value)   # on the tim text, before PINT
+    check_pair_text(*pairs[0])
     data = load_timing_data(*pairs[0])
     grids, _ = backend_grids([data], settings.grid)
+    if len(grids) > 1:          # flag_value=auto with several backends: the one with the most TOAs
+        counts = {value: int(np.sum(data.flag_values(settings.grid.flag) == value)) for value in grids}
+        best = max(sorted(counts), key=counts.get)
+        log.info("%s: backends %s; training on %s (the most TOAs; realdata.grid.flag_value=<backend> picks "
+                 "another)", data.psr, ", ".join(f"{k} ({n} TOAs)" for k, n in counts.items()), best)
+        grids = {best: grids[best]}
     if len(grids) != 1:
         raise ConfigError("realdata.grid.flag_value", f"{len(grids)} backend grids ({', '.join(grids) or 'none'})",
                           "one backend, e.g. realdata.grid.flag_value=" + (next(iter(grids), "L-wide_PUPPI")))
     grid = next(iter(grids.values()))
     select = select_toas(data.flag_values(grid.flag), grid)
-    curves = bin_epochs(data.resid_s[select], data.sigma_s[select], data.freq_hz[select], data.mjd[select], grid)
+    from axionml.realdata.binning import epoch_curves
+
+    curves = epoch_curves(data, select, grid, settings.nuisance, settings.ecorr)[0]   # as axionml realdata
     # the same outlier-epoch rule as `axionml realdata` (realdata.check), so both see the same epochs
     curves, outliers = drop_outlier_epochs(curves, settings.nuisance, settings.noise, settings.check, grid.min_epochs)
     if outliers["n_dropped"]:
