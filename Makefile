@@ -13,7 +13,7 @@ KNOWN_PIP_CHECK := ^(psrsigsim 1\.0\.1 has requirement numpy<=1\.17\.3|pdat 0\.2
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev,sweep,dask,waterfall]'
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev,sweep,dask,waterfall,ne]'
 	# psrsigsim 1.0.1 pins numpy<=1.17.3 and its dependency pdat pins fitsio==0.9.12 (which does not
 	# build against numpy 2); both run fine on numpy 2, so they go in without their pins. Their real
 	# runtime needs are the `waterfall` extra.
