@@ -35,6 +35,16 @@ limits:
   n_sim: 400                  # simulated epochs per efficiency point
   efficiency: 0.95            # per-epoch limit: amplitude detected in this share of epochs
   report_positions: [0.25, 0.5, 0.75]   # band positions of the three masses quoted in the summary
+likelihood:                   # static signal across the pulsars of each backend grid (axionml.realdata.likelihood)
+  enabled: true
+  terms: [offset, dm, fd]     # per-epoch terms projected: offset, dm, fd (log-nu powers), nu4
+  fd_order: 1
+  pulsar_pattern: false       # true: a per-pulsar channel pattern beside the backend's shared one
+  halo:
+    profile: nfw              # nfw (rho(R_sun) = physics.rho_gev_cm3) | uniform (the paper's rho*D)
+    scale_radius_kpc: 20.0
+    n_steps: 2001
+  n_null: 200                 # sign-flip null realisations: scatter of the significance, global p-value
 n_sim: 4000                   # simulated null epochs (thresholds, simulated-null FPR)
 target_fpr: 0.05              # every detector's threshold is set on simulated nulls for this FPR
 prior_snr: [3.0, 8.0]         # optimal detector: matched SNR prior per epoch

@@ -36,6 +36,7 @@ from axionml.realdata.outputs import staged_outputs, write_pulsar
 from axionml.realdata.jobs import Failed, analyse_job, job_seeds, load_pair, run_all
 from axionml.realdata.pipeline import bank_templates, clopper_pearson, pulsar_limits
 from axionml.realdata.settings import RealDataSettings
+from axionml.realdata.static import static_limits, static_summary
 
 if TYPE_CHECKING:  # pragma: no cover
     from omegaconf import DictConfig
@@ -120,7 +121,7 @@ def run(cfg: DictConfig) -> list[Path]:
     seeds = job_seeds(settings.seed, len(jobs))     # per-job streams: the same numbers on any n_workers
     done = run_all(analyse_job, [(data, job, physics, seed, module is None and job.limits.enabled)
                                  for (data, job), seed in zip(jobs, seeds)], settings.n_workers)
-    results = []
+    results, analysed = [], []
     for (data, job), outcome in zip(jobs, done):
         if isinstance(outcome, Failed):
             if len(jobs) == 1:
@@ -146,6 +147,7 @@ def run(cfg: DictConfig) -> list[Path]:
             limits = pulsar_limits(result, job, physics, rng, score_fn) if job.limits.enabled else []
         result.summary["limits_at_three_masses"] = three_masses(limits, job.limits.report_positions)
         results.append((result, network, limits))
+        analysed.append((result, data, job.grid))
         log.info("%s %s: %d epochs analysed", result.psr, result.flag_value, result.curves.n_epochs)
         if network is not None:
             low, high = network["positive_fraction_95ci"]
@@ -157,8 +159,18 @@ def run(cfg: DictConfig) -> list[Path]:
     if not results:
         raise DataFileError("par", f"no pulsar has usable {settings.grid.flag_value} epochs",
                             "realdata.grid.flag_value=auto or a backend the pulsars share")
+    static = []
+    if settings.likelihood.enabled and settings.limits.enabled:   # one likelihood per backend grid (realdata.static)
+        white = split_by_whiteness([r for r, _, _ in analysed], settings.check)[0] if len(analysed) > 1 \
+            else [r for r, _, _ in analysed]
+        keep = {id(r) for r in white}
+        static = static_limits([a for a in analysed if id(a[0]) in keep], physics, settings.likelihood,
+                               settings.limits.masses_per_channel, np.random.default_rng([settings.seed, 18]))
     written: list[Path] = []
     with staged_outputs(folder, written) as stage:      # all files or none (axionml.realdata.outputs)
+        if static:
+            report.write_csv_atomic(stage / "static.limits.csv", [row for s in static for row in s.rows()])
+            report.write_json_atomic(stage / "static.summary.json", static_summary(static, settings.limits.report_positions))
         for result, network, limits in results:
             mid = bank_templates(physics, result.curves.freqs_hz, 1, first_offset=0.25)[1]
             write_pulsar(result, stage, str(physics.convention), limits, mid[mid.shape[0] // 2], network,

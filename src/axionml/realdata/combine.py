@@ -31,16 +31,19 @@ KPC_M = 3.0856775814913673e19
 
 
 def three_masses(rows: list[dict[str, object]], positions) -> list[dict[str, object]]:
-    """The limit rows nearest to the given band positions (fractions of the resonance range), per convention."""
-    out = []
+    """The limit rows nearest to the given band positions (fractions of the resonance range), per convention: the
+    rows are chosen once on the first convention's (physical) resonance list and the same ones quoted in the other."""
+    from axionml.realdata.static import band_indices
+
+    out, chosen = [], None
     for convention in CONVENTIONS:
-        sub = [r for r in rows if r["convention"] == convention]
+        sub = sorted((r for r in rows if r["convention"] == convention), key=lambda r: r["resonance_hz"])
         if not sub:
             continue
         nu = np.array([r["resonance_hz"] for r in sub])
-        for position in positions:
-            target = nu.min() + position * (nu.max() - nu.min())
-            out.append({"band_position": position, **sub[int(np.argmin(np.abs(nu - target)))]})
+        if chosen is None or len(chosen[1]) != nu.size:     # chosen once, on the first convention's frequency list
+            chosen = (band_indices(nu, positions), nu)
+        out.extend({"band_position": p, **sub[i]} for p, i in zip(positions, chosen[0]))
     return out
 
 

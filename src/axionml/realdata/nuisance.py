@@ -8,7 +8,9 @@ For one epoch with observed channels ``k`` (mask), residual delays ``r_k`` (s) a
 ``dm``
     ``(ν/ν_ref)⁻²`` — a per-epoch dispersion-measure change (DMX);
 ``fd``
-    ``log(ν/ν_ref)ʲ``, ``j = 1 … fd_order`` — profile-evolution (FD) terms.
+    ``log(ν/ν_ref)ʲ``, ``j = 1 … fd_order`` — profile-evolution (FD) terms;
+``nu4``
+    ``(ν/ν_ref)⁻⁴`` — a per-epoch scattering-like term.
 
 In whitened coordinates ``y = D r`` (``D = diag(1/σ_k)``) the fit is the orthogonal projection
 ``y⊥ = (I − H) y`` with the hat matrix ``H = B (Bᵀ B)⁻¹ Bᵀ``, ``B = D M``.  Under the null ``y ~ N(0, I)``
@@ -27,7 +29,7 @@ import numpy as np
 from axionml.exceptions import ConfigError
 
 #: Names of the nuisance terms.
-TERMS = ("offset", "dm", "fd")
+TERMS = ("offset", "dm", "fd", "nu4")
 #: Reference frequency of the basis functions (Hz); it only conditions the matrices.
 REF_FREQ_HZ = 1.4e9
 
@@ -64,7 +66,7 @@ class Nuisance:
     @property
     def n_params(self) -> int:
         """Number of columns of the design matrix."""
-        return 1 + ("dm" in self.terms) + (self.fd_order if "fd" in self.terms else 0)
+        return 1 + ("dm" in self.terms) + (self.fd_order if "fd" in self.terms else 0) + ("nu4" in self.terms)
 
     def design(self, freqs_hz: np.ndarray) -> np.ndarray:
         """Design matrix ``M`` (n_chan, n_params) on channel centres ``freqs_hz`` (Hz)."""
@@ -74,6 +76,8 @@ class Nuisance:
             cols.append(nu**-2)
         if "fd" in self.terms:
             cols.extend(np.log(nu) ** j for j in range(1, self.fd_order + 1))
+        if "nu4" in self.terms:
+            cols.append(nu**-4)
         return np.stack(cols, axis=-1)
 
     def hat(self, freqs_hz: np.ndarray, sigma_s: np.ndarray, mask: np.ndarray) -> np.ndarray:

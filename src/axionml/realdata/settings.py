@@ -11,6 +11,7 @@ from axionml.realdata.epochs import EpochGrid
 from axionml.realdata.noise import NoiseSettings
 from axionml.realdata.nuisance import Nuisance
 from axionml.realdata.robust import NoiseCheck
+from axionml.realdata.static import LikelihoodSettings
 from axionml.realdata.toas import example_paths
 
 
@@ -78,6 +79,9 @@ class RealDataSettings:
         :class:`~axionml.realdata.epochs.EpochGrid`, :class:`~axionml.realdata.nuisance.Nuisance`,
         :class:`~axionml.realdata.noise.NoiseSettings`, :class:`LimitSettings`,
         :class:`~axionml.realdata.robust.NoiseCheck` (mappings in the config).
+    likelihood
+        :class:`~axionml.realdata.static.LikelihoodSettings`: the static-signal likelihood across the
+        pulsars of each backend grid.
     n_sim
         Simulated null epochs of the fitted model (thresholds and the simulated-null FPR).
     target_fpr
@@ -104,6 +108,7 @@ class RealDataSettings:
     noise: NoiseSettings = field(default_factory=NoiseSettings)
     limits: LimitSettings = field(default_factory=LimitSettings)
     check: NoiseCheck = field(default_factory=NoiseCheck)
+    likelihood: LikelihoodSettings = field(default_factory=LikelihoodSettings)
     n_sim: int = 4000
     target_fpr: float = 0.05
     prior_snr: tuple[float, float] = (3.0, 8.0)
@@ -118,6 +123,7 @@ class RealDataSettings:
         object.__setattr__(self, "noise", _build(NoiseSettings, self.noise, "realdata.noise"))
         object.__setattr__(self, "limits", _build(LimitSettings, self.limits, "realdata.limits"))
         object.__setattr__(self, "check", _build(NoiseCheck, self.check, "realdata.check"))
+        object.__setattr__(self, "likelihood", _build(LikelihoodSettings, self.likelihood, "realdata.likelihood"))
         _positive_int("realdata.n_sim", self.n_sim, 100)
         _positive_int("realdata.bank_offsets_per_channel", self.bank_offsets_per_channel)
         if self.bank_offsets_per_channel % 2:   # an odd midpoint grid puts resonances on channel centres (Δt = ∞)

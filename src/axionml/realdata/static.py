@@ -1,0 +1,239 @@
+"""The static-signal limit of ``axionml realdata``: per backend grid, all its pulsars in one likelihood.
+
+:func:`static_inputs` turns one analysed pulsar/backend (its :class:`~axionml.realdata.pipeline.PulsarResult`
+and TOAs) into :class:`~axionml.realdata.likelihood.PulsarTerms` per convention: the limit masses of the
+grid (:func:`limit_masses`: one per channel, a quarter channel above each channel edge, chosen once on
+the grid's frequency list and mapped to a mass in each convention), each pulsar's template evaluated per
+TOA at the TOA's frequency and its ``-bw`` channel width (the grid's width where absent) and binned with
+the residuals' own weights and epochs (:func:`~axionml.realdata.epochs.bin_epochs`).  :func:`static_limits`
+fits every backend grid (:mod:`axionml.realdata.likelihood`), runs the sign-flip nulls and returns one
+:class:`StaticResult` per grid and convention.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field, fields, replace
+
+import numpy as np
+
+from axionml.exceptions import ConfigError
+from axionml.physics.delay import mass_for_resonance_ev, resonance_frequency_hz
+from axionml.realdata.epochs import EpochGrid, bin_epochs, select_toas
+from axionml.realdata.halo import HaloProfile, LineOfSight, line_of_sight
+from axionml.realdata.likelihood import NullSummary, PulsarTerms, StaticFit, fit_static, flip_null, pulsar_terms, \
+    static_template_s
+from axionml.realdata.limits import Z95
+from axionml.realdata.nuisance import Nuisance
+
+log = logging.getLogger(__name__)
+
+CONVENTIONS = ("physical", "paper")
+
+
+@dataclass(frozen=True)
+class LikelihoodSettings:
+    """``realdata.likelihood``: the static-signal likelihood (:mod:`axionml.realdata.likelihood`).
+
+    ``terms``/``fd_order`` — per-epoch terms projected (offset, dm, fd, nu4); ``pulsar_pattern`` — add a
+    per-pulsar pattern beside the backend's; ``halo`` — :class:`~axionml.realdata.halo.HaloProfile`;
+    ``n_null`` — sign-flip null realisations (scatter and global p-value; 0: none).
+    """
+
+    enabled: bool = True
+    terms: tuple[str, ...] = ("offset", "dm", "fd")
+    fd_order: int = 1
+    pulsar_pattern: bool = False
+    halo: HaloProfile = field(default_factory=HaloProfile)
+    n_null: int = 200
+
+    def __post_init__(self) -> None:
+        for name in ("enabled", "pulsar_pattern"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"realdata.likelihood.{name}", f"got {getattr(self, name)!r}", "true | false")
+        object.__setattr__(self, "terms", tuple(self.terms))
+        self.nuisance  # noqa: B018 - validates terms and fd_order
+        if isinstance(self.halo, dict):
+            allowed = {f.name for f in fields(HaloProfile)}
+            unknown = sorted(set(self.halo) - allowed)
+            if unknown:
+                raise ConfigError(f"realdata.likelihood.halo.{unknown[0]}", "unknown key", ", ".join(sorted(allowed)))
+            object.__setattr__(self, "halo", HaloProfile(**self.halo))
+        elif not isinstance(self.halo, HaloProfile):
+            raise ConfigError("realdata.likelihood.halo", f"got {self.halo!r}", "a mapping of halo settings")
+        if isinstance(self.n_null, bool) or not isinstance(self.n_null, int) or self.n_null < 0:
+            raise ConfigError("realdata.likelihood.n_null", f"got {self.n_null!r}", "an integer >= 0")
+
+    @property
+    def nuisance(self) -> Nuisance:
+        try:
+            return Nuisance(self.terms, self.fd_order)
+        except ConfigError as err:
+            raise ConfigError(err.field.replace("realdata.nuisance", "realdata.likelihood"), err.problem,
+                              err.allowed) from err
+
+
+def limit_masses(freqs_hz: np.ndarray, masses_per_channel: int = 1) -> dict[str, np.ndarray]:
+    """``{convention: masses_ev}`` of the limit grid: resonances ``masses_per_channel`` per channel, the first a
+    quarter cell above the lower edge of the grid less two channels (as :func:`~axionml.realdata.pipeline.bank_templates`),
+    chosen once as frequencies and mapped to a mass in each convention (so every convention has the same list)."""
+    freqs = np.asarray(freqs_hz, dtype=np.float64)
+    width = float(freqs[1] - freqs[0])
+    lo, hi = freqs[0] - 0.5 * width + 2 * width, freqs[-1] + 0.5 * width - 2 * width
+    n = max(1, int(round((hi - lo) / width * masses_per_channel)))
+    nu = lo + (np.arange(n) + 0.25) * (hi - lo) / n
+    return {c: np.asarray(mass_for_resonance_ev(nu, c), dtype=np.float64) for c in CONVENTIONS}
+
+
+def toa_widths_hz(data, select: np.ndarray, grid: EpochGrid) -> np.ndarray:
+    """Per selected TOA its channel width (Hz): the tim flag ``-bw`` (MHz) where present, else the grid's."""
+    out = np.full(int(select.sum()), float(grid.channel_width_hz))
+    for i, flags in enumerate(f for f, s in zip(data.flags, select) if s):
+        try:
+            bw = float(flags.get("bw", "nan")) * 1e6
+        except ValueError:
+            continue
+        if np.isfinite(bw) and bw > 0:
+            out[i] = bw
+    return out
+
+
+def binned_templates(physics, data, grid: EpochGrid, curves_mjd: np.ndarray, masses_ev: np.ndarray,
+                     los: LineOfSight, resid_s: np.ndarray | None = None) -> np.ndarray:
+    """(E, M, K) templates (s) of the static delay per TOA, binned like the residuals, on the epochs ``curves_mjd``
+    (the epochs the analysis kept).  ``resid_s``: the TOA residuals the curves were binned from (default the data's)."""
+    select = select_toas(data.flag_values(grid.flag), grid)
+    freq, sigma, mjd = data.freq_hz[select], data.sigma_s[select], data.mjd[select]
+    per_toa = static_template_s(physics, freq, toa_widths_hz(data, select, grid), masses_ev, los)
+    out = []
+    for t in per_toa:
+        binned = bin_epochs(t, sigma, freq, mjd, grid)
+        index = {float(m): i for i, m in enumerate(binned.mjd)}
+        try:
+            rows = [index[float(m)] for m in curves_mjd]
+        except KeyError as err:
+            raise ConfigError("realdata.grid", "an analysed epoch is not among the binned TOAs", "the same grid") from err
+        out.append(binned.resid_s[rows])
+    return np.stack(out, axis=1)
+
+
+def static_inputs(result, data, grid: EpochGrid, physics, settings: LikelihoodSettings,
+                  masses: dict[str, np.ndarray]) -> dict[str, PulsarTerms]:
+    """``{convention: PulsarTerms}`` of one analysed pulsar/backend (``result.curves``, ``result.noise``)."""
+    los = line_of_sight(data, settings.halo)
+    curves = result.curves
+    scale = result.noise.scale_s(curves.sigma_s)
+    out = {}
+    for convention, m in masses.items():
+        phys = replace(physics, convention=convention)
+        templates = binned_templates(phys, data, grid, curves.mjd, m, los)
+        out[convention] = pulsar_terms(data.psr, los, settings.nuisance, curves.freqs_hz, curves.resid_s, scale,
+                                       curves.mask, templates)
+    return out
+
+
+@dataclass
+class StaticResult:
+    """One backend grid in one convention: masses, the fit, the nulls, the pulsars' lines of sight."""
+
+    backend: str
+    convention: str
+    masses_ev: np.ndarray
+    fit: StaticFit
+    null: NullSummary | None
+    pulsars: list[LineOfSight]
+    n_epochs: int
+
+    def rows(self) -> list[dict[str, object]]:
+        """One CSV row per mass."""
+        f = self.fit
+        a95 = np.maximum(f.a_hat, 0.0) + Z95 * f.a_sigma
+        a95_0 = np.maximum(f.a_hat_no_pattern, 0.0) + Z95 * f.a_sigma_no_pattern
+        return [{"backend": self.backend, "convention": self.convention, "m_a_ev": float(m),
+                 "resonance_hz": float(resonance_frequency_hz(m, self.convention)), "n_pulsars": len(self.pulsars),
+                 "n_epochs": self.n_epochs, "static_a_hat": float(f.a_hat[i]), "static_a_sigma": float(f.a_sigma[i]),
+                 "static_significance": float(f.significance[i]), "static_inv_fa_95_gev": float(np.sqrt(a95[i])),
+                 "no_pattern_a_hat": float(f.a_hat_no_pattern[i]), "no_pattern_a_sigma": float(f.a_sigma_no_pattern[i]),
+                 "no_pattern_significance": float(f.significance_no_pattern[i]),
+                 "no_pattern_inv_fa_95_gev": float(np.sqrt(a95_0[i])), "sigma_inflation": float(f.inflation[i])}
+                for i, m in enumerate(self.masses_ev)]
+
+    def summary(self) -> dict[str, object]:
+        """Scatter of the significance across masses (real, nulls), the global p-value, σ_P, the pulsars."""
+        f = self.fit
+        observed = float(np.max(np.abs(f.significance)))
+        out = {"backend": self.backend, "convention": self.convention, "n_masses": int(self.masses_ev.size),
+               "n_pulsars": len(self.pulsars), "n_epochs": self.n_epochs,
+               "pattern_prior_sigma_us": f.sigma_pattern_us, "pulsar_pattern_prior_sigma_us": f.sigma_pulsar_pattern_us,
+               "significance_scatter_across_masses": float(np.std(f.significance)),
+               "significance_scatter_no_pattern": float(np.std(f.significance_no_pattern)),
+               "max_abs_significance": observed,
+               "mass_of_max_abs_significance_ev": float(self.masses_ev[int(np.argmax(np.abs(f.significance)))]),
+               "sigma_inflation_median": float(np.median(f.inflation)),
+               "sigma_inflation_range": [float(f.inflation.min()), float(f.inflation.max())],
+               "pulsars": [p.summary() for p in self.pulsars]}
+        if self.null is not None:
+            out["sign_flip_nulls"] = {"n": self.null.n, "significance_scatter_mean": self.null.scatter_mean,
+                                      "significance_scatter_std": self.null.scatter_std,
+                                      "significance_scatter_no_pattern_mean": self.null.scatter_no_pattern_mean,
+                                      "max_abs_significance_median": float(np.median(self.null.max_abs_significance))}
+            out["global_p_value_of_max_abs_significance"] = self.null.global_p_value(observed)
+        return out
+
+
+def static_limits(analyses, physics, settings: LikelihoodSettings, masses_per_channel: int,
+                  rng: np.random.Generator) -> list[StaticResult]:
+    """One :class:`StaticResult` per backend grid and convention for ``analyses`` = ``[(result, data, grid)]``;
+    pulsars share a grid when their flag value and channel centres agree (as in
+    :func:`~axionml.realdata.combine.backend_groups`)."""
+    from axionml.realdata.combine import backend_groups
+
+    by_id = {id(r): (r, d, g) for r, d, g in analyses}
+    out = []
+    for backend, group in backend_groups([r for r, _, _ in analyses]).items():
+        freqs = group[0].curves.freqs_hz
+        masses = limit_masses(freqs, masses_per_channel)
+        terms = [static_inputs(r, by_id[id(r)][1], by_id[id(r)][2], physics, settings, masses) for r in group]
+        for convention in CONVENTIONS:
+            pulsars = [t[convention] for t in terms]
+            fit = fit_static(pulsars, settings.pulsar_pattern)
+            null = flip_null(pulsars, settings.n_null, rng, settings.pulsar_pattern) if settings.n_null else None
+            out.append(StaticResult(backend=backend, convention=convention, masses_ev=masses[convention], fit=fit,
+                                    null=null, pulsars=[p.los for p in pulsars],
+                                    n_epochs=int(sum(p.n_epochs for p in pulsars))))
+            log.info("%s (%s): static fit over %d pulsars, sigma_P %.3g us, median inflation %.2f", backend, convention,
+                     len(pulsars), fit.sigma_pattern_us, float(np.median(fit.inflation)))
+    return out
+
+
+def band_indices(resonance_hz: np.ndarray, positions) -> list[int]:
+    """Indices of the masses nearest to the band ``positions`` (fractions of the resonance range) on one frequency
+    list; ties go to the lower frequency.  Chosen once and applied to every convention, so the conventions quote
+    the same resonances."""
+    nu = np.asarray(resonance_hz, dtype=np.float64)
+    out = []
+    for position in positions:
+        target = nu.min() + float(position) * (nu.max() - nu.min())
+        distance = np.round(np.abs(nu - target) / max(float(np.ptp(nu)), 1.0), 9)   # round off last-bit differences
+        out.append(int(np.flatnonzero(distance == distance.min())[0]))
+    return out
+
+
+def static_summary(results: list[StaticResult], positions) -> dict[str, object]:
+    """``static.summary.json``: per backend grid, the physical convention first (the headline), then the paper's:
+    the fit summary and the limit at the band positions (the same resonances in both conventions)."""
+    out: dict[str, object] = {"headline_convention": "physical", "model": "a = (1/f_a)^2 shared; templates per TOA "
+                              "scaled by each pulsar's halo column and Doppler-shifted; per-channel pattern of the "
+                              "backend marginalised with a fitted prior width; per-epoch terms projected", "grids": {}}
+    for r in sorted(results, key=lambda r: (r.backend, CONVENTIONS.index(r.convention))):
+        rows = r.rows()
+        idx = band_indices(limit_masses_hz(r), positions)
+        entry = r.summary()
+        entry["at_band_positions"] = [{"band_position": p, **rows[i]} for p, i in zip(positions, idx)]
+        out["grids"].setdefault(r.backend, {})[r.convention] = entry
+    return out
+
+
+def limit_masses_hz(result: StaticResult) -> np.ndarray:
+    """The resonance frequencies (Hz) of a result's masses in its convention."""
+    return np.asarray(resonance_frequency_hz(result.masses_ev, result.convention), dtype=np.float64)

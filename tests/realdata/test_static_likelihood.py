@@ -1,0 +1,110 @@
+"""The static-signal likelihood across pulsars: recovery, the pattern terms, nulls, halo columns, band positions."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from axionml.exceptions import ConfigError
+from axionml.physics import PhysicsSettings
+from axionml.realdata.halo import HaloProfile, LineOfSight, doppler_beta0, galactic_unit_vector
+from axionml.realdata.likelihood import fit_static, flip_null, pulsar_terms, static_template_s
+from axionml.realdata.nuisance import Nuisance
+from axionml.realdata.static import LikelihoodSettings, band_indices, limit_masses
+
+FREQS = 1.15e9 + 12.5e6 * np.arange(24)
+
+
+def _los(name: str, scale: float = 1.0) -> LineOfSight:
+    return LineOfSight(psr=name, distance_m=3.0e19 * scale, distance_source="test", l_deg=10.0, b_deg=5.0,
+                       column_ratio=1.0, beta0=0.0, profile="uniform")
+
+
+def _pulsar(rng, name, a_true, pattern_s, n_epochs=40, sigma_s=1e-6, scale=1.0):
+    """One pulsar: white noise, an optional shared pattern and a static signal a·t (t from the physics)."""
+    los = _los(name, scale)
+    masses = limit_masses(FREQS)["physical"]
+    t = static_template_s(PhysicsSettings(), FREQS, np.full(FREQS.size, 12.5e6), masses, los)     # (M, K)
+    mask = rng.random((n_epochs, FREQS.size)) > 0.1
+    sigma = np.full((n_epochs, FREQS.size), sigma_s)
+    resid = sigma * rng.standard_normal(sigma.shape) + pattern_s[None] + a_true * t[len(masses) // 2][None]
+    resid += rng.normal(0, 1e-6, (n_epochs, 1))                                    # per-epoch offsets
+    templates = np.broadcast_to(t[None], (n_epochs,) + t.shape)
+    return pulsar_terms(name, los, Nuisance(("offset", "dm", "fd")), FREQS, np.where(mask, resid, 0.0), sigma, mask,
+                        templates), t
+
+
+def test_recovers_an_injected_static_signal_across_two_pulsars():
+    rng = np.random.default_rng(1)
+    p1, t = _pulsar(rng, "A", 0.0, np.zeros(FREQS.size))
+    a_true = 8.0 * 1e-6 / np.max(np.abs(t[t.shape[0] // 2])) / 40**0.5             # a few sigma
+    p1, _ = _pulsar(rng, "A", a_true, np.zeros(FREQS.size))
+    p2, _ = _pulsar(rng, "B", a_true, np.zeros(FREQS.size), scale=2.0)    # twice the column: its template is doubled
+    fit = fit_static([p1, p2])
+    mid = t.shape[0] // 2
+    assert abs(fit.a_hat_no_pattern[mid] - a_true) < 4 * fit.a_sigma_no_pattern[mid]
+    assert abs(fit.a_hat[mid] - a_true) < 4 * fit.a_sigma[mid]
+    assert fit.significance[mid] > 3
+    assert np.all(fit.inflation >= 1.0 - 1e-9)
+
+
+def test_pattern_terms_absorb_a_shared_pattern_that_fakes_a_signal():
+    rng = np.random.default_rng(2)
+    pattern = 2e-6 * rng.standard_normal(FREQS.size)             # 2 µs per channel, shared by both pulsars
+    pulsars = [_pulsar(rng, name, 0.0, pattern)[0] for name in ("A", "B")]
+    fit = fit_static(pulsars)
+    assert np.std(fit.significance_no_pattern) > 3.0             # the pattern looks like signal without its terms
+    assert np.std(fit.significance) < 2.0
+    assert 0.8e-6 < fit.sigma_pattern_us * 1e-6 < 5e-6            # the fitted prior width is the pattern's size
+    with_pulsar = fit_static(pulsars, pulsar_pattern=True)
+    assert with_pulsar.sigma_pulsar_pattern_us is not None and np.all(with_pulsar.a_sigma >= fit.a_sigma * 0.99)
+
+
+def test_sign_flip_nulls_have_unit_scatter():
+    rng = np.random.default_rng(3)
+    pulsars = [_pulsar(rng, name, 0.0, np.zeros(FREQS.size))[0] for name in ("A", "B")]
+    null = flip_null(pulsars, 40, np.random.default_rng(4))
+    assert 0.7 < null.scatter_mean < 1.3
+    assert null.global_p_value(0.0) == 1.0 and null.global_p_value(1e9) == pytest.approx(1 / 41)
+
+
+def test_halo_column_and_doppler():
+    nfw = HaloProfile()
+    towards, away = galactic_unit_vector(0.0, 0.0), galactic_unit_vector(180.0, 0.0)
+    assert nfw.column_ratio(towards, 3e20) > 1.0 > nfw.column_ratio(away, 3e20)
+    assert nfw.column_ratio(towards, 1e17) == pytest.approx(1.0, rel=1e-3)         # local density at the Sun
+    assert HaloProfile(profile="uniform").column_ratio(towards, 3e20) == 1.0
+    assert doppler_beta0(90.0, 0.0) == pytest.approx(245.6e3 / 299792458.0, rel=1e-6)  # into the Sun's motion
+    assert doppler_beta0(270.0, 0.0) < 0
+    with pytest.raises(ConfigError, match="profile"):
+        HaloProfile(profile="isothermal")
+    with pytest.raises(ConfigError, match="realdata.likelihood.halo.rs"):
+        LikelihoodSettings(halo={"rs": 3})
+    with pytest.raises(ConfigError, match="realdata.likelihood.terms"):
+        LikelihoodSettings(terms=("dm",))
+
+
+def test_doppler_moves_the_resonance_and_column_scales_the_template():
+    base = _los("A")
+    shifted = LineOfSight(**{**vars(base), "beta0": 1e-3})
+    denser = LineOfSight(**{**vars(base), "column_ratio": 2.0})
+    nu = np.linspace(1.3e9, 1.5e9, 4001)
+    m = limit_masses(FREQS)["physical"][14:15]          # resonance near 1.35 GHz
+    peak = lambda los: nu[np.argmax(np.abs(static_template_s(PhysicsSettings(), nu, np.full(nu.size, 1e5), m, los)[0]))]  # noqa: E731
+    assert peak(shifted) / peak(base) == pytest.approx(1.001, abs=1e-4)
+    t0 = static_template_s(PhysicsSettings(), FREQS, np.full(FREQS.size, 12.5e6), m, base)
+    assert np.allclose(static_template_s(PhysicsSettings(), FREQS, np.full(FREQS.size, 12.5e6), m, denser), 2 * t0)
+
+
+def test_band_positions_pick_the_same_resonances_in_both_conventions():
+    masses = limit_masses(FREQS[:8])                                # an even count: position 0.5 is a tie
+    from axionml.physics.delay import resonance_frequency_hz
+    idx = {c: band_indices(resonance_frequency_hz(m, c), (0.25, 0.5, 0.75)) for c, m in masses.items()}
+    assert idx["physical"] == idx["paper"]
+
+
+def test_nu4_term_is_projected():
+    nuisance = Nuisance(("offset", "dm", "nu4"))
+    assert nuisance.n_params == 3
+    design = nuisance.design(FREQS)
+    assert np.allclose(design[:, 2], (FREQS / 1.4e9) ** -4)
