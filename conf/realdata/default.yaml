@@ -45,6 +45,8 @@ likelihood:                   # static signal across the pulsars of each backend
     scale_radius_kpc: 20.0
     n_steps: 2001
   n_null: 200                 # sign-flip null realisations: scatter of the significance, global p-value
+crossfit:                     # each epoch scored with a noise model and threshold fitted without it
+  k: 4                        # folds over epochs (epoch e in fold e mod k); the verdict uses these scores
 n_sim: 4000                   # simulated null epochs (thresholds, simulated-null FPR)
 target_fpr: 0.05              # every detector's threshold is set on simulated nulls for this FPR
 prior_snr: [3.0, 8.0]         # optimal detector: matched SNR prior per epoch

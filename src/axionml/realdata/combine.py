@@ -106,6 +106,19 @@ def pooled_verdict(results, name: str, min_epochs: int, min_positive_fraction: f
                 else f"no detection ({k / n:.1%} <= {min_positive_fraction:.0%} positive)")}
 
 
+def pooled_cross_fitted(results, target_fpr: float) -> dict[str, object] | None:
+    """The cross-fitted verdict (:mod:`axionml.realdata.crossfit`) over every epoch of ``results``: held-out
+    positives, Clopper–Pearson interval and the binomial p-value against ``target_fpr``."""
+    from axionml.realdata.crossfit import binomial_interval
+
+    fits = [r.crossfit for r in results if r.crossfit is not None]
+    if not fits:
+        return None
+    out = binomial_interval(sum(int(f.positive.sum()) for f in fits), sum(int(f.score.size) for f in fits), target_fpr)
+    out["n_analyses"] = len(fits)
+    return out
+
+
 def split_by_whiteness(results, check) -> tuple[list, list[dict[str, object]]]:
     """``(included, excluded)``: the results that pass :func:`~axionml.realdata.robust.whiteness_gate`, and
     one ``{psr, backend, n_epochs, reason}`` per result that does not (logged; its reason also goes into
@@ -144,6 +157,7 @@ def combined_summary(results, rows, skipped, settings, min_epochs: int, excluded
             "masked_fraction": float(sum((~r.curves.mask).sum() for r in results)
                                      / sum(r.curves.mask.size for r in results)),
             "pooled_verdict": {name: pooled_verdict(results, name, min_epochs) for name in ("peak", "optimal")},
+            "pooled_cross_fitted_verdict": pooled_cross_fitted(results, settings.target_fpr),
             "combined_limits_at_three_masses": {
                 b: three_masses([row for row in rows if row["backend"] == b], settings.limits.report_positions)
                 for b in order}}

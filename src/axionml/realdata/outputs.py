@@ -87,6 +87,11 @@ def score_rows(result: PulsarResult, network: dict[str, object] | None = None) -
         for name, scores in result.scores.items():
             row[f"{name}_score"] = float(scores[e])
             row[f"{name}_positive"] = int(scores[e] > result.thresholds[name])
+        if result.crossfit is not None:
+            row["optimal_crossfit_fold"] = int(result.crossfit.fold[e])
+            row["optimal_crossfit_score"] = float(result.crossfit.score[e])
+            row["optimal_crossfit_threshold"] = float(result.crossfit.threshold[e])
+            row["optimal_crossfit_positive"] = int(result.crossfit.positive[e])
         if network is not None:
             row["network_score"] = float(network["scores"][e])
             row["network_positive"] = int(network["scores"][e] > network["threshold"])
@@ -119,6 +124,10 @@ def verdict(result: PulsarResult, min_positive_fraction: float = 0.95, min_epoch
                      "ensemble_rule": "detection" if rule else (
                          f"no detection ({n} epochs < {min_epochs} required)" if n < min_epochs
                          else f"no detection ({k / n:.1%} <= {min_positive_fraction:.0%} positive)")}
+    if result.crossfit is not None:     # the headline: thresholds and noise model fitted without the epoch scored
+        out["optimal_cross_fitted"] = result.crossfit.verdict()
+        out["headline"] = "optimal_cross_fitted (the other entries are in-sample: model and threshold fitted on the "\
+                          "epochs they score)"
     return out
 
 

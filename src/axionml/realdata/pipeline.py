@@ -4,7 +4,9 @@
 (:mod:`~axionml.realdata.epochs`) → outlier epochs dropped (:mod:`~axionml.realdata.robust`) → the noise model fitted to them (:mod:`~axionml.realdata.noise`) →
 whitened real curves and simulated nulls on the same masks and σ → the peak search and the optimal
 detector on both, before (the simulation's white-noise assumption) and after (the fitted model) →
-the per-epoch and persistent limits on 1/f_a (:mod:`~axionml.realdata.limits`) in both conventions.
+the cross-fitted scores (:mod:`~axionml.realdata.crossfit`: each epoch scored with a model and threshold
+fitted without it; the verdict and the per-epoch limits use them) → the per-epoch and persistent limits
+on 1/f_a (:mod:`~axionml.realdata.limits`) in both conventions.
 Everything it returns is plain arrays and dicts; :mod:`axionml.realdata.outputs` writes them.
 """
 
@@ -17,6 +19,7 @@ import numpy as np
 
 from axionml.data.injection import SignalModel
 from axionml.physics.delay import mass_for_resonance_ev, resonance_frequency_hz
+from axionml.realdata.crossfit import CrossFit, cross_fit
 from axionml.realdata.detect import ProjectedOptimalDetector, masked_peak_score, peak_score_threshold
 from axionml.realdata.epochs import EpochCurves, bin_epochs, select_toas
 from axionml.realdata.limits import per_epoch_limit, stacked_amplitude, upper_limit
@@ -86,6 +89,8 @@ class PulsarResult:
     summary: dict[str, object] = field(default_factory=dict)
     limits: list[dict[str, object]] = field(default_factory=list)
     x_unsubtracted: np.ndarray | None = None
+    #: K-fold scores and thresholds (:mod:`axionml.realdata.crossfit`): what the verdict and per-epoch limits use
+    crossfit: CrossFit | None = None
 
 
 def bank_templates(physics, freqs_hz: np.ndarray, offsets_per_channel: int, margin: float = 2.0,
@@ -132,27 +137,6 @@ def _model_check(curves: EpochCurves, noise: FittedNoise, detectors: Detectors, 
             "_x": x, "_scale": scale, "_real": real, "_null": null, "_calibrated": calibrated}
 
 
-def held_out_check(curves: EpochCurves, settings: RealDataSettings, detectors: Detectors,
-                   rng: np.random.Generator) -> dict:
-    """Fit the model on even epochs, test on odd ones (and the reverse): real FPR at thresholds from the
-    other half's simulated nulls — the check that the pattern and tails are not fitted noise."""
-    k = n = 0
-    for part in (0, 1):
-        fit_idx = np.arange(curves.n_epochs) % 2 == part
-        sub = lambda sel: EpochCurves(curves.freqs_hz, curves.resid_s[sel], curves.sigma_s[sel],  # noqa: E731
-                                      curves.mask[sel], curves.n_toa[sel], curves.mjd[sel])
-        noise = fit_noise(sub(fit_idx), settings.nuisance, settings.noise).for_new_epochs()
-        test = sub(~fit_idx)
-        x, scale = noise.whiten(test)
-        sim = noise.simulate(test, settings.n_sim // 2, rng)
-        null = detectors.optimal.score(sim["x"], sim["mask"], sim["scale_s"], *detectors.prior_snr, groups=sim["epoch"])
-        real = detectors.optimal.score(x, test.mask, scale, *detectors.prior_snr)
-        k += int(np.sum(real > np.quantile(null, 1.0 - settings.target_fpr)))
-        n += real.size
-    return {"detector": "optimal", "real_positive": k, "n_real": n, "real_fpr": k / max(n, 1),
-            "real_fpr_95ci": clopper_pearson(k, n), "target_fpr": settings.target_fpr}
-
-
 def analyse(data: TimingData, settings: RealDataSettings, physics, rng: np.random.Generator) -> PulsarResult:
     """The whole single-backend analysis of the module docstring."""
     grid = settings.grid
@@ -197,8 +181,9 @@ def analyse(data: TimingData, settings: RealDataSettings, physics, rng: np.rando
         "distance_source": distance_source, "optimal_prior": f"matched SNR uniform in {list(settings.prior_snr)}, "
         f"{settings.bank_offsets_per_channel} masses per channel, {physics.convention} convention",
         "before_simulation_assumption": before, "after_fitted_noise_model": after,
-        "held_out_check": held_out_check(curves, settings, detectors, rng),
     }
+    result.crossfit = cross_fit(curves, settings, detectors.optimal, rng)
+    result.summary["cross_fitted_verdict"] = result.crossfit.verdict()
     result.summary["whiteness_gate"] = whiteness_gate(result.summary, settings.check) or "pass"
     return result
 
@@ -237,6 +222,38 @@ def pulsar_limits(result: PulsarResult, settings: RealDataSettings, physics, rng
                 lim = per_epoch_limit(sim_fn, score_fn, threshold, t, limits.n_sim, rng, limits.efficiency, guess)
                 row[f"per_epoch_{name}_inv_fa_95_gev"] = lim["inv_fa_95_gev"]
                 row[f"per_epoch_{name}_peak_delay_95_s"] = lim["peak_delay_95_s"]
+            if limits.per_epoch and result.crossfit is not None:
+                row.update(cross_fitted_limits(result.crossfit, det, settings, t, rng,
+                                               5.0 * stacked["a_sigma"][i] * np.sqrt(curves.n_epochs)))
             rows.append(row)
         log.info("%s %s: limits at %d masses (%s convention)", result.psr, result.flag_value, len(masses), convention)
     return rows
+
+
+def cross_fitted_limits(crossfit: CrossFit, detector, settings: RealDataSettings, template_s: np.ndarray,
+                        rng: np.random.Generator, guess: float) -> dict[str, float]:
+    """Per-epoch limits of one mass at the cross-fitted thresholds (signal epochs simulated from each fold's model
+    on its held-out epochs):
+
+    * ``per_epoch_crossfit_efficiency95_inv_fa_gev`` — the amplitude detected in ``realdata.limits.efficiency``
+      of the epochs: an *efficiency*, not a confidence level;
+    * ``per_epoch_count_cl95_inv_fa_gev`` — a count-based 95% confidence level: the amplitude whose per-epoch
+      detection probability ``ε(a)`` reaches the one-sided 95% Clopper–Pearson upper bound ``p*`` of the
+      observed ``k/n`` positives (then ``P(K ≤ k | n, ε(a)) ≤ 5%``); NaN when ``p*`` is below the simulated-null
+      rate (the count is below what noise alone gives: no amplitude is excluded by it).
+    """
+    from scipy.stats import beta
+
+    limits = settings.limits
+    sim_fn = lambda signal, noise_rng: {"margin": crossfit.simulate_margins(  # noqa: E731
+        detector, settings.prior_snr, np.asarray(signal)[0], limits.n_sim, noise_rng)}
+    score_fn = lambda sim: sim["margin"]  # noqa: E731
+    eff = per_epoch_limit(sim_fn, score_fn, 0.0, template_s, limits.n_sim, rng, limits.efficiency, guess)
+    k, n = int(crossfit.positive.sum()), int(crossfit.score.size)
+    p_star = float(beta.ppf(0.95, k + 1, n - k)) if k < n else 1.0
+    null_rate = crossfit.null_positive / max(crossfit.n_null, 1)
+    count = float("nan")
+    if null_rate < p_star < 1.0:
+        count = per_epoch_limit(sim_fn, score_fn, 0.0, template_s, limits.n_sim, rng, p_star, guess)["inv_fa_95_gev"]
+    return {"per_epoch_crossfit_efficiency95_inv_fa_gev": eff["inv_fa_95_gev"],
+            "per_epoch_count_cl95_inv_fa_gev": count, "per_epoch_count_cl95_target_efficiency": p_star}
