@@ -47,6 +47,11 @@ likelihood:                   # static signal across the pulsars of each backend
   n_null: 200                 # sign-flip null realisations: scatter of the significance, global p-value
 crossfit:                     # each epoch scored with a noise model and threshold fitted without it
   k: 4                        # folds over epochs (epoch e in fold e mod k); the verdict uses these scores
+coverage:                     # static signals injected into the real TOAs, the whole pipeline rerun (costly)
+  enabled: false
+  amplitude_factors: [0.25, 0.5, 1.0, 2.0, 4.0]   # multiples of the quoted static 95% limit a95
+  n_realisations: 20          # the real residuals + sign-flipped ones (noise realisations)
+  band_positions: [0.25, 0.5, 0.75]
 n_sim: 4000                   # simulated null epochs (thresholds, simulated-null FPR)
 target_fpr: 0.05              # every detector's threshold is set on simulated nulls for this FPR
 prior_snr: [3.0, 8.0]         # optimal detector: matched SNR prior per epoch

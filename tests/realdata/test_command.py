@@ -86,3 +86,25 @@ def test_b1855_defaults_end_to_end(tmp_path, capsys):
         assert low <= row["sim_null_fpr"] <= high        # real nulls = simulated nulls within binomial error
         before = summary["before_simulation_assumption"]["at_white_noise_thresholds"][det]
         assert before["real_fpr_95ci"][0] > before["sim_null_fpr"]   # the white-noise assumption fails
+
+
+@pytest.mark.slow
+def test_tiny_pair_coverage_run_writes_the_injection_tables(tmp_path, capsys, write_pair):
+    import csv
+
+    p, t = write_pair(tim=tim_text(n_epochs=8, freqs_mhz=tuple(1400.0 + 10.0 * k for k in range(8))))
+    status, out, cap = run_cli(tmp_path, capsys, f"par={p}", f"tim={t}", "realdata.grid.flag_value=L",
+                               "realdata.grid.first_centre_hz=1.4e9", "realdata.grid.channel_width_hz=1e7",
+                               "realdata.grid.n_chan=8", "realdata.n_sim=200", "realdata.limits.n_sim=40",
+                               "realdata.bank_offsets_per_channel=2", "physics.distance_m=3e19",
+                               "realdata.coverage.enabled=true", "realdata.coverage.n_realisations=3",
+                               "realdata.coverage.amplitude_factors=[1.0,4.0]", "realdata.likelihood.n_null=5")
+    assert status == 0, cap.err
+    rows = list(csv.DictReader((out / "coverage.csv").open()))
+    assert {float(r["amplitude_factor"]) for r in rows} == {1.0, 4.0}
+    for r in rows:
+        assert 0.0 <= float(r["coverage"]) <= 1.0 and 0.0 < float(r["epochs_kept_by_outlier_rule"]) <= 1.0
+    selection = list(csv.DictReader((out / "per_epoch_selection.csv").open()))
+    assert {r["every"] for r in selection} == {"1", "2"}
+    summary = json.loads(next(out.glob("*_L.summary.json")).read_text())
+    assert summary["verdict"]["optimal_cross_fitted"]["n"] == 8

@@ -83,6 +83,30 @@ def _network(module, result, settings: RealDataSettings, fixed: float | None, rn
             "_module": module}
 
 
+def _coverage(settings: RealDataSettings, physics, static, analysed, results):
+    """``realdata.coverage.enabled``: the end-to-end injections of :mod:`axionml.realdata.coverage` — static
+    signals per backend grid (physical convention) and signals at the per-epoch limit, static and in every other
+    epoch, per analysis."""
+    if not (settings.coverage.enabled and static):
+        return [], []
+    from axionml.realdata.coverage import coverage_study, per_epoch_selection
+
+    rng = np.random.default_rng([settings.seed, 4])
+    points, selection = [], []
+    for s in static:
+        if s.convention != "physical":
+            continue
+        group = [a for a in analysed if a[0].flag_value == s.backend.rstrip("'")
+                 and {p.psr for p in s.pulsars} >= {a[0].psr}]
+        points += coverage_study(group, s, physics, settings, rng)
+    limits_of = {id(r): rows for r, _, rows in results}
+    for result, data, grid in analysed:
+        for every in (1, 2):
+            selection += per_epoch_selection(result, data, grid, limits_of.get(id(result), []), physics, settings, rng,
+                                             max(2, settings.coverage.n_realisations // 10), every)
+    return points, selection
+
+
 def run(cfg: DictConfig) -> list[Path]:
     """Analyse every par/tim pair of ``cfg.realdata`` and write the outputs listed in the module docstring."""
     settings = instantiate_checked(cfg.realdata, "realdata", RealDataSettings, _convert_="all")
@@ -166,11 +190,16 @@ def run(cfg: DictConfig) -> list[Path]:
         keep = {id(r) for r in white}
         static = static_limits([a for a in analysed if id(a[0]) in keep], physics, settings.likelihood,
                                settings.limits.masses_per_channel, np.random.default_rng([settings.seed, 18]))
+    coverage, selection = _coverage(settings, physics, static, analysed, results)
     written: list[Path] = []
     with staged_outputs(folder, written) as stage:      # all files or none (axionml.realdata.outputs)
         if static:
             report.write_csv_atomic(stage / "static.limits.csv", [row for s in static for row in s.rows()])
             report.write_json_atomic(stage / "static.summary.json", static_summary(static, settings.limits.report_positions))
+        if coverage:
+            report.write_csv_atomic(stage / "coverage.csv", [p.row() for p in coverage])
+        if selection:
+            report.write_csv_atomic(stage / "per_epoch_selection.csv", [p.row() for p in selection])
         for result, network, limits in results:
             mid = bank_templates(physics, result.curves.freqs_hz, 1, first_offset=0.25)[1]
             write_pulsar(result, stage, str(physics.convention), limits, mid[mid.shape[0] // 2], network,

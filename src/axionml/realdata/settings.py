@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from axionml.exceptions import ConfigError, DataFileError
+from axionml.realdata.coverage import CoverageSettings
 from axionml.realdata.crossfit import CrossFitSettings
 from axionml.realdata.epochs import EpochGrid
 from axionml.realdata.noise import NoiseSettings
@@ -85,6 +86,8 @@ class RealDataSettings:
         pulsars of each backend grid.
     crossfit
         :class:`~axionml.realdata.crossfit.CrossFitSettings`: K-fold calibration of the verdict.
+    coverage
+        :class:`~axionml.realdata.coverage.CoverageSettings`: injections into the real TOAs, whole pipeline.
     n_sim
         Simulated null epochs of the fitted model (thresholds and the simulated-null FPR).
     target_fpr
@@ -113,6 +116,7 @@ class RealDataSettings:
     check: NoiseCheck = field(default_factory=NoiseCheck)
     likelihood: LikelihoodSettings = field(default_factory=LikelihoodSettings)
     crossfit: CrossFitSettings = field(default_factory=CrossFitSettings)
+    coverage: CoverageSettings = field(default_factory=CoverageSettings)
     n_sim: int = 4000
     target_fpr: float = 0.05
     prior_snr: tuple[float, float] = (3.0, 8.0)
@@ -129,6 +133,7 @@ class RealDataSettings:
         object.__setattr__(self, "check", _build(NoiseCheck, self.check, "realdata.check"))
         object.__setattr__(self, "likelihood", _build(LikelihoodSettings, self.likelihood, "realdata.likelihood"))
         object.__setattr__(self, "crossfit", _build(CrossFitSettings, self.crossfit, "realdata.crossfit"))
+        object.__setattr__(self, "coverage", _build(CoverageSettings, self.coverage, "realdata.coverage"))
         _positive_int("realdata.n_sim", self.n_sim, 100)
         _positive_int("realdata.bank_offsets_per_channel", self.bank_offsets_per_channel)
         if self.bank_offsets_per_channel % 2:   # an odd midpoint grid puts resonances on channel centres (Δt = ∞)
