@@ -56,7 +56,7 @@ def test_tiny_pair_end_to_end_with_a_hostile_pulsar_name(tmp_path, capsys, write
                                "physics.distance_m=3e19")
     assert status == 0, cap.err
     files = sorted(f.name for f in out.iterdir() if not f.name.startswith("static."))
-    assert all(f.startswith("evil_name_L") for f in files) and len(files) == 6
+    assert all(f.startswith("evil_name_L") for f in files) and len(files) == 7        # .limits.png included
     static = json.loads((out / "static.summary.json").read_text())      # the static likelihood of the backend grid
     assert static["headline_convention"] == "physical" and set(static["grids"]["L"]) == {"physical", "paper"}
     assert static["grids"]["L"]["physical"]["sign_flip_nulls"]["n"] > 0

@@ -202,8 +202,10 @@ def run(cfg: DictConfig) -> list[Path]:
             report.write_csv_atomic(stage / "per_epoch_selection.csv", [p.row() for p in selection])
         for result, network, limits in results:
             mid = bank_templates(physics, result.curves.freqs_hz, 1, first_offset=0.25)[1]
+            grid_rows = [row for st in static if {p.psr for p in st.pulsars} >= {result.psr}
+                         and st.backend.rstrip("'") == result.flag_value for row in st.rows()]
             write_pulsar(result, stage, str(physics.convention), limits, mid[mid.shape[0] // 2], network,
-                         evaluate.ensemble.min_epochs)
+                         evaluate.ensemble.min_epochs, grid_rows)
         if len(results) > 1 or skipped:
             white, excluded = split_by_whiteness([r for r, _, _ in results], settings.check)   # realdata.robust
             rows = combined_limits(white, settings, physics) if settings.limits.enabled and white else []

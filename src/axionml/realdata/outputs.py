@@ -25,6 +25,7 @@ from axionml.data.curves import SPLIT_TEST, CurveSet
 from axionml.evaluate import report
 from axionml.exceptions import ConfigError
 from axionml.realdata.figure import draw_curves
+from axionml.realdata.limits_figure import draw_limits
 from axionml.realdata.noisefile import noise_model_dict
 from axionml.realdata.pipeline import PulsarResult, clopper_pearson
 from axionml.realdata.toas import safe_name
@@ -133,8 +134,9 @@ def verdict(result: PulsarResult, min_positive_fraction: float = 0.95, min_epoch
 
 def write_pulsar(result: PulsarResult, folder: Path, convention: str, limits: list[dict[str, object]],
                  template_s: np.ndarray, network: dict[str, object] | None = None,
-                 min_epochs: int = 1000) -> list[Path]:
-    """Write the curve set, scores CSV, limits CSV, summary JSON, the curves PNG and the noise-model file
+                 min_epochs: int = 1000, static_rows: list[dict[str, object]] | None = None) -> list[Path]:
+    """Write the curve set, scores CSV, limits CSV, summary JSON, the curves and limits PNGs
+    (:mod:`axionml.realdata.limits_figure`; ``static_rows``: the static likelihood of its backend grid) and the noise-model file
     (``.noise.json``, :mod:`axionml.realdata.noisefile`) for one pulsar/backend
     (``template_s``: the delay drawn in the figure's signal panel)."""
     stem = output_stem(folder, result.psr, result.flag_value)
@@ -148,6 +150,7 @@ def write_pulsar(result: PulsarResult, folder: Path, convention: str, limits: li
     if limits:
         paths.append(report.write_csv_atomic(stem.with_name(stem.name + ".limits.csv"), limits))
     paths.append(draw_curves(result, stem.with_name(stem.name + ".curves.png"), template_s))
+    paths.append(draw_limits(result, limits, static_rows, stem.with_name(stem.name + ".limits.png")))
     # what `python train.py experiment=realdata` (simulator=realgrid) simulates from (axionml.realdata.noisefile)
     paths.append(report.write_json_atomic(stem.with_name(stem.name + ".noise.json"),
                                           noise_model_dict(result.psr, result.flag_value, result.curves, result.noise)))
