@@ -26,7 +26,7 @@ def _curves(rng, n_epochs=24, pattern_s=None):
 
 
 def _detector(settings):
-    los = LineOfSight("A", 3e19, "test", 0.0, 0.0, 1.0, 0.0, "uniform")
+    los = LineOfSight("A", 3e19, "test", 283.0, 9.7, 42.3, 3.1, 1.0, 0.0, "uniform")
     t = static_template_s(PhysicsSettings(), FREQS, np.full(FREQS.size, 12.5e6), limit_masses(FREQS)["physical"], los)
     return ProjectedOptimalDetector(settings.nuisance, FREQS, t, "matched")
 

@@ -7,7 +7,7 @@ import pytest
 
 from axionml.exceptions import ConfigError
 from axionml.physics import PhysicsSettings
-from axionml.realdata.halo import HaloProfile, LineOfSight, doppler_beta0, galactic_unit_vector
+from axionml.realdata.halo import HaloProfile, LineOfSight, galactic_unit_vector
 from axionml.realdata.likelihood import fit_static, flip_null, pulsar_terms, static_template_s
 from axionml.realdata.nuisance import Nuisance
 from axionml.realdata.static import LikelihoodSettings, band_indices, limit_masses
@@ -16,8 +16,8 @@ FREQS = 1.15e9 + 12.5e6 * np.arange(24)
 
 
 def _los(name: str, scale: float = 1.0) -> LineOfSight:
-    return LineOfSight(psr=name, distance_m=3.0e19 * scale, distance_source="test", l_deg=10.0, b_deg=5.0,
-                       column_ratio=1.0, beta0=0.0, profile="uniform")
+    return LineOfSight(psr=name, distance_m=3.0e19 * scale, distance_source="test", ra_deg=283.0, dec_deg=9.7,
+                       l_deg=42.3, b_deg=3.1, column_ratio=1.0, beta0=0.0, profile="uniform")
 
 
 def _pulsar(rng, name, a_true, pattern_s, n_epochs=40, sigma_s=1e-6, scale=1.0):
@@ -74,8 +74,6 @@ def test_halo_column_and_doppler():
     assert nfw.column_ratio(towards, 3e20) > 1.0 > nfw.column_ratio(away, 3e20)
     assert nfw.column_ratio(towards, 1e17) == pytest.approx(1.0, rel=1e-3)         # local density at the Sun
     assert HaloProfile(profile="uniform").column_ratio(towards, 3e20) == 1.0
-    assert doppler_beta0(90.0, 0.0) == pytest.approx(245.6e3 / 299792458.0, rel=1e-6)  # into the Sun's motion
-    assert doppler_beta0(270.0, 0.0) < 0
     with pytest.raises(ConfigError, match="profile"):
         HaloProfile(profile="isothermal")
     with pytest.raises(ConfigError, match="realdata.likelihood.halo.rs"):
@@ -84,16 +82,22 @@ def test_halo_column_and_doppler():
         LikelihoodSettings(terms=("dm",))
 
 
-def test_doppler_moves_the_resonance_and_column_scales_the_template():
+def test_line_of_sight_moves_the_group_delay_resonance_and_column_scales_the_template():
     base = _los("A")
-    shifted = LineOfSight(**{**vars(base), "beta0": 1e-3})
+    towards_apex = LineOfSight(**{**vars(base), "ra_deg": 318.0, "dec_deg": 48.0})   # Cygnus: beta0 ~ +8e-4
+    away = LineOfSight(**{**vars(base), "ra_deg": 138.0, "dec_deg": -48.0})
     denser = LineOfSight(**{**vars(base), "column_ratio": 2.0})
+    phys = PhysicsSettings()                                     # the group delay: physics puts the line
+    assert phys.beta0(ra=318.0, dec=48.0) > 7e-4 > -7e-4 > phys.beta0(ra=138.0, dec=-48.0)
     nu = np.linspace(1.3e9, 1.5e9, 4001)
     m = limit_masses(FREQS)["physical"][14:15]          # resonance near 1.35 GHz
-    peak = lambda los: nu[np.argmax(np.abs(static_template_s(PhysicsSettings(), nu, np.full(nu.size, 1e5), m, los)[0]))]  # noqa: E731
-    assert peak(shifted) / peak(base) == pytest.approx(1.001, abs=1e-4)
-    t0 = static_template_s(PhysicsSettings(), FREQS, np.full(FREQS.size, 12.5e6), m, base)
-    assert np.allclose(static_template_s(PhysicsSettings(), FREQS, np.full(FREQS.size, 12.5e6), m, denser), 2 * t0)
+    peak = lambda los: nu[np.argmax(np.abs(static_template_s(phys, nu, np.full(nu.size, 1e5), m, los)[0]))]  # noqa: E731
+    assert peak(towards_apex) > peak(away) * (1 + 1e-3)          # the two lines of sight differ by ~2 beta0
+    t0 = static_template_s(phys, FREQS, np.full(FREQS.size, 12.5e6), m, base)
+    assert np.allclose(static_template_s(phys, FREQS, np.full(FREQS.size, 12.5e6), m, denser), 2 * t0)
+    paper = PhysicsSettings(delay="paper")
+    assert np.allclose(static_template_s(paper, FREQS, np.full(FREQS.size, 12.5e6), m, towards_apex),
+                       static_template_s(paper, FREQS, np.full(FREQS.size, 12.5e6), m, away))   # no Doppler shift
 
 
 def test_band_positions_pick_the_same_resonances_in_both_conventions():

@@ -134,14 +134,14 @@ def coverage_study(analyses, static_result, physics, settings, rng: np.random.Ge
     for _, data, grid in analyses:
         select = select_toas(data.flag_values(grid.flag), grid)
         pulsars.append(_Pulsar(data, replace(settings, grid=grid), select,
-                               toa_epoch_ids(data.mjd[select], grid.epoch_gap_days), line_of_sight(data, lik.halo)))
+                               toa_epoch_ids(data.mjd[select], grid.epoch_gap_days), line_of_sight(data, lik.halo, physics)))
     fit = static_result.fit
     points = []
     for i in band_indices(limit_masses_hz(static_result), cov.band_positions):
         m = float(static_result.masses_ev[i])
         a95 = float(max(fit.a_hat[i], 0.0) + Z95 * fit.a_sigma[i])
         per_toa = [static_template_s(phys, p.data.freq_hz[p.select], toa_widths_hz(p.data, p.select, p.settings.grid),
-                                     np.array([m]), p.los)[0] for p in pulsars]
+                                     np.array([m]), p.los, p.data.mjd[p.select])[0] for p in pulsars]
         for factor in cov.amplitude_factors:
             a_inj = factor * a95
             kept, gates, recovered, covered, excluded, real_covered = [], [], [], [], [], False
@@ -212,9 +212,9 @@ def per_epoch_selection(result, data, grid, limit_rows, physics, settings, rng: 
         return []
     s = replace(settings, grid=grid, n_sim=min(settings.n_sim, 800))
     phys = replace(physics, convention="physical")
-    # the template the per-epoch limit assumed: uniform density out to the analysis' distance, no Doppler shift
-    as_assumed = replace(line_of_sight(data, settings.likelihood.halo), column_ratio=1.0, beta0=0.0,
-                         distance_m=result.distance_m)
+    # the template the per-epoch limit assumed: uniform density out to the analysis' distance, physics' line of sight
+    as_assumed = replace(line_of_sight(data, settings.likelihood.halo, physics), column_ratio=1.0,
+                         distance_m=result.distance_m, ra_deg=physics.velocity.ra, dec_deg=physics.velocity.dec)
     select = select_toas(data.flag_values(grid.flag), grid)
     epoch = toa_epoch_ids(data.mjd[select], grid.epoch_gap_days)
     injected_toa = (epoch % int(every) == 0).astype(np.float64)
@@ -228,7 +228,7 @@ def per_epoch_selection(result, data, grid, limit_rows, physics, settings, rng: 
         row = rows[i]
         a_inj = float(row[key]) ** 2
         t = static_template_s(phys, data.freq_hz[select], toa_widths_hz(data, select, grid),
-                              np.array([row["m_a_ev"]]), as_assumed)[0]
+                              np.array([row["m_a_ev"]]), as_assumed, data.mjd[select])[0]
         kept, gates, det_kept, det_all, others = [], [], [], [], []
         for j in range(n_realisations):
             signs = np.ones(epoch.max() + 1) if j == 0 else rng.choice([-1.0, 1.0], size=epoch.max() + 1)

@@ -17,11 +17,10 @@ The template of a pulsar is the DESIGN §2 delay evaluated with the *equivalent 
 ``D_eq = Σ / ρ⊙`` (:attr:`LineOfSight.equivalent_distance_m`), so one call into :mod:`axionml.physics`
 gives it (:func:`axionml.realdata.likelihood.static_template_s`).
 
-**Doppler shift.**  The halo is at rest on average; the Sun moves through it with ``v⊙`` (astropy's
-Galactocentric defaults: (12.9, 245.6, 7.78) km/s).  A photon arriving from direction ``n̂`` has, in
-the halo frame, the observed frequency divided by ``1 + β0``, ``β0 = v⊙·n̂ / c``, so the resonance
-``hν = m_a/2`` is seen at ``ν_res (1 + β0)`` (first order; |β0| ≤ 8.3e-4).  Positions are Galactic
-(astropy), the Sun at ``R⊙`` = 8.122 kpc from the centre, ``z⊙`` = 20.8 pc.
+**Doppler shift.**  The resonance of each pulsar is seen at ``ν_res (1 + β0)``, ``β0 = v⊙·n̂/c`` for its
+direction ``n̂`` (the Sun's motion through the halo): computed by :mod:`axionml.physics` from the
+pulsar's RA/Dec (:meth:`~axionml.physics.PhysicsSettings.beta0`, ``physics.velocity``).  Positions are
+Galactic (astropy), the Sun at ``R⊙`` = 8.122 kpc from the centre, ``z⊙`` = 20.8 pc.
 """
 
 from __future__ import annotations
@@ -33,15 +32,14 @@ from functools import lru_cache
 import numpy as np
 
 from axionml.exceptions import ConfigError
-from axionml.physics.constants import C_M_S, PC_M
+from axionml.physics.constants import PC_M
 
 #: Halo profiles :class:`HaloProfile` knows.
 PROFILES = ("nfw", "uniform")
 KPC_M = 1e3 * PC_M
-#: astropy's Galactocentric defaults (v4.0): the Sun's distance from the centre, height, velocity (km/s)
+#: astropy's Galactocentric defaults (v4.0): the Sun's distance from the centre and height (kpc)
 R_SUN_KPC = 8.122
 Z_SUN_KPC = 0.0208
-V_SUN_KMS = (12.9, 245.6, 7.78)
 
 
 @dataclass(frozen=True)
@@ -84,12 +82,15 @@ class HaloProfile:
 
 @dataclass(frozen=True)
 class LineOfSight:
-    """One pulsar's path: ``distance_m`` (how it was obtained: ``distance_source``), Galactic ``l_deg``/``b_deg``,
-    ``column_ratio`` = Σ/(ρ⊙ D), ``beta0`` (Doppler shift of the resonance) and the ``profile`` name."""
+    """One pulsar's path: ``distance_m`` (how it was obtained: ``distance_source``), ICRS ``ra_deg``/``dec_deg``,
+    Galactic ``l_deg``/``b_deg``, ``column_ratio`` = Σ/(ρ⊙ D), ``beta0`` (Doppler shift of the resonance, from
+    the physics' velocity model) and the ``profile`` name."""
 
     psr: str
     distance_m: float
     distance_source: str
+    ra_deg: float
+    dec_deg: float
     l_deg: float
     b_deg: float
     column_ratio: float
@@ -103,7 +104,7 @@ class LineOfSight:
 
     def summary(self) -> dict[str, object]:
         return {"psr": self.psr, "distance_kpc": self.distance_m / KPC_M, "distance_source": self.distance_source,
-                "l_deg": self.l_deg, "b_deg": self.b_deg, "halo_profile": self.profile,
+                "ra_deg": self.ra_deg, "dec_deg": self.dec_deg, "l_deg": self.l_deg, "b_deg": self.b_deg, "halo_profile": self.profile,
                 "column_over_local_density_times_distance": self.column_ratio,
                 "equivalent_distance_kpc": self.equivalent_distance_m / KPC_M, "beta0": self.beta0}
 
@@ -114,27 +115,25 @@ def galactic_unit_vector(l_deg: float, b_deg: float) -> np.ndarray:
     return np.array([math.cos(br) * math.cos(lr), math.cos(br) * math.sin(lr), math.sin(br)])
 
 
-def doppler_beta0(l_deg: float, b_deg: float) -> float:
-    """``β0 = v⊙·n̂ / c`` towards Galactic (l, b) (module docstring)."""
-    return float(np.dot(np.array(V_SUN_KMS) * 1e3, galactic_unit_vector(l_deg, b_deg)) / C_M_S)
-
-
 @lru_cache(maxsize=256)
-def _par_galactic(par: str) -> tuple[float, float]:
-    """Galactic (l, b) in degrees of the pulsar of a par file (PINT's astrometry, offline)."""
+def _par_direction(par: str) -> tuple[float, float, float, float]:
+    """ICRS (RA, Dec) and Galactic (l, b) in degrees of the pulsar of a par file (PINT's astrometry, offline)."""
     from axionml.realdata.toas import load_model
 
-    coords = load_model(par).coords_as_ICRS().galactic
-    return float(coords.l.deg), float(coords.b.deg)
+    icrs = load_model(par).coords_as_ICRS()
+    gal = icrs.galactic
+    return float(icrs.ra.deg), float(icrs.dec.deg), float(gal.l.deg), float(gal.b.deg)
 
 
-def line_of_sight(data, halo: HaloProfile) -> LineOfSight:
+def line_of_sight(data, halo: HaloProfile, physics) -> LineOfSight:
     """The :class:`LineOfSight` of one pulsar (:class:`~axionml.realdata.toas.TimingData`): its distance from
-    :func:`~axionml.realdata.toas.pulsar_distance_m`, its direction from the par file's astrometry."""
+    :func:`~axionml.realdata.toas.pulsar_distance_m`, its direction from the par file's astrometry, β0 from
+    ``physics`` (:class:`~axionml.physics.PhysicsSettings`)."""
     from axionml.realdata.toas import pulsar_distance_m
 
     distance_m, source = pulsar_distance_m(data.px_mas, data.px_err_mas, data.dm_pc_cm3)
-    l_deg, b_deg = _par_galactic(str(data.par))
-    return LineOfSight(psr=data.psr, distance_m=distance_m, distance_source=source, l_deg=l_deg, b_deg=b_deg,
+    ra, dec, l_deg, b_deg = _par_direction(str(data.par))
+    return LineOfSight(psr=data.psr, distance_m=distance_m, distance_source=source, ra_deg=ra, dec_deg=dec,
+                       l_deg=l_deg, b_deg=b_deg,
                        column_ratio=halo.column_ratio(galactic_unit_vector(l_deg, b_deg), distance_m),
-                       beta0=doppler_beta0(l_deg, b_deg), profile=halo.profile)
+                       beta0=float(physics.beta0(ra=ra, dec=dec)), profile=halo.profile)

@@ -49,17 +49,24 @@ SIGMA_BOUNDS_US = (1e-4, 1e2)
 
 
 def static_template_s(physics, freqs_hz: np.ndarray, widths_hz: np.ndarray, m_a_ev: np.ndarray,
-                      los: LineOfSight) -> np.ndarray:
-    """Static axion delay (s) at 1/f_a = 1 GeV⁻¹ per mass and frequency, (M, n) for ``freqs_hz``/``widths_hz`` (n,).
+                      los: LineOfSight, mjd: np.ndarray | None = None) -> np.ndarray:
+    """Static axion delay (s) at 1/f_a = 1 GeV⁻¹ per mass and TOA, (M, n) for ``freqs_hz``/``widths_hz`` (n,).
 
-    One call into :mod:`axionml.physics`: the DESIGN §2 delay with the pulsar's equivalent uniform
-    distance ``Σ/ρ⊙`` (its halo column) and the resonance Doppler-shifted by ``1 + β0``
-    (first order: the mass seen in the observer's frame is ``m_a (1 + β0)``).
+    One call into :mod:`axionml.physics` with the pulsar's equivalent uniform distance ``Σ/ρ⊙`` (its halo
+    column): ``physics.delay=group`` — the channel-mean group delay over each TOA's channel width for the
+    pulsar's line of sight (its RA/Dec: the Doppler-shifted, velocity-smeared line; per TOA ``mjd`` with
+    ``physics.velocity.annual``); ``physics.delay=paper`` — the paper's formula, unchanged (no Doppler shift).
     """
     phys = replace(physics, distance_m=los.equivalent_distance_m)
-    m = np.atleast_1d(np.asarray(m_a_ev, dtype=np.float64)) * (1.0 + los.beta0)
-    delay = np.asarray(phys.delay(np.asarray(freqs_hz, dtype=np.float64)[None, :], m[:, None], 1.0,
-                                  channel_width_hz=np.asarray(widths_hz, dtype=np.float64)[None, :]), dtype=np.float64)
+    m = np.atleast_1d(np.asarray(m_a_ev, dtype=np.float64))[:, None]
+    freqs = np.asarray(freqs_hz, dtype=np.float64)[None, :]
+    widths = np.asarray(widths_hz, dtype=np.float64)[None, :]
+    if getattr(phys, "is_group", False):
+        delay = phys.delay(freqs, m, 1.0, channel_width_hz=widths, ra=los.ra_deg, dec=los.dec_deg,
+                           mjd=None if mjd is None else np.asarray(mjd, dtype=np.float64)[None, :])
+    else:
+        delay = phys.delay(freqs, m, 1.0, channel_width_hz=widths)
+    delay = np.broadcast_to(np.asarray(delay, dtype=np.float64), (m.shape[0], freqs.shape[1]))
     if not np.all(np.isfinite(delay)):
         raise ConfigError("realdata.limits.masses_per_channel", f"{los.psr}: a TOA frequency sits on a resonance "
                           "(infinite delay)", "masses whose resonance is off every TOA frequency")

@@ -4,7 +4,8 @@
 and TOAs) into :class:`~axionml.realdata.likelihood.PulsarTerms` per convention: the limit masses of the
 grid (:func:`limit_masses`: one per channel, a quarter channel above each channel edge, chosen once on
 the grid's frequency list and mapped to a mass in each convention), each pulsar's template evaluated per
-TOA at the TOA's frequency and its ``-bw`` channel width (the grid's width where absent) and binned with
+TOA at the TOA's frequency and its ``-bw`` channel width (the grid's width where absent; with the group
+delay the channel mean over that width, for the pulsar's own line of sight) and binned with
 the residuals' own weights and epochs (:func:`~axionml.realdata.epochs.bin_epochs`).  :func:`static_limits`
 fits every backend grid (:mod:`axionml.realdata.likelihood`), runs the sign-flip nulls and returns one
 :class:`StaticResult` per grid and convention.
@@ -104,7 +105,7 @@ def binned_templates(physics, data, grid: EpochGrid, curves_mjd: np.ndarray, mas
     (the epochs the analysis kept).  ``resid_s``: the TOA residuals the curves were binned from (default the data's)."""
     select = select_toas(data.flag_values(grid.flag), grid)
     freq, sigma, mjd = data.freq_hz[select], data.sigma_s[select], data.mjd[select]
-    per_toa = static_template_s(physics, freq, toa_widths_hz(data, select, grid), masses_ev, los)
+    per_toa = static_template_s(physics, freq, toa_widths_hz(data, select, grid), masses_ev, los, mjd)
     out = []
     for t in per_toa:
         binned = bin_epochs(t, sigma, freq, mjd, grid)
@@ -120,7 +121,7 @@ def binned_templates(physics, data, grid: EpochGrid, curves_mjd: np.ndarray, mas
 def static_inputs(result, data, grid: EpochGrid, physics, settings: LikelihoodSettings,
                   masses: dict[str, np.ndarray]) -> dict[str, PulsarTerms]:
     """``{convention: PulsarTerms}`` of one analysed pulsar/backend (``result.curves``, ``result.noise``)."""
-    los = line_of_sight(data, settings.halo)
+    los = line_of_sight(data, settings.halo, physics)
     curves = result.curves
     scale = result.noise.scale_s(curves.sigma_s)
     out = {}
