@@ -112,3 +112,17 @@ def test_nu4_term_is_projected():
     assert nuisance.n_params == 3
     design = nuisance.design(FREQS)
     assert np.allclose(design[:, 2], (FREQS / 1.4e9) ** -4)
+
+
+def test_each_pulsar_gets_its_own_line_of_sight():
+    from types import SimpleNamespace
+
+    from axionml.realdata.halo import own_line_of_sight
+    from axionml.realdata.toas import example_paths
+
+    data = SimpleNamespace(par=str(example_paths()[0]))               # PINT's B1855+09 par
+    phys = own_line_of_sight(PhysicsSettings(), data)
+    assert phys.velocity.ra == pytest.approx(284.4, abs=0.5) and phys.velocity.dec == pytest.approx(9.72, abs=0.1)
+    assert phys.beta0() != PhysicsSettings().beta0()
+    paper = PhysicsSettings(delay="paper")
+    assert own_line_of_sight(paper, data) is paper

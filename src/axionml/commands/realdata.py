@@ -36,6 +36,7 @@ from axionml.realdata.outputs import staged_outputs, write_pulsar
 from axionml.realdata.jobs import Failed, analyse_job, job_seeds, load_pair, run_all
 from axionml.realdata.pipeline import bank_templates, clopper_pearson, pulsar_limits
 from axionml.realdata.settings import RealDataSettings
+from axionml.realdata.halo import own_line_of_sight
 from axionml.realdata.static import static_limits, static_summary
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -143,7 +144,8 @@ def run(cfg: DictConfig) -> list[Path]:
         check_same_grid("ckpt", module.freqs_hz, jobs[0][1].grid.freqs_hz, error=DataFileError,
                         allowed="a model trained on the realdata.grid channels")
     seeds = job_seeds(settings.seed, len(jobs))     # per-job streams: the same numbers on any n_workers
-    done = run_all(analyse_job, [(data, job, physics, seed, module is None and job.limits.enabled)
+    done = run_all(analyse_job, [(data, job, own_line_of_sight(physics, data), seed,
+                                  module is None and job.limits.enabled)
                                  for (data, job), seed in zip(jobs, seeds)], settings.n_workers)
     results, analysed = [], []
     for (data, job), outcome in zip(jobs, done):

@@ -137,3 +137,14 @@ def line_of_sight(data, halo: HaloProfile, physics) -> LineOfSight:
                        l_deg=l_deg, b_deg=b_deg,
                        column_ratio=halo.column_ratio(galactic_unit_vector(l_deg, b_deg), distance_m),
                        beta0=float(physics.beta0(ra=ra, dec=dec)), profile=halo.profile)
+
+
+def own_line_of_sight(physics, data):
+    """``physics`` with its velocity model's line of sight set to the pulsar's RA/Dec (par astrometry), so the
+    group delay's Doppler shift of every template of that pulsar is its own; unchanged for the paper delay."""
+    from dataclasses import replace
+
+    if not getattr(physics, "is_group", False):
+        return physics
+    ra, dec = _par_direction(str(data.par))[:2]
+    return replace(physics, velocity=replace(physics.velocity, ra=ra, dec=dec))
