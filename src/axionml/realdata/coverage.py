@@ -17,7 +17,8 @@ Reported per mass and amplitude (:class:`CoveragePoint`): the share of epochs th
 share of analyses that pass the gate, the mean recovered ``â / a_inj``, the **coverage** — the share
 of realisations whose 95% limit is at or above ``a_inj`` (should be ≥ 95%) — and, at ``f = 1``, the
 **exclusion** share: realisations whose ``â`` exceeds the ``â`` the real data gave (a signal at the
-quoted limit would have looked larger than what was seen in at least 95% of them).
+quoted limit would have looked larger than what was seen in at least 95% of them); and the coverage of the
+*calibrated* limit (σ_â times the sign-flip null factor of :class:`~axionml.realdata.likelihood.NullSummary`).
 """
 
 from __future__ import annotations
@@ -77,6 +78,8 @@ class CoveragePoint:
     coverage: float
     coverage_real_residuals: bool
     exclusion_vs_observed: float
+    #: coverage of the calibrated limit (σ_â times the real data's null factor at this mass)
+    coverage_calibrated: float = float("nan")
 
     def row(self) -> dict[str, object]:
         return dict(vars(self))
@@ -139,12 +142,13 @@ def coverage_study(analyses, static_result, physics, settings, rng: np.random.Ge
     points = []
     for i in band_indices(limit_masses_hz(static_result), cov.band_positions):
         m = float(static_result.masses_ev[i])
+        factor = float(static_result.null.sigma_factor[i]) if static_result.null is not None else 1.0
         a95 = float(max(fit.a_hat[i], 0.0) + Z95 * fit.a_sigma[i])
         per_toa = [static_template_s(phys, p.data.freq_hz[p.select], toa_widths_hz(p.data, p.select, p.settings.grid),
                                      np.array([m]), p.los, p.data.mjd[p.select])[0] for p in pulsars]
         for factor in cov.amplitude_factors:
             a_inj = factor * a95
-            kept, gates, recovered, covered, excluded, real_covered = [], [], [], [], [], False
+            kept, gates, recovered, covered, excluded, real_covered, covered_cal = [], [], [], [], [], False, []
             for j in range(cov.n_realisations):
                 terms = []
                 for p, t in zip(pulsars, per_toa):
@@ -156,10 +160,11 @@ def coverage_study(analyses, static_result, physics, settings, rng: np.random.Ge
                         terms.append(term)
                 if not terms:
                     continue
-                f = fit_static(terms, lik.pulsar_pattern)
+                f = fit_static(terms, lik.pulsar_pattern, width_fit=lik.pattern_width)
                 a_hat, a_sig = float(f.a_hat[0]), float(f.a_sigma[0])
                 recovered.append(a_hat / a_inj)
                 covered.append(max(a_hat, 0.0) + Z95 * a_sig >= a_inj)
+                covered_cal.append(max(a_hat, 0.0) + Z95 * a_sig * factor >= a_inj)
                 excluded.append(a_hat > float(fit.a_hat[i]))
                 if j == 0:
                     real_covered = bool(covered[-1])
@@ -168,7 +173,8 @@ def coverage_study(analyses, static_result, physics, settings, rng: np.random.Ge
                 a_injected=a_inj, n_realisations=len(covered), epochs_kept_by_outlier_rule=float(np.mean(kept)),
                 gate_pass=float(np.mean(gates)), recovered_over_injected=float(np.mean(recovered)) if recovered else float("nan"),
                 coverage=float(np.mean(covered)) if covered else float("nan"), coverage_real_residuals=real_covered,
-                exclusion_vs_observed=float(np.mean(excluded)) if excluded else float("nan")))
+                exclusion_vs_observed=float(np.mean(excluded)) if excluded else float("nan"),
+                coverage_calibrated=float(np.mean(covered_cal)) if covered_cal else float("nan")))
     return points
 
 

@@ -10,7 +10,9 @@ Model of pulsar ``p``, epoch ``e``, channel ``k`` (binned residuals ``r`` in µs
   shifted resonance (:mod:`axionml.realdata.halo`), then binned with the residuals' weights;
 * ``P_k`` — a per-channel pattern shared by the pulsars of the backend (the instrument), Gaussian
   prior ``N(0, σ_P²)`` per channel; ``Q_pk`` — optional per-pulsar pattern, ``N(0, σ_Q²)``;
-  ``σ_P`` (and ``σ_Q``) are fitted by maximising the marginal likelihood at ``a = 0`` (type-II ML);
+  ``σ_P`` is fitted by maximising the marginal likelihood (type-II ML), by default per mass with ``a``
+  profiled (``pattern_width: profile``: a signal is not taken for pattern width, which would bias ``â``
+  low), or once at ``a = 0`` (``null``); ``σ_Q`` at ``a = 0``;
 * ``M_pe β_pe`` — per-epoch offset, DM, FD (and optional ν⁻⁴) terms with flat priors, projected out
   (:class:`~axionml.realdata.nuisance.Nuisance`); ``s_pek`` — the fitted noise model's scale
   (EFAC/EQUAD of the binned channels, :mod:`axionml.realdata.noise`; its Student-t tails are not used).
@@ -30,7 +32,10 @@ the *inflation* the pattern terms cost.  The 95% limit is the power-constrained
 ``a₉₅ = max(â, 0) + 1.645 σ_â`` (:func:`~axionml.realdata.limits.upper_limit`), ``1/f_a < √a₉₅``.
 
 Per-epoch sign flips of the residuals (``g`` and ``w`` change sign epoch by epoch, ``A``, ``v``, ``q``
-do not) give null realisations at no cost: :func:`flip_null` refits ``σ_P`` on each.
+do not) give null realisations at no cost: :func:`flip_null` refits ``σ_P`` on each.  Where the
+significance scatters more than 1 over the nulls at a mass, the model's ``σ_â`` is too small there (noise
+it does not describe); the *calibrated* limit multiplies ``σ_â`` by ``max(1, that scatter)``
+(:attr:`NullSummary.sigma_factor`).
 """
 
 from __future__ import annotations
@@ -125,6 +130,8 @@ class StaticFit:
     sigma_pattern_us: float
     sigma_pulsar_pattern_us: float | None
     minus2_log_l: float
+    #: (M,) σ_P (µs) chosen per mass with ``a`` profiled (``width_fit="profile"``), else None
+    sigma_pattern_per_mass_us: np.ndarray | None = None
 
     @property
     def significance(self) -> np.ndarray:
@@ -205,25 +212,54 @@ def _estimate(pulsars, w, g, sigma_p, sigma_q) -> tuple[np.ndarray, np.ndarray]:
     return proj / fisher, fisher**-0.5
 
 
+#: How the pattern prior width is fitted: ``profile`` — per mass, maximising the marginal likelihood with the
+#: amplitude ``a`` profiled (a signal is not counted as pattern); ``null`` — once, at ``a = 0``.
+WIDTH_FITS = ("profile", "null")
+#: Grid of σ_P (µs) the profiled width is chosen on (log-spaced over :data:`SIGMA_BOUNDS_US`, 0.14 e-folds apart).
+PROFILE_GRID_US = np.exp(np.linspace(np.log(SIGMA_BOUNDS_US[0]), np.log(SIGMA_BOUNDS_US[1]), 97))
+
+
+def _profiled(pulsars, w, g, rr, sigma_q) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per mass the σ_P of :data:`PROFILE_GRID_US` maximising ``L(σ_P, â(σ_P))`` and ``(â, σ_â)`` there."""
+    best = None
+    for sigma_p in PROFILE_GRID_US:
+        a_hat, a_sigma = _estimate(pulsars, w, g, sigma_p, sigma_q)
+        cost = minus2_log_l(pulsars, w, rr, sigma_p, sigma_q) - (a_hat / a_sigma) ** 2
+        if best is None:
+            best = [cost, a_hat, a_sigma, np.full(a_hat.shape, sigma_p)]
+            continue
+        better = cost < best[0]
+        for i, value in enumerate((cost, a_hat, a_sigma, np.full(a_hat.shape, sigma_p))):
+            best[i] = np.where(better, value, best[i])
+    return best[1], best[2], best[3]
+
+
 def fit_static(pulsars: list[PulsarTerms], pulsar_pattern: bool = False, signs: list[np.ndarray] | None = None,
-               widths: tuple[float, float | None] | None = None) -> StaticFit:
+               widths: tuple[float, float | None] | None = None, width_fit: str = "profile") -> StaticFit:
     """The fit of the module docstring over ``pulsars`` (one backend grid, the same M masses).
 
     ``signs`` (one (E_p,) ±1 array per pulsar) flips epochs (a null realisation); ``widths`` fixes
-    ``(σ_P, σ_Q)`` instead of fitting them.
+    ``(σ_P, σ_Q)`` instead of fitting them; ``width_fit`` (:data:`WIDTH_FITS`) how σ_P is fitted
+    (``σ_Q``, with ``pulsar_pattern``, is always fitted at ``a = 0``).
     """
     if not pulsars:
         raise ConfigError("pulsars", "no pulsar on this grid", "at least one pulsar")
+    if width_fit not in WIDTH_FITS:
+        raise ConfigError("realdata.likelihood.pattern_width", f"got {width_fit!r}", " | ".join(WIDTH_FITS))
     signs = signs or [np.ones(p.n_epochs) for p in pulsars]
     w = [s @ p.Z for s, p in zip(signs, pulsars)]
     g = sum(s @ p.G for s, p in zip(signs, pulsars))
     rr = float(sum(p.rr.sum() for p in pulsars))
     sigma_p, sigma_q = widths if widths is not None else fit_widths(pulsars, w, rr, pulsar_pattern)
-    a_hat, a_sigma = _estimate(pulsars, w, g, sigma_p, sigma_q)
+    per_mass = None
+    if width_fit == "profile" and widths is None:
+        a_hat, a_sigma, per_mass = _profiled(pulsars, w, g, rr, sigma_q)
+    else:
+        a_hat, a_sigma = _estimate(pulsars, w, g, sigma_p, sigma_q)
     q = sum(p.q for p in pulsars)
     return StaticFit(a_hat=a_hat, a_sigma=a_sigma, a_hat_no_pattern=g / q, a_sigma_no_pattern=q**-0.5,
                      sigma_pattern_us=sigma_p, sigma_pulsar_pattern_us=sigma_q,
-                     minus2_log_l=minus2_log_l(pulsars, w, rr, sigma_p, sigma_q))
+                     minus2_log_l=minus2_log_l(pulsars, w, rr, sigma_p, sigma_q), sigma_pattern_per_mass_us=per_mass)
 
 
 @dataclass
@@ -236,21 +272,32 @@ class NullSummary:
     scatter_std: float
     scatter_no_pattern_mean: float
     max_abs_significance: np.ndarray
+    #: (M,) standard deviation of ``â/σ_â`` over the nulls, per mass: how far the model's σ_â falls short of the
+    #: real residuals' scatter (> 1: σ_â is too small there, e.g. noise the model does not describe)
+    significance_std_per_mass: np.ndarray | None = None
+
+    @property
+    def sigma_factor(self) -> np.ndarray:
+        """Per mass ``max(1, std of the null significance)``: the factor the calibrated σ_â carries."""
+        return np.maximum(1.0, self.significance_std_per_mass)
 
     def global_p_value(self, observed_max_abs: float) -> float:
         """``(1 + #{null max ≥ observed}) / (1 + n)``."""
         return float((1 + np.sum(self.max_abs_significance >= observed_max_abs)) / (1 + self.n))
 
 
-def flip_null(pulsars: list[PulsarTerms], n: int, rng: np.random.Generator, pulsar_pattern: bool = False) -> NullSummary:
+def flip_null(pulsars: list[PulsarTerms], n: int, rng: np.random.Generator, pulsar_pattern: bool = False,
+              width_fit: str = "profile") -> NullSummary:
     """``n`` null realisations: every epoch of every pulsar multiplied by an independent random sign, the
     pattern widths refitted on each, the static fit repeated (module docstring)."""
-    scatter, scatter0, peak = [], [], []
+    scatter, scatter0, peak, z = [], [], [], []
     for _ in range(int(n)):
         signs = [rng.choice([-1.0, 1.0], size=p.n_epochs) for p in pulsars]
-        fit = fit_static(pulsars, pulsar_pattern, signs)
+        fit = fit_static(pulsars, pulsar_pattern, signs, width_fit=width_fit)
         scatter.append(float(np.std(fit.significance)))
         scatter0.append(float(np.std(fit.significance_no_pattern)))
         peak.append(float(np.max(np.abs(fit.significance))))
+        z.append(fit.significance)
     return NullSummary(n=int(n), scatter_mean=float(np.mean(scatter)), scatter_std=float(np.std(scatter)),
-                       scatter_no_pattern_mean=float(np.mean(scatter0)), max_abs_significance=np.array(peak))
+                       scatter_no_pattern_mean=float(np.mean(scatter0)), max_abs_significance=np.array(peak),
+                       significance_std_per_mass=np.std(np.array(z), axis=0))

@@ -22,8 +22,8 @@ from axionml.exceptions import ConfigError
 from axionml.physics.delay import mass_for_resonance_ev, resonance_frequency_hz
 from axionml.realdata.epochs import EpochGrid, bin_epochs, select_toas
 from axionml.realdata.halo import HaloProfile, LineOfSight, line_of_sight
-from axionml.realdata.likelihood import NullSummary, PulsarTerms, StaticFit, fit_static, flip_null, pulsar_terms, \
-    static_template_s
+from axionml.realdata.likelihood import WIDTH_FITS, NullSummary, PulsarTerms, StaticFit, fit_static, flip_null, \
+    pulsar_terms, static_template_s
 from axionml.realdata.limits import Z95
 from axionml.realdata.nuisance import Nuisance
 
@@ -38,7 +38,8 @@ class LikelihoodSettings:
 
     ``terms``/``fd_order`` — per-epoch terms projected (offset, dm, fd, nu4); ``pulsar_pattern`` — add a
     per-pulsar pattern beside the backend's; ``halo`` — :class:`~axionml.realdata.halo.HaloProfile`;
-    ``n_null`` — sign-flip null realisations (scatter and global p-value; 0: none).
+    ``n_null`` — sign-flip null realisations (scatter and global p-value; 0: none); ``pattern_width`` —
+    ``profile`` (σ_P per mass with the amplitude profiled) or ``null`` (σ_P once at a = 0).
     """
 
     enabled: bool = True
@@ -47,6 +48,7 @@ class LikelihoodSettings:
     pulsar_pattern: bool = False
     halo: HaloProfile = field(default_factory=HaloProfile)
     n_null: int = 200
+    pattern_width: str = "profile"
 
     def __post_init__(self) -> None:
         for name in ("enabled", "pulsar_pattern"):
@@ -62,6 +64,8 @@ class LikelihoodSettings:
             object.__setattr__(self, "halo", HaloProfile(**self.halo))
         elif not isinstance(self.halo, HaloProfile):
             raise ConfigError("realdata.likelihood.halo", f"got {self.halo!r}", "a mapping of halo settings")
+        if self.pattern_width not in WIDTH_FITS:
+            raise ConfigError("realdata.likelihood.pattern_width", f"got {self.pattern_width!r}", " | ".join(WIDTH_FITS))
         if isinstance(self.n_null, bool) or not isinstance(self.n_null, int) or self.n_null < 0:
             raise ConfigError("realdata.likelihood.n_null", f"got {self.n_null!r}", "an integer >= 0")
 
@@ -150,13 +154,16 @@ class StaticResult:
         f = self.fit
         a95 = np.maximum(f.a_hat, 0.0) + Z95 * f.a_sigma
         a95_0 = np.maximum(f.a_hat_no_pattern, 0.0) + Z95 * f.a_sigma_no_pattern
+        factor = self.null.sigma_factor if self.null is not None else np.full(f.a_hat.shape, np.nan)
+        a95_cal = np.maximum(f.a_hat, 0.0) + Z95 * f.a_sigma * factor
         return [{"backend": self.backend, "convention": self.convention, "m_a_ev": float(m),
                  "resonance_hz": float(resonance_frequency_hz(m, self.convention)), "n_pulsars": len(self.pulsars),
                  "n_epochs": self.n_epochs, "static_a_hat": float(f.a_hat[i]), "static_a_sigma": float(f.a_sigma[i]),
                  "static_significance": float(f.significance[i]), "static_inv_fa_95_gev": float(np.sqrt(a95[i])),
                  "no_pattern_a_hat": float(f.a_hat_no_pattern[i]), "no_pattern_a_sigma": float(f.a_sigma_no_pattern[i]),
                  "no_pattern_significance": float(f.significance_no_pattern[i]),
-                 "no_pattern_inv_fa_95_gev": float(np.sqrt(a95_0[i])), "sigma_inflation": float(f.inflation[i])}
+                 "no_pattern_inv_fa_95_gev": float(np.sqrt(a95_0[i])), "sigma_inflation": float(f.inflation[i]),
+                 "null_sigma_factor": float(factor[i]), "static_calibrated_inv_fa_95_gev": float(np.sqrt(a95_cal[i]))}
                 for i, m in enumerate(self.masses_ev)]
 
     def summary(self) -> dict[str, object]:
@@ -166,6 +173,10 @@ class StaticResult:
         out = {"backend": self.backend, "convention": self.convention, "n_masses": int(self.masses_ev.size),
                "n_pulsars": len(self.pulsars), "n_epochs": self.n_epochs,
                "pattern_prior_sigma_us": f.sigma_pattern_us, "pulsar_pattern_prior_sigma_us": f.sigma_pulsar_pattern_us,
+               "pattern_width_fit": "per mass, amplitude profiled" if f.sigma_pattern_per_mass_us is not None
+               else "once, at a = 0",
+               "pattern_prior_sigma_per_mass_us_median": None if f.sigma_pattern_per_mass_us is None
+               else float(np.median(f.sigma_pattern_per_mass_us)),
                "significance_scatter_across_masses": float(np.std(f.significance)),
                "significance_scatter_no_pattern": float(np.std(f.significance_no_pattern)),
                "max_abs_significance": observed,
@@ -177,7 +188,9 @@ class StaticResult:
             out["sign_flip_nulls"] = {"n": self.null.n, "significance_scatter_mean": self.null.scatter_mean,
                                       "significance_scatter_std": self.null.scatter_std,
                                       "significance_scatter_no_pattern_mean": self.null.scatter_no_pattern_mean,
-                                      "max_abs_significance_median": float(np.median(self.null.max_abs_significance))}
+                                      "max_abs_significance_median": float(np.median(self.null.max_abs_significance)),
+                                      "null_sigma_factor_median": float(np.median(self.null.sigma_factor)),
+                                      "null_sigma_factor_max": float(np.max(self.null.sigma_factor))}
             out["global_p_value_of_max_abs_significance"] = self.null.global_p_value(observed)
         return out
 
@@ -197,8 +210,9 @@ def static_limits(analyses, physics, settings: LikelihoodSettings, masses_per_ch
         terms = [static_inputs(r, by_id[id(r)][1], by_id[id(r)][2], physics, settings, masses) for r in group]
         for convention in CONVENTIONS:
             pulsars = [t[convention] for t in terms]
-            fit = fit_static(pulsars, settings.pulsar_pattern)
-            null = flip_null(pulsars, settings.n_null, rng, settings.pulsar_pattern) if settings.n_null else None
+            fit = fit_static(pulsars, settings.pulsar_pattern, width_fit=settings.pattern_width)
+            null = flip_null(pulsars, settings.n_null, rng, settings.pulsar_pattern,
+                             settings.pattern_width) if settings.n_null else None
             out.append(StaticResult(backend=backend, convention=convention, masses_ev=masses[convention], fit=fit,
                                     null=null, pulsars=[p.los for p in pulsars],
                                     n_epochs=int(sum(p.n_epochs for p in pulsars))))
