@@ -126,3 +126,20 @@ def test_each_pulsar_gets_its_own_line_of_sight():
     assert phys.beta0() != PhysicsSettings().beta0()
     paper = PhysicsSettings(delay="paper")
     assert own_line_of_sight(paper, data) is paper
+
+
+def test_profiled_pattern_width_does_not_take_a_signal_for_pattern():
+    rng = np.random.default_rng(5)
+    _, t = _pulsar(rng, "A", 0.0, np.zeros(FREQS.size))
+    mid = t.shape[0] // 2
+    a_true = 12.0 * 1e-6 / np.max(np.abs(t[mid])) / 40**0.5
+    pulsar, _ = _pulsar(rng, "A", a_true, 0.3e-6 * rng.standard_normal(FREQS.size))
+    null_fit = fit_static([pulsar], width_fit="null")
+    profiled = fit_static([pulsar], width_fit="profile")
+    assert null_fit.sigma_pattern_per_mass_us is None and profiled.sigma_pattern_per_mass_us.shape == t.shape[:1]
+    assert profiled.sigma_pattern_per_mass_us[mid] <= null_fit.sigma_pattern_us * 1.01   # the signal is not pattern
+    assert abs(profiled.a_hat[mid] - a_true) < 4 * profiled.a_sigma[mid]
+    with pytest.raises(ConfigError, match="realdata.likelihood.pattern_width"):
+        fit_static([pulsar], width_fit="median")
+    null = flip_null([pulsar], 20, np.random.default_rng(6))
+    assert null.sigma_factor.shape == t.shape[:1] and np.all(null.sigma_factor >= 1.0)
