@@ -142,7 +142,7 @@ def coverage_study(analyses, static_result, physics, settings, rng: np.random.Ge
     points = []
     for i in band_indices(limit_masses_hz(static_result), cov.band_positions):
         m = float(static_result.masses_ev[i])
-        factor = float(static_result.null.sigma_factor[i]) if static_result.null is not None else 1.0
+        sigma_factor = float(static_result.null.sigma_factor[i]) if static_result.null is not None else 1.0
         a95 = float(max(fit.a_hat[i], 0.0) + Z95 * fit.a_sigma[i])
         per_toa = [static_template_s(phys, p.data.freq_hz[p.select], toa_widths_hz(p.data, p.select, p.settings.grid),
                                      np.array([m]), p.los, p.data.mjd[p.select])[0] for p in pulsars]
@@ -164,7 +164,7 @@ def coverage_study(analyses, static_result, physics, settings, rng: np.random.Ge
                 a_hat, a_sig = float(f.a_hat[0]), float(f.a_sigma[0])
                 recovered.append(a_hat / a_inj)
                 covered.append(max(a_hat, 0.0) + Z95 * a_sig >= a_inj)
-                covered_cal.append(max(a_hat, 0.0) + Z95 * a_sig * factor >= a_inj)
+                covered_cal.append(max(a_hat, 0.0) + Z95 * a_sig * sigma_factor >= a_inj)
                 excluded.append(a_hat > float(fit.a_hat[i]))
                 if j == 0:
                     real_covered = bool(covered[-1])
