@@ -1,7 +1,7 @@
 """``<PSR>_<backend>.limits.png``: the 95% limits on 1/f_a over the band, and the residuals against MJD.
 
 Left: 1/f_a [GeV⁻¹] against m_a [eV] in the physical convention (E = hν, the headline): the static-signal
-likelihood of the backend grid (pattern terms marginalised, and without them), the single-pulsar stacked
+likelihood of the backend grid (null-calibrated — the headline —, pattern terms marginalised, and without them), the single-pulsar stacked
 limit, and the per-epoch ones — the 95% detection *efficiency* (in-sample and cross-fitted thresholds)
 and the count-based 95% confidence level.  Right: each epoch's weighted-mean residual (µs, with its error)
 against MJD (less the mean over epochs: the offline residuals carry an arbitrary phase), the cross-fitted positives and the epochs the outlier rule dropped marked.
@@ -21,7 +21,8 @@ PER_ANALYSIS = (("persistent_inv_fa_95_gev", "stacked, this analysis (pattern ke
                 ("per_epoch_crossfit_efficiency95_inv_fa_gev", "per epoch, 95% efficiency (cross-fitted)", "C2-"),
                 ("per_epoch_count_cl95_inv_fa_gev", "per epoch, count-based 95% CL", "C3-"))
 #: (column, label, style) of the static-likelihood rows drawn.
-STATIC = (("static_inv_fa_95_gev", "static likelihood, pattern marginalised", "C0-"),
+STATIC = (("static_calibrated_inv_fa_95_gev", "static likelihood, null-calibrated σ (headline)", "k-"),
+          ("static_inv_fa_95_gev", "static likelihood, pattern marginalised, model σ", "C0-"),
           ("no_pattern_inv_fa_95_gev", "static likelihood, no pattern terms", "C0:"))
 
 

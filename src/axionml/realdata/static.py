@@ -237,7 +237,9 @@ def band_indices(resonance_hz: np.ndarray, positions) -> list[int]:
 def static_summary(results: list[StaticResult], positions) -> dict[str, object]:
     """``static.summary.json``: per backend grid, the physical convention first (the headline), then the paper's:
     the fit summary and the limit at the band positions (the same resonances in both conventions)."""
-    out: dict[str, object] = {"headline_convention": "physical", "model": "a = (1/f_a)^2 shared; templates per TOA "
+    out: dict[str, object] = {"headline_convention": "physical",
+                              "headline_limit": "static_calibrated_inv_fa_95_gev (sigma_a times the sign-flip null "
+                              "scatter of the significance where it exceeds 1: the limit that covers)", "model": "a = (1/f_a)^2 shared; templates per TOA "
                               "scaled by each pulsar's halo column and Doppler-shifted; per-channel pattern of the "
                               "backend marginalised with a fitted prior width; per-epoch terms projected", "grids": {}}
     for r in sorted(results, key=lambda r: (r.backend, CONVENTIONS.index(r.convention))):
