@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 
 from axionml.exceptions import ConfigError
+from axionml.physics import PhysicsSettings
 from axionml.realdata.crossfit import CrossFitSettings, binomial_interval, cross_fit
 from axionml.realdata.detect import ProjectedOptimalDetector
 from axionml.realdata.epochs import EpochCurves
+from axionml.realdata.halo import LineOfSight
+from axionml.realdata.likelihood import static_template_s
 from axionml.realdata.settings import RealDataSettings
 from axionml.realdata.static import limit_masses
-from axionml.physics import PhysicsSettings
-from axionml.realdata.likelihood import static_template_s
-from axionml.realdata.halo import LineOfSight
 
 FREQS = 1.15e9 + 12.5e6 * np.arange(16)
 

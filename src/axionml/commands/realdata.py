@@ -10,7 +10,10 @@ and the 95% limits on 1/f_a are computed in both conventions.  Written into ``ou
 ``<paths.data_dir>/real``), per pulsar ``<PSR>_<backend>.{h5,scores.csv,limits.csv,summary.json,curves.png}``;
 with several pulsars or backends also ``combined.limits.csv`` and ``combined.summary.json`` (the
 persistent amplitude shared by all pulsars of a backend grid, each scaled by its distance; the pooled
-per-epoch verdict).  Pairs are read and analyses run on ``realdata.n_workers`` local processes
+per-epoch verdict); always ``static.limits.csv`` and ``static.summary.json`` — one likelihood for a static
+signal per backend grid across its pulsars that pass the whiteness gate (:mod:`axionml.realdata.static`) —
+and, with ``realdata.coverage.enabled``, ``coverage.csv`` and ``per_epoch_selection.csv``
+(:mod:`axionml.realdata.coverage`).  Pairs are read and analyses run on ``realdata.n_workers`` local processes
 (:mod:`axionml.realdata.jobs`; the numbers do not depend on it).  The whole set is written all-or-nothing (:func:`~axionml.realdata.outputs.staged_outputs`).
 """
 
@@ -37,6 +40,7 @@ from axionml.realdata.jobs import Failed, analyse_job, job_seeds, load_pair, run
 from axionml.realdata.pipeline import bank_templates, clopper_pearson, pulsar_limits
 from axionml.realdata.settings import RealDataSettings
 from axionml.realdata.halo import own_line_of_sight
+from axionml.realdata.robust import whiteness_gate
 from axionml.realdata.static import static_limits, static_summary
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -187,9 +191,7 @@ def run(cfg: DictConfig) -> list[Path]:
                             "realdata.grid.flag_value=auto or a backend the pulsars share")
     static = []
     if settings.likelihood.enabled and settings.limits.enabled:   # one likelihood per backend grid (realdata.static)
-        white = split_by_whiteness([r for r, _, _ in analysed], settings.check)[0] if len(analysed) > 1 \
-            else [r for r, _, _ in analysed]
-        keep = {id(r) for r in white}
+        keep = {id(r) for r, _, _ in analysed if len(analysed) == 1 or whiteness_gate(r.summary, settings.check) is None}
         static = static_limits([a for a in analysed if id(a[0]) in keep], physics, settings.likelihood,
                                settings.limits.masses_per_channel, np.random.default_rng([settings.seed, 18]))
     coverage, selection = _coverage(settings, physics, static, analysed, results)

@@ -65,7 +65,7 @@ class HaloProfile:
         r = np.asarray(r_kpc, dtype=np.float64)
         if self.profile == "uniform":
             return np.ones_like(r)
-        shape = lambda x: 1.0 / (x * (1.0 + x) ** 2)  # noqa: E731
+        shape = lambda x: 1.0 / (x * (1.0 + x) ** 2)
         return shape(np.maximum(r, 1e-3) / self.scale_radius_kpc) / shape(R_SUN_KPC / self.scale_radius_kpc)
 
     def column_ratio(self, direction_gal: np.ndarray, distance_m: float) -> float:

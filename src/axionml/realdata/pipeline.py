@@ -245,9 +245,9 @@ def cross_fitted_limits(crossfit: CrossFit, detector, settings: RealDataSettings
     from scipy.stats import beta
 
     limits = settings.limits
-    sim_fn = lambda signal, noise_rng: {"margin": crossfit.simulate_margins(  # noqa: E731
+    sim_fn = lambda signal, noise_rng: {"margin": crossfit.simulate_margins(
         detector, settings.prior_snr, np.asarray(signal)[0], limits.n_sim, noise_rng)}
-    score_fn = lambda sim: sim["margin"]  # noqa: E731
+    score_fn = lambda sim: sim["margin"]
     eff = per_epoch_limit(sim_fn, score_fn, 0.0, template_s, limits.n_sim, rng, limits.efficiency, guess)
     k, n = int(crossfit.positive.sum()), int(crossfit.score.size)
     p_star = float(beta.ppf(0.95, k + 1, n - k)) if k < n else 1.0

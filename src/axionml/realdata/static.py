@@ -22,8 +22,16 @@ from axionml.exceptions import ConfigError
 from axionml.physics.delay import mass_for_resonance_ev, resonance_frequency_hz
 from axionml.realdata.epochs import EpochGrid, bin_epochs, select_toas
 from axionml.realdata.halo import HaloProfile, LineOfSight, line_of_sight
-from axionml.realdata.likelihood import WIDTH_FITS, NullSummary, PulsarTerms, StaticFit, fit_static, flip_null, \
-    pulsar_terms, static_template_s
+from axionml.realdata.likelihood import (
+    WIDTH_FITS,
+    NullSummary,
+    PulsarTerms,
+    StaticFit,
+    fit_static,
+    flip_null,
+    pulsar_terms,
+    static_template_s,
+)
 from axionml.realdata.limits import Z95
 from axionml.realdata.nuisance import Nuisance
 
