@@ -119,9 +119,10 @@ def _replay(p: _Pulsar, resid_s: np.ndarray, physics, m_a_ev: float, lik):
                                                         "noise_model": noise.summary()}}, s.check) is None
     from axionml.realdata.static import binned_templates
 
-    templates = binned_templates(physics, d, s.grid, curves.mjd, np.array([m_a_ev]), p.los)
-    terms = pulsar_terms(d.psr, p.los, lik.nuisance, curves.freqs_hz, curves.resid_s,
-                         noise.scale_s(curves.sigma_s), curves.mask, templates)
+    usable = curves.mask.sum(axis=1) > lik.nuisance.n_params              # as in static_inputs
+    templates = binned_templates(physics, d, s.grid, curves.mjd[usable], np.array([m_a_ev]), p.los)
+    terms = pulsar_terms(d.psr, p.los, lik.nuisance, curves.freqs_hz, curves.resid_s[usable],
+                         noise.scale_s(curves.sigma_s)[usable], curves.mask[usable], templates)
     return terms, curves.n_epochs / n_binned, gate
 
 

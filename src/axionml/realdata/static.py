@@ -132,16 +132,21 @@ def binned_templates(physics, data, grid: EpochGrid, curves_mjd: np.ndarray, mas
 
 def static_inputs(result, data, grid: EpochGrid, physics, settings: LikelihoodSettings,
                   masses: dict[str, np.ndarray]) -> dict[str, PulsarTerms]:
-    """``{convention: PulsarTerms}`` of one analysed pulsar/backend (``result.curves``, ``result.noise``)."""
+    """``{convention: PulsarTerms}`` of one analysed pulsar/backend (``result.curves``, ``result.noise``); epochs with
+    no more channels than per-epoch terms carry no information on a static signal and are left out."""
     los = line_of_sight(data, settings.halo, physics)
     curves = result.curves
-    scale = result.noise.scale_s(curves.sigma_s)
+    usable = curves.mask.sum(axis=1) > settings.nuisance.n_params     # an epoch needs channels beyond its terms
+    if not usable.any():
+        raise ConfigError("realdata.likelihood.terms", f"{data.psr} {grid.flag_value}: no epoch has more than "
+                          f"{settings.nuisance.n_params} channels", "fewer per-epoch terms")
+    scale = result.noise.scale_s(curves.sigma_s)[usable]
     out = {}
     for convention, m in masses.items():
         phys = replace(physics, convention=convention)
-        templates = binned_templates(phys, data, grid, curves.mjd, m, los)
-        out[convention] = pulsar_terms(data.psr, los, settings.nuisance, curves.freqs_hz, curves.resid_s, scale,
-                                       curves.mask, templates)
+        templates = binned_templates(phys, data, grid, curves.mjd[usable], m, los)
+        out[convention] = pulsar_terms(data.psr, los, settings.nuisance, curves.freqs_hz, curves.resid_s[usable],
+                                       scale, curves.mask[usable], templates)
     return out
 
 
