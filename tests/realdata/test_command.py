@@ -70,6 +70,9 @@ def test_tiny_pair_end_to_end_with_a_hostile_pulsar_name(tmp_path, capsys, write
     assert len(summary["limits_at_three_masses"]) == 6      # three masses x two conventions
     rows = (out / "evil_name_L.limits.csv").read_text().splitlines()
     assert rows[0].startswith("psr,backend,convention,m_a_ev") and len(rows) > 2
+    for column in ("per_epoch_crossfit_efficiency95_inv_fa_gev", "per_epoch_count_cl95_inv_fa_gev"):
+        assert column in rows[0].split(",")                     # efficiency and count-based CL, labelled apart
+    assert summary["verdict"]["optimal_cross_fitted"]["n"] == 6 and (out / "evil_name_L.limits.png").stat().st_size
 
 
 @pytest.mark.slow
