@@ -56,9 +56,12 @@ def test_tiny_pair_end_to_end_with_a_hostile_pulsar_name(tmp_path, capsys, write
                                "realdata.limits.n_sim=40", "realdata.bank_offsets_per_channel=2",
                                "physics.distance_m=3e19")
     assert status == 0, cap.err
-    files = sorted(f.name for f in out.iterdir() if f.suffix != ".pdf")   # every PNG has its PDF beside it
+    files = sorted(f.name for f in out.iterdir() if f.suffix != ".pdf" and not f.name.startswith("static."))
     assert files[0] == "evil_name.noisedict.json"            # the par's noise in enterprise's names (none here)
-    assert all(f.startswith("evil_name_L") for f in files[1:]) and len(files) == 7
+    assert all(f.startswith("evil_name_L") for f in files[1:]) and len(files) == 8      # .limits.png included
+    static = json.loads((out / "static.summary.json").read_text())      # the static likelihood of the backend grid
+    assert static["headline_convention"] == "physical" and set(static["grids"]["L"]) == {"physical", "paper"}
+    assert static["grids"]["L"]["physical"]["sign_flip_nulls"]["n"] > 0
     from axionml.data.curves import CurveSet
 
     curves = CurveSet.load(out / "evil_name_L.h5")
@@ -69,6 +72,9 @@ def test_tiny_pair_end_to_end_with_a_hostile_pulsar_name(tmp_path, capsys, write
     assert len(summary["limits_at_three_masses"]) == 6      # three masses x two conventions
     rows = (out / "evil_name_L.limits.csv").read_text().splitlines()
     assert rows[0].startswith("psr,backend,convention,m_a_ev") and len(rows) > 2
+    for column in ("per_epoch_crossfit_efficiency95_inv_fa_gev", "per_epoch_count_cl95_inv_fa_gev"):
+        assert column in rows[0].split(",")                     # efficiency and count-based CL, labelled apart
+    assert summary["verdict"]["optimal_cross_fitted"]["n"] == 6 and (out / "evil_name_L.limits.png").stat().st_size
 
 
 @pytest.mark.slow
@@ -85,3 +91,25 @@ def test_b1855_defaults_end_to_end(tmp_path, capsys):
         assert low <= row["sim_null_fpr"] <= high        # real nulls = simulated nulls within binomial error
         before = summary["before_simulation_assumption"]["at_white_noise_thresholds"][det]
         assert before["real_fpr_95ci"][0] > before["sim_null_fpr"]   # the white-noise assumption fails
+
+
+@pytest.mark.slow
+def test_tiny_pair_coverage_run_writes_the_injection_tables(tmp_path, capsys, write_pair):
+    import csv
+
+    p, t = write_pair(tim=tim_text(n_epochs=8, freqs_mhz=tuple(1400.0 + 10.0 * k for k in range(8))))
+    status, out, cap = run_cli(tmp_path, capsys, f"par={p}", f"tim={t}", "realdata.grid.flag_value=L",
+                               "realdata.grid.first_centre_hz=1.4e9", "realdata.grid.channel_width_hz=1e7",
+                               "realdata.grid.n_chan=8", "realdata.n_sim=200", "realdata.limits.n_sim=40",
+                               "realdata.bank_offsets_per_channel=2", "physics.distance_m=3e19",
+                               "realdata.coverage.enabled=true", "realdata.coverage.n_realisations=3",
+                               "realdata.coverage.amplitude_factors=[1.0,4.0]", "realdata.likelihood.n_null=5")
+    assert status == 0, cap.err
+    rows = list(csv.DictReader((out / "coverage.csv").open()))
+    assert {float(r["amplitude_factor"]) for r in rows} == {1.0, 4.0}
+    for r in rows:
+        assert 0.0 <= float(r["coverage"]) <= 1.0 and 0.0 < float(r["epochs_kept_by_outlier_rule"]) <= 1.0
+    selection = list(csv.DictReader((out / "per_epoch_selection.csv").open()))
+    assert {r["every"] for r in selection} == {"1", "2"}
+    summary = json.loads(next(out.glob("*_L.summary.json")).read_text())
+    assert summary["verdict"]["optimal_cross_fitted"]["n"] == 8

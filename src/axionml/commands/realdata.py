@@ -10,7 +10,10 @@ and the 95% limits on 1/f_a are computed in both conventions.  Written into ``ou
 ``<paths.data_dir>/real``), per pulsar ``<PSR>_<backend>.{h5,scores.csv,limits.csv,summary.json,curves.png}``;
 with several pulsars or backends also ``combined.limits.csv`` and ``combined.summary.json`` (the
 persistent amplitude shared by all pulsars of a backend grid, each scaled by its distance; the pooled
-per-epoch verdict).  Pairs are read and analyses run on ``realdata.n_workers`` local processes
+per-epoch verdict); always ``static.limits.csv`` and ``static.summary.json`` — one likelihood for a static
+signal per backend grid across its pulsars that pass the whiteness gate (:mod:`axionml.realdata.static`) —
+and, with ``realdata.coverage.enabled``, ``coverage.csv`` and ``per_epoch_selection.csv``
+(:mod:`axionml.realdata.coverage`).  Pairs are read and analyses run on ``realdata.n_workers`` local processes
 (:mod:`axionml.realdata.jobs`; the numbers do not depend on it).  The whole set is written all-or-nothing (:func:`~axionml.realdata.outputs.staged_outputs`).
 """
 
@@ -41,6 +44,9 @@ from axionml.realdata.jobs import Failed, analyse_job, job_seeds, load_pair, run
 from axionml.realdata.outputs import staged_outputs, write_pulsar
 from axionml.realdata.pipeline import bank_templates, clopper_pearson, pulsar_limits
 from axionml.realdata.settings import RealDataSettings
+from axionml.realdata.halo import own_line_of_sight
+from axionml.realdata.robust import whiteness_gate
+from axionml.realdata.static import static_limits, static_summary
 
 if TYPE_CHECKING:  # pragma: no cover
     from omegaconf import DictConfig
@@ -87,6 +93,30 @@ def _network(module, result, settings: RealDataSettings, fixed: float | None, rn
             "input": ("whitened x and the 0/1 channel mask (two input channels)" if channels == 2 else
                       "whitened x with masked channels set to 0 (one input channel)"),
             "_module": module}
+
+
+def _coverage(settings: RealDataSettings, physics, static, analysed, results):
+    """``realdata.coverage.enabled``: the end-to-end injections of :mod:`axionml.realdata.coverage` — static
+    signals per backend grid (physical convention) and signals at the per-epoch limit, static and in every other
+    epoch, per analysis."""
+    if not (settings.coverage.enabled and static):
+        return [], []
+    from axionml.realdata.coverage import coverage_study, per_epoch_selection
+
+    rng = np.random.default_rng([settings.seed, 4])
+    points, selection = [], []
+    for s in static:
+        if s.convention != "physical":
+            continue
+        group = [a for a in analysed if a[0].flag_value == s.backend.rstrip("'")
+                 and {p.psr for p in s.pulsars} >= {a[0].psr}]
+        points += coverage_study(group, s, physics, settings, rng)
+    limits_of = {id(r): rows for r, _, rows in results}
+    for result, data, grid in analysed:
+        for every in (1, 2):
+            selection += per_epoch_selection(result, data, grid, limits_of.get(id(result), []), physics, settings, rng,
+                                             max(2, settings.coverage.n_realisations // 10), every)
+    return points, selection
 
 
 def run(cfg: DictConfig) -> list[Path]:
@@ -149,9 +179,10 @@ def run(cfg: DictConfig) -> list[Path]:
                     for (d, j), good in zip(jobs, ok) if not good]
         jobs = matching
     seeds = job_seeds(settings.seed, len(jobs))     # per-job streams: the same numbers on any n_workers
-    done = run_all(analyse_job, [(data, job, physics, seed, module is None and job.limits.enabled)
+    done = run_all(analyse_job, [(data, job, own_line_of_sight(physics, data), seed,
+                                  module is None and job.limits.enabled)
                                  for (data, job), seed in zip(jobs, seeds)], settings.n_workers)
-    results = []
+    results, analysed = [], []
     for (data, job), outcome in zip(jobs, done):
         if isinstance(outcome, Failed):
             if len(jobs) == 1:
@@ -181,6 +212,7 @@ def run(cfg: DictConfig) -> list[Path]:
         add_distance_limits(limits, result.distance)     # uniform prior, fixed and marginalised distance
         result.summary["limits_at_three_masses"] = three_masses(limits, job.limits.report_positions)
         results.append((result, network, limits))
+        analysed.append((result, data, job.grid))
         log.info("%s", analysis_line(result, limits))
         if network is not None:
             low, high = network["positive_fraction_95ci"]
@@ -196,12 +228,27 @@ def run(cfg: DictConfig) -> list[Path]:
         raise DataFileError("par", f"no pulsar has usable epochs on backend {settings.grid.flag_value!r} (TOA flags "
                             f"{flags}; {reasons or 'no backend'})", "narrowband per-channel TOAs (several channels per "
                             "epoch) on a backend with a usable grid; realdata.grid.flag_value=auto or a backend they share")
+    static = []
+    if settings.likelihood.enabled and settings.limits.enabled:   # one likelihood per backend grid (realdata.static)
+        keep = {id(r) for r, _, _ in analysed if len(analysed) == 1 or whiteness_gate(r.summary, settings.check) is None}
+        static = static_limits([a for a in analysed if id(a[0]) in keep], physics, settings.likelihood,
+                               settings.limits.masses_per_channel, np.random.default_rng([settings.seed, 18]))
+    coverage, selection = _coverage(settings, physics, static, analysed, results)
     written: list[Path] = []
     with staged_outputs(folder, written) as stage:      # all files or none (axionml.realdata.outputs)
+        if static:
+            report.write_csv_atomic(stage / "static.limits.csv", [row for s in static for row in s.rows()])
+            report.write_json_atomic(stage / "static.summary.json", static_summary(static, settings.limits.report_positions))
+        if coverage:
+            report.write_csv_atomic(stage / "coverage.csv", [p.row() for p in coverage])
+        if selection:
+            report.write_csv_atomic(stage / "per_epoch_selection.csv", [p.row() for p in selection])
         for result, network, limits in results:
             mid = bank_templates(physics, result.curves.freqs_hz, 1, first_offset=0.25)[1]
+            grid_rows = [row for st in static if {p.psr for p in st.pulsars} >= {result.psr}
+                         and st.backend.rstrip("'") == result.flag_value for row in st.rows()]
             write_pulsar(result, stage, str(physics.convention), limits, mid[mid.shape[0] // 2], network,
-                         evaluate.ensemble.min_epochs)
+                         evaluate.ensemble.min_epochs, grid_rows)
         for data in {r.psr: d for d in datasets for r, _, _ in results if r.psr == d.psr}.values():
             report.write_json_atomic(output_stem(stage, data.psr, "x").with_name(f"{safe_name(data.psr)}.noisedict.json"),
                                      enterprise_noise_dict(data.psr, data.white_noise))   # enterprise's names
