@@ -20,6 +20,7 @@ from dataclasses import replace
 import numpy as np
 
 from axionml.physics.delay import resonance_frequency_hz
+from axionml.realdata.grouping import backend_groups, band_indices
 from axionml.realdata.limits import stacked_amplitude, upper_limit
 from axionml.realdata.pipeline import CONVENTIONS, bank_templates, clopper_pearson
 from axionml.realdata.robust import whiteness_gate
@@ -33,8 +34,6 @@ KPC_M = 3.0856775814913673e19
 def three_masses(rows: list[dict[str, object]], positions) -> list[dict[str, object]]:
     """The limit rows nearest to the given band positions (fractions of the resonance range), per convention: the
     rows are chosen once on the first convention's (physical) resonance list and the same ones quoted in the other."""
-    from axionml.realdata.static import band_indices
-
     out, chosen = [], None
     for convention in CONVENTIONS:
         sub = sorted((r for r in rows if r["convention"] == convention), key=lambda r: r["resonance_hz"])
@@ -47,16 +46,6 @@ def three_masses(rows: list[dict[str, object]], positions) -> list[dict[str, obj
     return out
 
 
-def backend_groups(results) -> dict[str, list]:
-    """Results grouped by backend grid (same flag value and identical channel centres), in first-seen order."""
-    groups: dict[str, list] = {}
-    for r in results:
-        key = r.flag_value
-        while key in groups and not (groups[key][0].curves.freqs_hz.shape == r.curves.freqs_hz.shape
-                                     and np.allclose(groups[key][0].curves.freqs_hz, r.curves.freqs_hz)):
-            key += "'"                              # same name, another grid: its own group
-        groups.setdefault(key, []).append(r)
-    return groups
 
 
 def combined_limits(results, settings, physics) -> list[dict[str, object]]:

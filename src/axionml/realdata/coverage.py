@@ -27,39 +27,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from axionml.exceptions import ConfigError, DataFileError
+from axionml.exceptions import DataFileError
 from axionml.realdata.epochs import bin_epochs, select_toas
 from axionml.realdata.halo import line_of_sight
 from axionml.realdata.likelihood import fit_static, pulsar_terms, static_template_s
 from axionml.realdata.limits import Z95
 from axionml.realdata.noise import fit_noise
 from axionml.realdata.robust import drop_outlier_epochs, whiteness_gate
-
-
-@dataclass(frozen=True)
-class CoverageSettings:
-    """``realdata.coverage``: ``enabled``, ``amplitude_factors`` (multiples of the quoted limit a₉₅),
-    ``n_realisations`` (the real residuals plus sign-flipped ones), ``band_positions`` (masses)."""
-
-    enabled: bool = False
-    amplitude_factors: tuple[float, ...] = (0.25, 0.5, 1.0, 2.0, 4.0)
-    n_realisations: int = 20
-    band_positions: tuple[float, ...] = (0.25, 0.5, 0.75)
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.enabled, bool):
-            raise ConfigError("realdata.coverage.enabled", f"got {self.enabled!r}", "true | false")
-        factors = tuple(self.amplitude_factors)
-        if not factors or any(isinstance(f, bool) or not isinstance(f, (int, float)) or not f > 0 for f in factors):
-            raise ConfigError("realdata.coverage.amplitude_factors", f"got {self.amplitude_factors!r}",
-                              "a list of numbers > 0 (multiples of the quoted 95% limit)")
-        object.__setattr__(self, "amplitude_factors", tuple(float(f) for f in factors))
-        if isinstance(self.n_realisations, bool) or not isinstance(self.n_realisations, int) or self.n_realisations < 1:
-            raise ConfigError("realdata.coverage.n_realisations", f"got {self.n_realisations!r}", "an integer >= 1")
-        positions = tuple(float(p) for p in self.band_positions)
-        if not positions or any(not 0.0 < p < 1.0 for p in positions):
-            raise ConfigError("realdata.coverage.band_positions", f"got {self.band_positions!r}", "fractions in (0, 1)")
-        object.__setattr__(self, "band_positions", positions)
 
 
 @dataclass

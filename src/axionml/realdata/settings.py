@@ -7,7 +7,6 @@ from pathlib import Path
 from typing import Any
 
 from axionml.exceptions import ConfigError, DataFileError
-from axionml.realdata.coverage import CoverageSettings
 from axionml.realdata.crossfit import CrossFitSettings
 from axionml.realdata.epochs import EpochGrid
 from axionml.realdata.noise import NoiseSettings
@@ -69,6 +68,32 @@ class LimitSettings:
 
 
 @dataclass(frozen=True)
+class CoverageSettings:
+    """``realdata.coverage`` (the study: :mod:`axionml.realdata.coverage`): ``enabled``, ``amplitude_factors`` (multiples of the quoted limit a₉₅),
+    ``n_realisations`` (the real residuals plus sign-flipped ones), ``band_positions`` (masses)."""
+
+    enabled: bool = False
+    amplitude_factors: tuple[float, ...] = (0.25, 0.5, 1.0, 2.0, 4.0)
+    n_realisations: int = 20
+    band_positions: tuple[float, ...] = (0.25, 0.5, 0.75)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.enabled, bool):
+            raise ConfigError("realdata.coverage.enabled", f"got {self.enabled!r}", "true | false")
+        factors = tuple(self.amplitude_factors)
+        if not factors or any(isinstance(f, bool) or not isinstance(f, (int, float)) or not f > 0 for f in factors):
+            raise ConfigError("realdata.coverage.amplitude_factors", f"got {self.amplitude_factors!r}",
+                              "a list of numbers > 0 (multiples of the quoted 95% limit)")
+        object.__setattr__(self, "amplitude_factors", tuple(float(f) for f in factors))
+        if isinstance(self.n_realisations, bool) or not isinstance(self.n_realisations, int) or self.n_realisations < 1:
+            raise ConfigError("realdata.coverage.n_realisations", f"got {self.n_realisations!r}", "an integer >= 1")
+        positions = tuple(float(p) for p in self.band_positions)
+        if not positions or any(not 0.0 < p < 1.0 for p in positions):
+            raise ConfigError("realdata.coverage.band_positions", f"got {self.band_positions!r}", "fractions in (0, 1)")
+        object.__setattr__(self, "band_positions", positions)
+
+
+@dataclass(frozen=True)
 class RealDataSettings:
     """Everything ``axionml realdata`` needs besides physics and paths.
 
@@ -87,7 +112,7 @@ class RealDataSettings:
     crossfit
         :class:`~axionml.realdata.crossfit.CrossFitSettings`: K-fold calibration of the verdict.
     coverage
-        :class:`~axionml.realdata.coverage.CoverageSettings`: injections into the real TOAs, whole pipeline.
+        :class:`CoverageSettings`: injections into the real TOAs, whole pipeline.
     n_sim
         Simulated null epochs of the fitted model (thresholds and the simulated-null FPR).
     target_fpr

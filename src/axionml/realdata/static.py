@@ -21,6 +21,7 @@ import numpy as np
 from axionml.exceptions import ConfigError
 from axionml.physics.delay import mass_for_resonance_ev, resonance_frequency_hz
 from axionml.realdata.epochs import EpochGrid, bin_epochs, select_toas
+from axionml.realdata.grouping import backend_groups, band_indices
 from axionml.realdata.halo import HaloProfile, LineOfSight, line_of_sight
 from axionml.realdata.likelihood import (
     WIDTH_FITS,
@@ -212,9 +213,7 @@ def static_limits(analyses, physics, settings: LikelihoodSettings, masses_per_ch
                   rng: np.random.Generator) -> list[StaticResult]:
     """One :class:`StaticResult` per backend grid and convention for ``analyses`` = ``[(result, data, grid)]``;
     pulsars share a grid when their flag value and channel centres agree (as in
-    :func:`~axionml.realdata.combine.backend_groups`)."""
-    from axionml.realdata.combine import backend_groups
-
+    :func:`~axionml.realdata.grouping.backend_groups`)."""
     by_id = {id(r): (r, d, g) for r, d, g in analyses}
     out = []
     for backend, group in backend_groups([r for r, _, _ in analyses]).items():
@@ -231,19 +230,6 @@ def static_limits(analyses, physics, settings: LikelihoodSettings, masses_per_ch
                                     n_epochs=int(sum(p.n_epochs for p in pulsars))))
             log.info("%s (%s): static fit over %d pulsars, sigma_P %.3g us, median inflation %.2f", backend, convention,
                      len(pulsars), fit.sigma_pattern_us, float(np.median(fit.inflation)))
-    return out
-
-
-def band_indices(resonance_hz: np.ndarray, positions) -> list[int]:
-    """Indices of the masses nearest to the band ``positions`` (fractions of the resonance range) on one frequency
-    list; ties go to the lower frequency.  Chosen once and applied to every convention, so the conventions quote
-    the same resonances."""
-    nu = np.asarray(resonance_hz, dtype=np.float64)
-    out = []
-    for position in positions:
-        target = nu.min() + float(position) * (nu.max() - nu.min())
-        distance = np.round(np.abs(nu - target) / max(float(np.ptp(nu)), 1.0), 9)   # round off last-bit differences
-        out.append(int(np.flatnonzero(distance == distance.min())[0]))
     return out
 
 
