@@ -24,11 +24,16 @@ def root_handlers(tmp_path):
     root.handlers, root.level = saved, level
 
 
-def test_lightning_lines_are_printed_once_and_kept_in_the_file(root_handlers):
+def test_lightning_lines_are_printed_once_and_kept_in_the_file(root_handlers, monkeypatch):
     pytest.importorskip("lightning")
     import lightning  # noqa: F401 - importing attaches Lightning's own console handler
 
     console, log_file = root_handlers
+    # the state before lightning.pytorch is imported: once an earlier test has trained, that logger has a
+    # console handler of its own and stops propagating; this test is about the package logger's handler
+    pytorch_logger = logging.getLogger("lightning.pytorch")
+    monkeypatch.setattr(pytorch_logger, "handlers", [])
+    monkeypatch.setattr(pytorch_logger, "propagate", True)
     own = [h for h in logging.getLogger("lightning").handlers if isinstance(h, logging.StreamHandler)]
     assert own, "lightning no longer attaches a console handler; print_each_line_once may be unneeded"
     own_stream = io.StringIO()

@@ -142,18 +142,21 @@ def cli(argv: list[str] | None = None, prog: str = "train.py") -> int:
     while Hydra sets up) exits with 143 after the work has unwound.
     """
     global _prog
-    _prog = prog
-    argv = list(sys.argv[1:] if argv is None else argv)
-    with terminate_on_sigterm():
-        status, _ = run_guarded(prog, lambda: check_train_argv(argv))
-        if status:
-            return status
-        sys.argv = [sys.argv[0], *argv]
-        try:
-            main()
-        except Terminated:
-            print(f"{prog}: error: terminated (SIGTERM)", file=sys.stderr, flush=True)
-            return EXIT_TERMINATED
-        except SystemExit as err:
-            return err.code if isinstance(err.code, int) else (0 if err.code is None else 1)
-    return 0
+    _prog, before = prog, _prog
+    try:
+        argv = list(sys.argv[1:] if argv is None else argv)
+        with terminate_on_sigterm():
+            status, _ = run_guarded(prog, lambda: check_train_argv(argv))
+            if status:
+                return status
+            sys.argv = [sys.argv[0], *argv]
+            try:
+                main()
+            except Terminated:
+                print(f"{prog}: error: terminated (SIGTERM)", file=sys.stderr, flush=True)
+                return EXIT_TERMINATED
+            except SystemExit as err:
+                return err.code if isinstance(err.code, int) else (0 if err.code is None else 1)
+        return 0
+    finally:
+        _prog = before   # the next in-process run names itself again

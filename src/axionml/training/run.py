@@ -29,6 +29,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.utils import get_class, instantiate
 from lightning.pytorch.callbacks import ProgressBar
 from omegaconf import OmegaConf
+from omegaconf.errors import MissingMandatoryValue
 
 from axionml.building import instantiate_checked
 from axionml.data.build import load_spec
@@ -77,7 +78,7 @@ def default_run_dir(cfg: Any) -> Path:
     """Hydra's run folder under ``@hydra.main``; otherwise ``<paths.output_dir>/train/<timestamp>``."""
     try:
         return Path(HydraConfig.get().runtime.output_dir)
-    except ValueError:   # not under @hydra.main
+    except (ValueError, MissingMandatoryValue):   # not under @hydra.main (or a finished run's config was left set)
         stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S-%f")
         return Path(str(cfg.paths.output_dir)) / "train" / stamp
 
