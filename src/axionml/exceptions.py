@@ -50,6 +50,15 @@ class DataFileError(ConfigError):
     """A data file (curve set, par/tim file, profile, checkpoint) is missing, corrupt or inconsistent."""
 
 
+class OutputSpaceError(DataFileError):
+    """An output file could not be written completely because its file system is full (or over quota);
+    ``field`` is the file's path.  Nothing is left under the final name (:mod:`axionml.io.atomic`)."""
+
+
+class BudgetError(ConfigError):
+    """A setting or a file declares more memory than this process may allocate (:mod:`axionml.io.budget`)."""
+
+
 def require_choice(field: str, value: object, choices: Iterable[str]) -> str:
     """Return ``value`` if it is one of ``choices``; raise :class:`ConfigError` otherwise."""
     options = tuple(choices)

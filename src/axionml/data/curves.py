@@ -294,22 +294,21 @@ class CurveSet:
     # ------------------------------------------------------------------ I/O
     def save(self, path: str | os.PathLike) -> Path:
         """Write the set to ``path`` (HDF5) atomically, with per-dataset checksums (see the module docstring)."""
-        import h5py
-
         self.validate()
         missing = [key for key in REQUIRED_ATTRS if key not in self.attrs]
         if missing:
             raise DataFileError("attrs", f"missing {missing}", ", ".join(REQUIRED_ATTRS))
-        from axionml.io.atomic import atomic_path
         from axionml.io.checksum import BackgroundDigests, store_checksums
+        from axionml.io.h5write import h5_file_atomic
 
         target = Path(path)
         written = {"freqs_hz": self.freqs_hz, "sigma_s": self.sigma_s, "template": self.template, "mask": self.mask,
                    **{name: getattr(self, name) for name in (*PER_CURVE_DTYPES, *OPTIONAL_PER_CURVE_DTYPES,
                                                              "nuisance_basis")}}
         # the digests are computed from memory while the file is written (not read back)
-        with atomic_path(target) as tmp, BackgroundDigests({k: v for k, v in written.items() if v is not None}) as known:
-            with h5py.File(tmp, "w") as h5:
+        # built in memory and written by plain writes: a full disk is one line, not a libhdf5 crash
+        with BackgroundDigests({k: v for k, v in written.items() if v is not None}) as known:
+            with h5_file_atomic(target) as h5:
                 h5.create_dataset("freqs_hz", data=self.freqs_hz)
                 h5.create_dataset("sigma_s", data=self.sigma_s)
                 for name in PER_CURVE_DTYPES:

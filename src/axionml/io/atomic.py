@@ -44,11 +44,65 @@ def _host_tag() -> str:
     return tag or "host"
 
 
+def name_max(folder: str | os.PathLike) -> int:
+    """The longest file name (bytes) the file system of ``folder`` (or its deepest existing ancestor) allows."""
+    current = Path(folder)
+    while not current.exists() and current != current.parent:
+        current = current.parent
+    try:
+        return int(os.pathconf(current, "PC_NAME_MAX"))
+    except (OSError, ValueError):  # pragma: no cover - platforms without pathconf
+        return 255
+
+
 def temp_path_for(target: str | os.PathLike) -> Path:
-    """A fresh, unique temporary path next to ``target`` (see the module docstring for the pattern)."""
+    """A fresh, unique temporary path next to ``target`` (see the module docstring for the pattern).
+
+    The copy of the target's name inside it is shortened when the whole name would exceed the file
+    system's ``NAME_MAX`` (a legal 244-character target name must not fail at its temporary name).
+    """
     target = Path(target)
     rand = uuid.uuid4().hex[:12]
-    return target.with_name(f".{target.name}.{_host_tag()}.{os.getpid()}.{rand}{TEMP_SUFFIX}")
+    tail = f".{_host_tag()}.{os.getpid()}.{rand}{TEMP_SUFFIX}"
+    room = max(1, name_max(target.parent) - len(tail.encode()) - 1)
+    name = target.name.encode()[:room].decode(errors="ignore") or "x"
+    return target.with_name(f".{name}{tail}")
+
+
+#: errno values that mean "the file system has no room for this write".
+_NO_SPACE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EFBIG})
+
+
+def is_no_space(err: BaseException) -> bool:
+    """True when ``err`` (or what it wraps) says the file system is full or over quota.
+
+    Libraries that write through their own C code (h5py, torch) report a full disk as a
+    ``RuntimeError`` whose text carries the errno; :class:`OSError` carries it as ``errno``.
+    """
+    seen: set[int] = set()
+    while err is not None and id(err) not in seen:
+        seen.add(id(err))
+        if isinstance(err, OSError) and err.errno in _NO_SPACE_ERRNOS:
+            return True
+        text = str(err)
+        if "No space left on device" in text or "Disk quota exceeded" in text or "errno = 28" in text:
+            return True
+        err = err.__cause__ or err.__context__
+    return False
+
+
+def no_space_error(target: str | os.PathLike, err: BaseException):
+    """The one-line :class:`~axionml.exceptions.OutputSpaceError` for a full disk while writing ``target``."""
+    from axionml.exceptions import OutputSpaceError
+
+    target = Path(target)
+    try:
+        st = os.statvfs(target.parent)
+        free = f"{st.f_bavail * st.f_frsize} bytes free"
+    except OSError:
+        free = "free space unknown"
+    return OutputSpaceError(str(target), f"not written: the file system is full ({free}); nothing was left "
+                            "under this name", "a folder on a file system with room for the output")
 
 
 def _pid_alive(pid: int) -> bool:
@@ -130,6 +184,18 @@ def _fsync_file(path: Path) -> None:
         os.close(fd)
 
 
+def _keep_mode(target: Path, tmp: Path) -> None:
+    """Give ``tmp`` the permission bits of the file it replaces (a 0600 output stays 0600)."""
+    import stat
+
+    try:
+        st = os.stat(target)
+    except FileNotFoundError:
+        return
+    if stat.S_ISREG(st.st_mode):
+        os.chmod(tmp, stat.S_IMODE(st.st_mode))
+
+
 @contextlib.contextmanager
 def atomic_path(target: str | os.PathLike, *, fsync: bool = True, clean: bool = True) -> Iterator[Path]:
     """Context manager yielding a unique temporary path that replaces ``target`` on success.
@@ -153,21 +219,34 @@ def atomic_path(target: str | os.PathLike, *, fsync: bool = True, clean: bool = 
     ------
     OSError
         The folder cannot be created or written, or ``target`` is a folder; nothing is left behind.
+    OutputSpaceError
+        The file system is full (or over quota): one line naming ``target``; nothing is left behind.
     """
     target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        if is_no_space(err):
+            raise no_space_error(target, err) from None
+        raise
     if clean:
         clean_orphans(target.parent)
     if target.is_dir():
         raise IsADirectoryError(errno.EISDIR, "is a folder, not a file", str(target))
     tmp = temp_path_for(target)
     try:
-        yield tmp
-        if not tmp.exists():
-            raise FileNotFoundError(errno.ENOENT, "the writer did not create its temporary file", str(tmp))
-        if fsync:
-            _fsync_file(tmp)
-        os.replace(tmp, target)
+        try:
+            yield tmp
+            if not tmp.exists():
+                raise FileNotFoundError(errno.ENOENT, "the writer did not create its temporary file", str(tmp))
+            if fsync:
+                _fsync_file(tmp)
+            _keep_mode(target, tmp)
+            os.replace(tmp, target)
+        except Exception as err:
+            if is_no_space(err):
+                raise no_space_error(target, err) from None
+            raise
         if fsync:
             _fsync_dir(target.parent)
     finally:

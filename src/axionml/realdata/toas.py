@@ -33,6 +33,8 @@ from pathlib import Path
 import numpy as np
 
 from axionml.exceptions import DataFileError
+from axionml.io.textinput import read_tim_tree
+from axionml.realdata.timing_sanity import check_timing_sanity
 
 #: The PINT example data set used by default.
 DEFAULT_PAR = "B1855+09_NANOGrav_9yv1.gls.par"
@@ -58,22 +60,11 @@ def example_paths() -> tuple[Path, Path]:
 
 
 def read_text(path: Path, field: str) -> str:
-    """The file's text; DataFileError when missing, unreadable, binary or empty."""
-    path = Path(path)
-    if not path.is_file():
-        raise DataFileError(field, f"no such file {path}", "an existing par/tim file")
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except OSError as err:
-        raise DataFileError(field, f"cannot read {path} ({err.strerror})", "a readable file") from err
-    except UnicodeDecodeError as err:
-        raise DataFileError(field, f"{path.name} is not text (byte {err.start} is not UTF-8)",
-                            "a plain-text par/tim file") from err
-    if "\x00" in text:
-        raise DataFileError(field, f"{path.name} contains NUL bytes (binary or corrupt)", "a plain-text file")
-    if not text.strip():
-        raise DataFileError(field, f"{path.name} is empty", "a par/tim file with content")
-    return text
+    """The file's text; DataFileError when missing, not a regular file, too large, binary or empty
+    (the one text reader, :func:`axionml.io.textinput.read_text_input`)."""
+    from axionml.io.textinput import read_text_input
+
+    return read_text_input(path, field)
 
 
 def check_tim_text(text: str, name: str, field: str = "tim") -> int:
@@ -100,10 +91,11 @@ def check_tim_text(text: str, name: str, field: str = "tim") -> int:
             try:
                 value = float(word)
             except ValueError:
-                raise DataFileError(field, f"{name} line {number}: {label} {word!r} is not a number",
+                raise DataFileError(field, f"{name} line {number}: the {label} (field {2 if label == 'frequency' else 4}) "
+                                    "is not a number",
                                     "a finite number > 0") from None
             if not (math.isfinite(value) and value > 0):
-                raise DataFileError(field, f"{name} line {number}: {label} {word}",
+                raise DataFileError(field, f"{name} line {number}: {label} {value:g}",
                                     f"a finite {label} > 0 (PINT would drop or misread this TOA)")
         n_toa += 1
     return n_toa
@@ -185,6 +177,7 @@ def load_timing_data(par: Path, tim: Path) -> TimingData:
     par, tim = Path(par), Path(tim)
     tim_text = read_text(tim, "tim")
     n_text = check_tim_text(tim_text, tim.name)
+    _ = [check_tim_text(text, path.name) for path, text in read_tim_tree(tim)[1:]]   # INCLUDEd files, same rules
     model = load_model(par)
     from pint.residuals import Residuals
     from pint.toa import TOAs
@@ -223,6 +216,7 @@ def load_timing_data(par: Path, tim: Path) -> TimingData:
     if not (np.all(np.isfinite(resid)) and np.all(np.isfinite(sigma)) and np.all(sigma > 0)):
         raise DataFileError("par/tim", f"non-finite residuals or scaled uncertainties for {tim.name}",
                             "a par whose EFAC/EQUAD and model give finite residuals")
+    check_timing_sanity(par, tim, model, toas, resid, sigma)   # what PINT accepts but no pulsar has
     px, px_err = _param(model, "PX")
     return TimingData(resid_s=resid, sigma_s=sigma, freq_hz=freq, mjd=np.asarray(toas.get_mjds().value, dtype=float),
                       flags=[dict(f) for f in toas.table["flags"]], psr=str(model.PSR.value).strip(),
