@@ -265,23 +265,29 @@ def build_curve_set(cfg: DictConfig, which: str, executor: Any = None) -> CurveS
 
 
 def _cached_file_ok(path: Path, expected_hash: str) -> bool:
-    """True if ``path`` is this config's set and every dataset still matches its stored SHA-256."""
-    import h5py
-
-    from axionml.io.checksum import verify_checksums
+    """True if ``path`` is this config's set, every dataset is a plain one with its stored SHA-256 still
+    matching, and the set passes :meth:`CurveSet.validate`; otherwise it is rebuilt (the reason is logged
+    with the path)."""
+    from axionml.data.curves import CurveSet
+    from axionml.exceptions import ConfigError
+    from axionml.io.checksum import CHECKSUM_ATTR
+    from axionml.io.h5input import has_dataset, open_input_h5, plain_dataset
 
     try:
-        with h5py.File(path, "r") as h5:
+        with open_input_h5(path, str(path)) as h5:
             stored = h5.attrs.get("config_hash")
             stored = stored.decode() if isinstance(stored, bytes) else stored
-            if stored != expected_hash or "x" not in h5 or "label" not in h5:
+            if stored != expected_hash or not has_dataset(h5, "x") or not has_dataset(h5, "label"):
                 return False
-            damaged = verify_checksums(h5)   # a file without checksums (older format) is rebuilt too
-    except (OSError, KeyError, ValueError, RuntimeError):   # h5py's errors for a damaged file
+            unsummed = [name for name in h5 if CHECKSUM_ATTR not in plain_dataset(h5, name, path).attrs]
+            if unsummed:   # an older format: rebuilt too
+                log.warning("cached curve set %s: %s: no checksum", path, unsummed[0])
+                return False
+        CurveSet.load(path).validate()   # checksums, dtypes, shapes, values
+    except (ConfigError, OSError, KeyError, RuntimeError) as err:   # h5py's errors for a damaged file
+        log.warning("cached curve set %s: %s", path, err)
         return False
-    if damaged:
-        log.warning("cached curve set %s: %s", path, damaged)
-    return damaged is None
+    return True
 
 
 def ensure_curve_set(cfg: DictConfig, which: str, executor: Any = None) -> Path:

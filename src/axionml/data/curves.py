@@ -332,35 +332,26 @@ class CurveSet:
     @classmethod
     def load(cls, path: str | os.PathLike) -> CurveSet:
         """Read and validate a curve-set file; :class:`DataFileError` names what is wrong."""
-        import h5py
-
         from axionml.io.checksum import verify_checksums
+        from axionml.io.h5input import has_dataset, open_input_h5, read_dataset
 
         source = Path(path)
         if not source.is_file():
             raise DataFileError(str(source), "no such file", "an existing curve-set HDF5 file")
-        try:
-            with h5py.File(source, "r") as h5:
-                required = ("freqs_hz", "sigma_s", *[k for k in PER_CURVE_DTYPES if k != "split"])
-                for name in required:
-                    if name not in h5:
-                        raise DataFileError(name, f"missing from {source}", "a curve-set file (axionml.data.curves)")
-                arrays = {name: h5[name][()] for name in required}
-                arrays["split"] = h5["split"][()] if "split" in h5 else None
-                arrays["template"] = h5["template"][()] if "template" in h5 else None
-                arrays["mask"] = h5["mask"][()] if "mask" in h5 else None
-                for name in (*OPTIONAL_PER_CURVE_DTYPES, "nuisance_basis"):
-                    arrays[name] = h5[name][()] if name in h5 else None
-                attrs = {key: _from_attr(value) for key, value in h5.attrs.items()}
-                damaged = verify_checksums(h5, required=False)
-                if damaged:
-                    raise DataFileError(f"{source}: {damaged.split(':')[0]}", damaged.split(": ", 1)[1],
-                                        "an undamaged file (rebuild it, e.g. axionml build-data)")
-        except DataFileError:
-            raise
-        except (OSError, KeyError, ValueError) as err:
-            raise DataFileError(str(source), f"not a readable HDF5 curve set ({err})", "a file written by "
-                                "CurveSet.save") from err
+        # plain internal datasets only, declared sizes within the memory budget (axionml.io.h5input)
+        with open_input_h5(source, str(source), "a file written by CurveSet.save") as h5:
+            required = ("freqs_hz", "sigma_s", *[k for k in PER_CURVE_DTYPES if k != "split"])
+            for name in required:
+                if not has_dataset(h5, name):
+                    raise DataFileError(name, f"missing from {source}", "a curve-set file (axionml.data.curves)")
+            arrays = {name: read_dataset(h5, name, source) for name in required}
+            for name in ("split", "template", "mask", *OPTIONAL_PER_CURVE_DTYPES, "nuisance_basis"):
+                arrays[name] = read_dataset(h5, name, source) if has_dataset(h5, name) else None
+            attrs = {key: _from_attr(value) for key, value in h5.attrs.items()}
+            damaged = verify_checksums(h5, required=False)
+            if damaged:
+                raise DataFileError(f"{source}: {damaged.split(':')[0]}", damaged.split(": ", 1)[1],
+                                    "an undamaged file (rebuild it, e.g. axionml build-data)")
         for name, dtype in {**PER_CURVE_DTYPES, **OPTIONAL_PER_CURVE_DTYPES, "freqs_hz": np.float64,
                             "sigma_s": np.float64, "nuisance_basis": np.float64}.items():
             arr = arrays.get(name)

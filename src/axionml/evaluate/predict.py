@@ -28,59 +28,29 @@ def _finite(name: str, arr: np.ndarray, source: Path) -> np.ndarray:
     return arr
 
 
-def memory_budget_bytes() -> int:
-    """Half of this machine's physical memory: the most one dataset of an input file may declare."""
-    import os
-
-    try:
-        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 2)
-    except (ValueError, OSError, AttributeError):  # pragma: no cover - platforms without sysconf
-        return 8 << 30
-
-
-def _read(h5, name: str, source: Path, dtype=None) -> np.ndarray:
-    """``h5[name]`` as an array, refused by name (before any allocation) when it would not fit in memory."""
-    dataset = h5[name]
-    itemsize = np.dtype(dtype).itemsize if dtype is not None else dataset.dtype.itemsize
-    needed = int(np.prod(dataset.shape, dtype=np.float64) * max(itemsize, dataset.dtype.itemsize))
-    budget = memory_budget_bytes()
-    if needed > budget:
-        raise DataFileError(f"{source}: {name}", f"declares shape {dataset.shape} ({needed / 2**30:.3g} GiB), more than "
-                            f"half of this machine's memory ({budget / 2**30:.3g} GiB)",
-                            "a file that fits in memory (split it into parts)")
-    return np.asarray(dataset[()], dtype=dtype)
-
-
 def read_curves_for_scoring(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     """Read ``(x (n, n_chan) float32, freqs_hz (n_chan,))`` from a curve-set HDF5 file.
 
     ``x`` is read directly, or computed as ``delay_s / sigma_s`` when absent (see module docstring).
     """
-    import h5py
+    from axionml.io.h5input import has_dataset, open_input_h5, read_dataset
 
     source = Path(path)
-    if not source.is_file():
-        raise DataFileError("input", f"no such file {source}", "an existing curve-set HDF5 file")
-    try:
-        with h5py.File(source, "r") as h5:
-            if "freqs_hz" not in h5:
-                raise DataFileError(f"{source}: freqs_hz", "missing", "channel centres in Hz (a curve-set file, axionml.data.curves)")
-            freqs = _read(h5, "freqs_hz", source, np.float64)
-            if "x" in h5:
-                x = _read(h5, "x", source)
-                kind = "x"
-            elif "delay_s" in h5 and "sigma_s" in h5:
-                delay = _read(h5, "delay_s", source, np.float64)
-                sigma = _read(h5, "sigma_s", source, np.float64)
-                kind = "delay_s/sigma_s"
-            else:
-                raise DataFileError(f"{source}: x", "missing (and no delay_s + sigma_s to compute it from)",
-                                    "'x' (n, n_chan), or 'delay_s' (n, n_chan) with 'sigma_s'")
-    except DataFileError:
-        raise
-    except (OSError, KeyError, ValueError, TypeError) as err:
-        raise DataFileError("input", f"{source} is not a readable HDF5 file ({type(err).__name__})",
-                            "a curve-set HDF5 file (axionml.data.curves)") from err
+    with open_input_h5(source, "input") as h5:   # a plain internal dataset or one line (axionml.io.h5input)
+        if not has_dataset(h5, "freqs_hz"):
+            raise DataFileError(f"{source}: freqs_hz", "missing", "channel centres in Hz (a curve-set file, axionml.data.curves)")
+        freqs = read_dataset(h5, "freqs_hz", source, dtype=np.float64, ndim=1)
+        n_chan = int(freqs.size)
+        if has_dataset(h5, "x"):
+            x = read_dataset(h5, "x", source, ndim=2, columns=n_chan)
+            kind = "x"
+        elif has_dataset(h5, "delay_s") and has_dataset(h5, "sigma_s"):
+            delay = read_dataset(h5, "delay_s", source, dtype=np.float64, ndim=2, columns=n_chan)
+            sigma = read_dataset(h5, "sigma_s", source, dtype=np.float64)
+            kind = "delay_s/sigma_s"
+        else:
+            raise DataFileError(f"{source}: x", "missing (and no delay_s + sigma_s to compute it from)",
+                                "'x' (n, n_chan), or 'delay_s' (n, n_chan) with 'sigma_s'")
     if freqs.ndim != 1 or freqs.size < 2:
         raise DataFileError(f"{source}: freqs_hz", f"shape {freqs.shape}", "(n_chan,) with n_chan >= 2")
     _finite("freqs_hz", freqs, source)
@@ -113,13 +83,13 @@ def read_curves_for_scoring(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
 def read_mask_for_scoring(path: str | Path, shape: tuple[int, int]) -> np.ndarray | None:
     """The optional ``mask`` dataset (bool, ``shape`` like ``x``) of a file :func:`read_curves_for_scoring`
     accepted; ``None`` when the file has none (every channel has data)."""
-    import h5py
+    from axionml.io.h5input import has_dataset, open_input_h5, read_dataset
 
     source = Path(path)
-    with h5py.File(source, "r") as h5:
-        if "mask" not in h5:
+    with open_input_h5(source, "input") as h5:
+        if not has_dataset(h5, "mask"):
             return None
-        mask = _read(h5, "mask", source)
+        mask = read_dataset(h5, "mask", source, ndim=2, columns=shape[1])
     if mask.shape != tuple(shape) or not (mask.dtype == np.bool_ or np.isin(mask, (0, 1)).all()):
         raise DataFileError(f"{source}: mask", f"shape {mask.shape}, dtype {mask.dtype}", f"0/1 (or bool) of shape {shape}")
     return mask.astype(bool)
