@@ -82,6 +82,23 @@ def _network(module, result, settings: RealDataSettings, fixed: float | None, rn
             "_module": module}
 
 
+#: Working float64 arrays of one simulated or real epoch on the grid (x, mask, residual, sigma, scores, spare).
+_ARRAYS_PER_EPOCH = 6
+
+
+def check_realdata_budget(job: RealDataSettings, n_toa: int) -> None:
+    """Refuse, by setting, a grid or a simulation count whose arrays cannot fit in memory (:mod:`axionml.io.budget`):
+    the epochs (at most one per TOA) and the detector bank on ``realdata.grid.n_chan`` channels, and the
+    ``realdata.n_sim`` simulated null epochs, before any of them is allocated."""
+    from axionml.io.budget import check_budget
+
+    n_chan = int(job.grid.n_chan)
+    check_budget("realdata.grid.n_chan", 8.0 * n_chan * max(n_toa * 3, n_chan * job.bank_offsets_per_channel),
+                 f"a grid of {n_chan} channels (binned epochs and the detector bank)")
+    check_budget("realdata.n_sim", 8.0 * _ARRAYS_PER_EPOCH * job.n_sim * n_chan,
+                 f"{job.n_sim} simulated null epochs of {n_chan} channels")
+
+
 def run(cfg: DictConfig) -> list[Path]:
     """Analyse every par/tim pair of ``cfg.realdata`` and write the outputs listed in the module docstring."""
     settings = instantiate_checked(cfg.realdata, "realdata", RealDataSettings, _convert_="all")
@@ -117,6 +134,7 @@ def run(cfg: DictConfig) -> list[Path]:
     if module is not None and len(jobs) == 1:   # one grid: a model trained on another is refused before the analysis
         check_same_grid("ckpt", module.freqs_hz, jobs[0][1].grid.freqs_hz, error=DataFileError,
                         allowed="a model trained on the realdata.grid channels")
+    _ = [check_realdata_budget(job, int(data.mjd.size)) for data, job in jobs]   # before any array is made
     seeds = job_seeds(settings.seed, len(jobs))     # per-job streams: the same numbers on any n_workers
     done = run_all(analyse_job, [(data, job, physics, seed, module is None and job.limits.enabled)
                                  for (data, job), seed in zip(jobs, seeds)], settings.n_workers)

@@ -198,6 +198,24 @@ def _likelihood(ctx: BuildContext) -> str:
     return "white-noise approximation"
 
 
+#: Bytes a curve set holds per curve and channel while it is built and written (x and template float32,
+#: the float64 delay and sigma of the simulation, the in-memory HDF5 image of the write).
+BYTES_PER_CURVE_CHANNEL = 32
+
+
+def check_set_budget(spec, which: str, n_chan: int) -> None:
+    """Refuse, naming the ``data.*`` count, a set whose arrays cannot fit in memory (:mod:`axionml.io.budget`)."""
+    from axionml.io.budget import check_budget
+
+    if which == "pretrain":
+        field, n = "data.n_pretrain_pairs", 2 * int(spec.n_pretrain_pairs)
+    elif which == "test":
+        field, n = "data.n_test_per_tier", int(spec.n_test_per_tier) * len(spec.tier_names)
+    else:
+        field, n = "data.n_per_tier", int(spec.n_per_tier)
+    check_budget(field, float(n) * n_chan * BYTES_PER_CURVE_CHANNEL, f"set {which!r} of {n} curves x {n_chan} channels")
+
+
 def build_curve_set(cfg: DictConfig, which: str, executor: Any = None) -> CurveSet:
     """Simulate set ``which`` (``pretrain``, ``test`` or a tier name) in memory.
 
@@ -212,6 +230,7 @@ def build_curve_set(cfg: DictConfig, which: str, executor: Any = None) -> CurveS
     relevant_json = json.dumps(relevant, sort_keys=True, default=str)
     operator_dir = _operator_dir(cfg)
     ctx = _cached_context(relevant_json, operator_dir)   # fail fast (bad config) before any worker starts
+    check_set_budget(spec, which, int(np.size(ctx.signal.freqs_hz)))   # before the plan allocates anything
     plan = make_plan(spec, ctx.injection, which, relevant["seed"])
     n = plan.label.size
     blocks = [(index, plan.rows(index)) for index in range(plan.n_blocks)]

@@ -32,6 +32,7 @@ def read_checkpoint(ckpt_path: str | os.PathLike, field: str = "ckpt") -> dict:
     path = Path(ckpt_path)
     if not path.is_file():
         raise DataFileError(field, f"no such file: {path}", "an axionml checkpoint (.ckpt) written by train.py")
+    check_inflated_size(path, field)   # what the archive declares, before torch inflates it
     try:
         checkpoint = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as err:  # torch raises many types for a corrupt/foreign/unsafe file
@@ -44,6 +45,49 @@ def read_checkpoint(ckpt_path: str | os.PathLike, field: str = "ckpt") -> dict:
         raise DataFileError(field, f"{path} is not an axionml checkpoint of format {CHECKPOINT_FORMAT}",
                             "a .ckpt written by this version's train.py")
     return checkpoint
+
+
+def check_inflated_size(path: Path, field: str = "ckpt") -> None:
+    """Refuse a checkpoint archive whose members declare more bytes than the memory budget
+    (:mod:`axionml.io.budget`): a few MB of deflated zeros can inflate to GiB inside ``torch.load``."""
+    import zipfile
+
+    from axionml.io.budget import check_budget
+
+    if not zipfile.is_zipfile(path):
+        return   # torch.load refuses (or reads a legacy pickle, bounded by the file's own size)
+    try:
+        with zipfile.ZipFile(path) as archive:
+            declared = sum(float(info.file_size) for info in archive.infolist())
+    except (zipfile.BadZipFile, OSError, ValueError) as err:
+        raise DataFileError(field, f"{path} is not a readable checkpoint ({type(err).__name__})",
+                            "an axionml checkpoint (.ckpt) written by train.py") from None
+    check_budget(field, declared, f"{path.name} inflating to {declared:.4g} bytes",
+                 "a checkpoint written by train.py (its tensors stored, not deflated)")
+
+
+def check_declared_model(spec, grid_hz: np.ndarray, state_dict: Mapping, field: str = "ckpt") -> None:
+    """Build the network of ``spec`` on the meta device (no memory) and refuse it, before the real one is
+    allocated, when its size exceeds the memory budget or its tensor shapes differ from the stored weights
+    (``model.lstm_hidden=6000`` in a file would otherwise allocate GiB before the weights are compared)."""
+    from axionml.io.budget import check_budget
+    from axionml.training.module import AxionModule
+
+    where = f"{field}: hyper_parameters.model"
+    try:
+        with torch.device("meta"):
+            shell = AxionModule(model=spec, freqs_hz=grid_hz)
+    except (RuntimeError, ValueError, TypeError) as err:
+        raise DataFileError(where, f"cannot be built ({type(err).__name__})", "the model.* settings of a train.py "
+                            "run") from None
+    n_bytes = float(sum(t.numel() * t.element_size() for t in (*shell.parameters(), *shell.buffers())))
+    check_budget(where, n_bytes, "the network its hyper-parameters describe", "the model.* settings of a train.py run")
+    for key, tensor in shell.state_dict().items():
+        stored = state_dict.get(key)
+        if isinstance(stored, torch.Tensor) and tuple(stored.shape) != tuple(tensor.shape):
+            raise DataFileError(field, f"weights do not fit the model: {key} is {tuple(stored.shape)} in the file, "
+                                f"{tuple(tensor.shape)} by its hyper_parameters.model",
+                                "a checkpoint trained with the same model.* shape settings")
 
 
 def _int(field: str, value: Any, minimum: int) -> int:
@@ -83,7 +127,9 @@ def module_from_checkpoint(checkpoint: dict, field: str = "ckpt"):
         raise
     except ConfigError as err:  # a bad stored value is a bad file, not a bad setting
         raise DataFileError(err.field, err.problem, err.allowed) from None
-    module = AxionModule(model=spec, freqs_hz=checkpoint_grid_hz(checkpoint, field),
+    grid_hz = checkpoint_grid_hz(checkpoint, field)
+    check_declared_model(spec, grid_hz, checkpoint["state_dict"], field)   # before the real network is allocated
+    module = AxionModule(model=spec, freqs_hz=grid_hz,
                          seed=_int(f"{field}: hyper_parameters.seed", hparams.get("seed", 0), 0),
                          n_clusters=_int(f"{field}: hyper_parameters.n_clusters", hparams.get("n_clusters", 2), 2))
     try:
