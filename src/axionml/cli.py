@@ -29,6 +29,7 @@ from pathlib import Path
 
 from axionml.config import compose_config
 from axionml.exceptions import ConfigError
+from axionml.io.textinput import check_yaml_folder
 from axionml.logs import print_each_line_once
 
 #: ``command`` or ``(command, subcommand)`` -> ``"module:function"``, imported on use so that the
@@ -100,10 +101,22 @@ def _command_names() -> list[str]:
     return sorted({k[0] if isinstance(k, tuple) else k for k in COMMANDS})
 
 
+def _refuse_hydra_overrides(overrides: Sequence[str]) -> None:
+    """``hydra.*`` / ``hydra/<group>=`` settings only mean something to ``python train.py``: refused, not ignored."""
+    for override in overrides:
+        key = override.split("=", 1)[0].lstrip("+~")
+        if key == "hydra" or key.startswith(("hydra.", "hydra/")):
+            raise ConfigError(key, "is a setting of train.py's Hydra run; axionml commands do not use it",
+                              "overrides of the config tree (conf/), or python train.py for hydra.* settings")
+
+
 def _run(argv: list[str]):
     """Compose the config of ``argv`` and run its command; return what the command returns."""
     config_dirs, argv = _split_options(argv)
     target, overrides = _resolve(argv)
+    _refuse_hydra_overrides(overrides)
+    for folder in config_dirs:   # a broken YAML file is named before Hydra parses it
+        check_yaml_folder(CONFIG_DIR_OPTION, folder)
     module_name, func_name = target.split(":")
     presets = [p for p in PRESET_OVERRIDES.get(target, ())
                if not any(o.split("=", 1)[0].lstrip("+~") == p.split("=", 1)[0] for o in overrides)]

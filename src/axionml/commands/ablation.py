@@ -65,16 +65,25 @@ def run_info(run_dir: Path) -> dict:
     try:
         summary = json.loads(path.read_text())
         stages = summary["stages"]
+        if not isinstance(summary.get("run"), list) or not summary["run"] \
+                or not all(isinstance(s, str) for s in summary["run"]):
+            raise DataFileError(f"{path}: run", f"got {type(summary.get('run')).__name__}",
+                                "a non-empty list of stage names")
         last = str(summary["run"][-1])
         start = "pre-trained encoder + " if summary.get("init_ckpt") and "1_high" in str(summary["init_ckpt"]) else ""
         info = {"stages": start + "+".join(str(s) for s in summary["run"]),
                 "label_fraction": float(summary["settings"][last]["label_fraction"])}
+        if not 0.0 <= info["label_fraction"] <= 1.0:   # NaN and inf too
+            raise DataFileError(f"{path}: settings.{last}.label_fraction", f"got {info['label_fraction']!r}",
+                                "a fraction in [0, 1]")
         for name in ("pretrain", "high"):  # the autoencoder read-out's best validation accuracy, if trained here
             info[f"kmeans_acc_{name}"] = float(stages[name]["best"]) if name in stages else float("nan")
         return info
-    except (OSError, ValueError, KeyError, TypeError) as err:
+    except DataFileError:
+        raise
+    except (OSError, ValueError, KeyError, TypeError, IndexError, RecursionError) as err:
         raise DataFileError(str(path), f"unreadable ({type(err).__name__})", "the curriculum.json train.py writes") \
-            from err
+            from None
 
 
 def run(cfg: DictConfig) -> list[Path]:

@@ -99,6 +99,20 @@ def check_realdata_budget(job: RealDataSettings, n_toa: int) -> None:
                  f"{job.n_sim} simulated null epochs of {n_chan} channels")
 
 
+def check_distinct_stems(folder: Path, names: list[tuple[str, str]]) -> None:
+    """Refuse pulsar/backend names that sanitise to one output name (``PSR J1/2`` and ``J1_2``), which
+    would overwrite each other's files, before any analysis."""
+    from axionml.realdata.outputs import output_stem
+
+    seen: dict[str, tuple[str, str]] = {}
+    for psr, backend in names:
+        stem = output_stem(folder, psr, backend).name
+        if stem in seen and seen[stem] != (psr, backend):
+            raise DataFileError("par", f"the pulsars {seen[stem][0]!r} and {psr!r} would both write {stem}.*",
+                                "pulsar names (PSR) that stay distinct as file names, or separate output folders")
+        seen[stem] = (psr, backend)
+
+
 def run(cfg: DictConfig) -> list[Path]:
     """Analyse every par/tim pair of ``cfg.realdata`` and write the outputs listed in the module docstring."""
     settings = instantiate_checked(cfg.realdata, "realdata", RealDataSettings, _convert_="all")
@@ -107,7 +121,7 @@ def run(cfg: DictConfig) -> list[Path]:
     folder = Path(str(cfg.get("output") or Path(str(cfg.paths.data_dir)) / "real"))
     if folder.suffix:
         raise ConfigError("output", f"got {str(folder)!r}", "a folder (the files are named after each pulsar)")
-    check_output_dir("output" if cfg.get("output") else "paths.data_dir", folder)
+    folder = check_output_dir("output" if cfg.get("output") else "paths.data_dir", folder)   # `..` resolved
     pairs = settings.pairs()
     module = _load_network(cfg) if cfg.get("ckpt") else None    # before any TOA is read
     datasets, skipped = [], []
@@ -135,6 +149,7 @@ def run(cfg: DictConfig) -> list[Path]:
         check_same_grid("ckpt", module.freqs_hz, jobs[0][1].grid.freqs_hz, error=DataFileError,
                         allowed="a model trained on the realdata.grid channels")
     _ = [check_realdata_budget(job, int(data.mjd.size)) for data, job in jobs]   # before any array is made
+    check_distinct_stems(folder, [(data.psr, job.grid.flag_value) for data, job in jobs])
     seeds = job_seeds(settings.seed, len(jobs))     # per-job streams: the same numbers on any n_workers
     done = run_all(analyse_job, [(data, job, physics, seed, module is None and job.limits.enabled)
                                  for (data, job), seed in zip(jobs, seeds)], settings.n_workers)

@@ -276,3 +276,42 @@ def copy_atomic(source: str | os.PathLike, target: str | os.PathLike, *, fsync: 
         shutil.copyfile(source, tmp)
     return target
 
+
+
+#: Staging folders of an all-or-nothing set of outputs: ``.realdata-<host>.<pid>.<random>.partial``.
+STAGE_PREFIX = ".realdata-"
+STAGE_SUFFIX = ".partial"
+
+
+def stage_prefix(prefix: str = STAGE_PREFIX) -> str:
+    """``<prefix><host>.<pid>.``: the start of a staging folder's name, naming its writer (for :func:`clean_orphan_dirs`)."""
+    return f"{prefix}{_host_tag()}.{os.getpid()}."
+
+
+def clean_orphan_dirs(folder: str | os.PathLike, prefix: str = STAGE_PREFIX, suffix: str = STAGE_SUFFIX, *,
+                      max_age_s: float = DEFAULT_MAX_AGE_S) -> list[Path]:
+    """Remove the staging folders ``<prefix>…<suffix>`` directly in ``folder`` whose writer is gone: on this host
+    by a process that no longer runs, or older than ``max_age_s`` (any writer; also the older unnamed form)."""
+    import shutil
+
+    pattern = re.compile(re.escape(prefix) + r"(?:(?P<host>[A-Za-z0-9_-]{1,32})\.(?P<pid>\d+)\.)?.*"
+                         + re.escape(suffix) + "$")
+    removed: list[Path] = []
+    try:
+        entries = list(os.scandir(folder))
+    except (FileNotFoundError, NotADirectoryError):
+        return removed
+    now = time.time()
+    for entry in entries:
+        match = pattern.match(entry.name)
+        if match is None or not entry.is_dir(follow_symlinks=False):
+            continue
+        try:
+            age_s = now - entry.stat(follow_symlinks=False).st_mtime
+        except FileNotFoundError:
+            continue
+        gone = match["pid"] is not None and match["host"] == _host_tag() and not _pid_alive(int(match["pid"]))
+        if gone or age_s > max_age_s:
+            shutil.rmtree(entry.path, ignore_errors=True)
+            removed.append(Path(entry.path))
+    return removed

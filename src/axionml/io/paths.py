@@ -29,7 +29,7 @@ def _check_creatable(field: str, path: Path, allowed: str) -> None:
     """``path`` (which may not exist yet) can be created: its deepest existing ancestor is a writable folder."""
     base = _deepest_existing(path.parent)
     if not base.is_dir():
-        raise ConfigError(field, f"{path} lies under the regular file {base}", allowed)
+        raise ConfigError(field, f"{path} lies under {base}, {_kind(base)}", allowed)
     try:
         with tempfile.TemporaryFile(dir=base):
             pass
@@ -37,12 +37,45 @@ def _check_creatable(field: str, path: Path, allowed: str) -> None:
         raise ConfigError(field, f"cannot write in {base} ({err.strerror or type(err).__name__})", allowed) from err
 
 
+def _kind(path: Path) -> str:
+    from axionml.io.textinput import file_kind
+
+    try:
+        return file_kind(os.stat(path).st_mode)
+    except OSError:
+        return "not a folder"
+
+
+def normalised_output(field: str, path: str | os.PathLike, allowed: str) -> Path:
+    """``path`` with ``~`` expanded and, when it holds ``..``, resolved (so ``a/../../x.csv`` never creates
+    an ``a/``); :class:`ConfigError` when a folder on the way is a symbolic-link loop or a name is longer
+    than the file system's ``NAME_MAX``."""
+    import errno
+
+    from axionml.io.atomic import name_max
+
+    target = Path(path).expanduser()
+    for ancestor in (target, *target.parents):
+        try:
+            os.stat(ancestor)
+        except OSError as err:
+            if err.errno == errno.ELOOP:
+                raise ConfigError(field, f"{ancestor} is a symbolic-link loop", allowed) from None
+    if ".." in target.parts:
+        target = Path(os.path.realpath(target))
+    for part in target.parts:
+        if len(part.encode()) > name_max(target.parent):
+            raise ConfigError(field, f"the name {part[:40]}... has {len(part.encode())} bytes, more than the "
+                              f"{name_max(target.parent)} the file system allows", allowed)
+    return target
+
+
 def check_output_dir(field: str, path: str | os.PathLike) -> Path:
     """Return ``Path(path)`` if it is, or can be created as, a writable folder; else :class:`ConfigError`."""
-    folder = Path(path).expanduser()
     allowed = "a folder that can be created and written"
+    folder = normalised_output(field, path, allowed)
     if folder.exists() and not folder.is_dir():
-        raise ConfigError(field, f"{folder} is a regular file", allowed)
+        raise ConfigError(field, f"{folder} is {_kind(folder)}", allowed)
     if folder.is_dir():
         _check_creatable(field, folder / ".probe", allowed)
     else:
@@ -55,13 +88,15 @@ def check_output_file(field: str, path: str | os.PathLike, suffixes: Sequence[st
 
     An existing file is fine (it will be replaced atomically); a folder is not.
     """
-    target = Path(path).expanduser()
     wanted = " or ".join(suffixes) if suffixes else ""
     allowed = f"a writable file path{' ending in ' + wanted if wanted else ''}"
+    target = normalised_output(field, path, allowed)
     if suffixes and target.suffix.lower() not in {s.lower() for s in suffixes}:
         raise ConfigError(field, f"got {str(target)!r}", f"a path ending in {wanted}")
     if target.is_dir():
         raise ConfigError(field, f"{target} is a folder", allowed)
+    if target.exists() and not target.is_file():   # /dev/full, a FIFO: never replaced by a rename
+        raise ConfigError(field, f"{target} is {_kind(target)}", "a regular file or a new name")
     _check_creatable(field, target, allowed)
     return target
 

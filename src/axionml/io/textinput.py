@@ -134,3 +134,27 @@ def read_tim_tree(path: str | os.PathLike, field: str = "tim", *, max_total_byte
 
     visit(Path(path), ())
     return out
+
+
+#: The most YAML files one ``--config-dir`` folder is searched for (a folder of config groups has tens).
+MAX_YAML_FILES = 2000
+
+
+def check_yaml_folder(field: str, folder: str | os.PathLike) -> None:
+    """Parse every ``*.yaml`` under ``folder`` (a ``--config-dir``) and name the first file that is not valid
+    YAML (Hydra's parser error names no file); :class:`DataFileError` naming ``field``."""
+    import yaml
+
+    root = Path(folder).expanduser()
+    if not root.is_dir():
+        return   # the config loader names a missing folder itself
+    files = sorted(p for p in root.rglob("*.yaml") if not any(part.startswith(".") for part in p.parts[-3:]))
+    for path in files[:MAX_YAML_FILES]:
+        text = read_text_input(path, field, max_bytes=4 << 20, what="a YAML config file")
+        try:
+            yaml.safe_load(text)
+        except yaml.YAMLError as err:
+            mark = getattr(err, "problem_mark", None)
+            where = f" line {mark.line + 1}" if mark is not None else ""
+            problem = str(getattr(err, "problem", None) or type(err).__name__)
+            raise DataFileError(field, f"{path}{where}: not valid YAML ({problem})", "YAML config files") from None

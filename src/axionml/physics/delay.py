@@ -321,6 +321,10 @@ def plasma_delay(freqs_hz, dm_pc_cm3, *, ref_freq_hz=DEFAULT_REF_FREQ_HZ, consta
             - dispersion_delay_s(ref, dm_pc_cm3, constant=constant))
 
 
+#: Dark-matter densities the delay is computed for (GeV/cm³): finite delays, far beyond any halo model.
+RHO_RANGE_GEV_CM3 = (1.0e-12, 1.0e12)
+
+
 @dataclass(frozen=True)
 class PhysicsSettings:
     """The physics choices of a run (``conf/physics/default.yaml``), validated on construction.
@@ -353,6 +357,10 @@ class PhysicsSettings:
             if np.ndim(value) != 0:
                 raise ConfigError(f"physics.{name}", f"got {value!r}", "one finite number > 0")
             object.__setattr__(self, name, float(require_positive_finite(f"physics.{name}", value)))
+        low, high = RHO_RANGE_GEV_CM3   # a subnormal density underflows the delay, 1e308 overflows it to NaN
+        if not low <= self.rho_gev_cm3 <= high:
+            raise ConfigError("physics.rho_gev_cm3", f"got {self.rho_gev_cm3!r}", f"a density in [{low:g}, {high:g}] "
+                              "GeV/cm^3 (the local dark-matter density is ~0.4)")
 
     def delay(self, freqs_hz, m_a_ev, inv_fa_gev, channel_width_hz=None):
         """Δt(ν) in seconds with these settings (see :func:`axion_delay`).

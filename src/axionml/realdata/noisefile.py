@@ -112,7 +112,7 @@ def read_noise_model(path: str | Path, field: str = "simulator.noise_model") -> 
         raise DataFileError(field, f"{path} is {path.stat().st_size} bytes", f"a noise-model file under {MAX_BYTES} bytes")
     try:
         doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as err:   # RecursionError: nested deep
         raise DataFileError(field, f"{path} is not readable JSON ({type(err).__name__})",
                             "a noise-model file written by `axionml realdata`") from err
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:

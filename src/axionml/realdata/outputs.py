@@ -28,6 +28,7 @@ from axionml.realdata.figure import draw_curves
 from axionml.realdata.noisefile import noise_model_dict
 from axionml.realdata.pipeline import PulsarResult, clopper_pearson
 from axionml.realdata.toas import safe_name
+from axionml.io.atomic import STAGE_PREFIX, STAGE_SUFFIX, clean_orphan_dirs, stage_prefix
 
 
 def output_stem(folder: Path, psr: str, backend: str) -> Path:
@@ -47,7 +48,8 @@ def staged_outputs(folder: Path, published: list[Path]) -> Iterator[Path]:
     created = not folder.exists()
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        stage = Path(tempfile.mkdtemp(prefix=".realdata-", suffix=".partial", dir=folder))
+        clean_orphan_dirs(folder, STAGE_PREFIX, STAGE_SUFFIX)   # the staging folders of killed runs
+        stage = Path(tempfile.mkdtemp(prefix=stage_prefix(), suffix=STAGE_SUFFIX, dir=folder))
     except OSError as err:
         raise ConfigError("output", f"cannot create {folder}: {err.strerror or err}", "a writable folder") from err
     try:
