@@ -73,6 +73,7 @@ def cli(argv: list[str] | None = None) -> int:
     while Hydra sets up) exits with 143 after the work has unwound.
     """
     from axionml.guard import EXIT_TERMINATED, Terminated, run_guarded, terminate_on_sigterm
+    from axionml.io.hydra_outputs import guard_hydra_writes
     from axionml.training.preflight import check_train_argv
 
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -81,6 +82,7 @@ def cli(argv: list[str] | None = None) -> int:
         if status:
             return status
         sys.argv = [sys.argv[0], *argv]
+        guard_hydra_writes()   # Hydra's .hydra/*.yaml atomic, its failures one line (axionml.io.hydra_outputs)
         try:
             main()
         except Terminated:

@@ -47,6 +47,10 @@ def read_checkpoint(ckpt_path: str | os.PathLike, field: str = "ckpt") -> dict:
     return checkpoint
 
 
+#: How much larger than the file its members may declare to be (``torch.save`` stores them uncompressed).
+MAX_INFLATION = 2.0
+
+
 def check_inflated_size(path: Path, field: str = "ckpt") -> None:
     """Refuse a checkpoint archive whose members declare more bytes than the memory budget
     (:mod:`axionml.io.budget`): a few MB of deflated zeros can inflate to GiB inside ``torch.load``."""
@@ -62,6 +66,10 @@ def check_inflated_size(path: Path, field: str = "ckpt") -> None:
     except (zipfile.BadZipFile, OSError, ValueError) as err:
         raise DataFileError(field, f"{path} is not a readable checkpoint ({type(err).__name__})",
                             "an axionml checkpoint (.ckpt) written by train.py") from None
+    size = path.stat().st_size
+    if declared > MAX_INFLATION * size + (1 << 20):   # torch stores its members: they never inflate much
+        raise DataFileError(field, f"{path.name} ({size} bytes) declares {declared:.4g} bytes inflated",
+                            "a checkpoint written by train.py (its tensors stored, not deflated)")
     check_budget(field, declared, f"{path.name} inflating to {declared:.4g} bytes",
                  "a checkpoint written by train.py (its tensors stored, not deflated)")
 

@@ -6,6 +6,8 @@ made by :func:`tempfile.mkstemp` in the *system* temporary folder and then moved
 disk) the move is a copy into the final name — not atomic — and a kill leaves the temporary copy
 behind in ``/tmp``.  :class:`AtomicCheckpointIO` writes next to the target under a unique name and
 renames it (same file system), and removes the orphans of killed writers in the checkpoint folder.
+The checkpoint is serialised in memory first, so that a full disk fails in a plain ``write`` (reported
+as one line naming the file by :func:`~axionml.io.atomic.atomic_path`).
 """
 
 from __future__ import annotations
@@ -25,5 +27,9 @@ class AtomicCheckpointIO(TorchCheckpointIO):
         """``torch.save(checkpoint)`` to a unique temporary file beside ``path``, then rename onto ``path``."""
         if storage_options is not None:
             raise TypeError(f"{type(self).__name__} takes no storage_options")
-        with atomic_path(path) as tmp:
-            torch.save(checkpoint, tmp)
+        import io
+
+        buffer = io.BytesIO()   # serialised in memory: a full disk is then a plain ENOSPC on the write below,
+        torch.save(checkpoint, buffer)   # one line naming the file, not torch's "unexpected pos" from its zip writer
+        with atomic_path(path) as tmp, open(tmp, "wb") as handle:
+            handle.write(buffer.getbuffer())

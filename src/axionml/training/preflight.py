@@ -66,6 +66,9 @@ def check_trainer(trainer_cfg: Any) -> None:
     node = OmegaConf.to_container(trainer_cfg, resolve=True) if isinstance(trainer_cfg, DictConfig) else dict(trainer_cfg)
     if "_target_" not in node:
         raise ConfigError("trainer._target_", "missing", "axionml.training.trainer.build_trainer")
+    if node.get("max_epochs") is not None:   # the run sets it per stage: a value here would be ignored silently
+        raise ConfigError("trainer.max_epochs", f"got {node['max_epochs']!r}; each stage sets its own",
+                          "stage.protocol.<stage>.max_epochs")
     try:
         _build(node)
         return
