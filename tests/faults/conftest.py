@@ -22,3 +22,49 @@ def fault_files(tmp_path, fault_ckpt, monkeypatch):
     """The table's files under ``<tmp>/files``; the working directory is the test's folder."""
     monkeypatch.chdir(tmp_path)
     return make_fault_files(tmp_path / "files", fault_ckpt)
+
+
+@pytest.fixture(scope="session")
+def hostile_files(tmp_path_factory, fault_ckpt):
+    """The second round's files (``fault_files_hostile.py``), made once: read-only inputs outside the test's folder."""
+    from fault_files_hostile import make_hostile_files
+
+    root = tmp_path_factory.mktemp("hostile")
+    base = make_fault_files(root / "base", fault_ckpt)
+    return make_hostile_files(root / "hostile", base, FREQS_HZ, fault_ckpt)
+
+
+def _fill(folder) -> None:
+    """Fill the file system of ``folder`` to the last byte."""
+    with open(folder / "filler", "wb") as f:
+        try:
+            while True:
+                f.write(b"\0" * 4096)
+                f.flush()
+        except OSError:
+            pass
+    with open(folder / "filler-tail", "wb") as f:   # the last partial page
+        try:
+            while True:
+                f.write(b"\0")
+                f.flush()
+        except OSError:
+            pass
+
+
+@pytest.fixture
+def full_disk(tmp_path):
+    """``<tmp>/full``: a 64 KiB tmpfs filled to the last byte (skipped, with the reason, where mount is refused)."""
+    import subprocess
+
+    folder = tmp_path / "full"
+    folder.mkdir()
+    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(folder)], capture_output=True,
+                          text=True)
+    if done.returncode != 0:
+        pytest.skip(f"a tmpfs cannot be mounted here ({done.stderr.strip() or done.returncode}): no full disk to test")
+    try:
+        _fill(folder)
+        yield str(folder)
+    finally:
+        subprocess.run(["umount", "-l", str(folder)], capture_output=True)

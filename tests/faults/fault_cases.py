@@ -74,11 +74,15 @@ class Case:
     klass: int                   # issue-11 class (2, 3 or 4)
     exit_codes: frozenset[int] = field(default_factory=lambda: frozenset({2}))
     note: str = ""
+    absent: str = ""             # must NOT appear on stderr (e.g. a system file's content)
+    timeout_s: int = 300         # the runner's alarm: a read that blocks (a FIFO) fails the row instead of hanging
+    rlimit_room_mib: int = 0     # > 0: run under RLIMIT_AS = the current size + this much
 
     @property
     def id(self) -> str:
         text = " ".join(self.overrides) or "(no overrides)"
-        return f"{self.command}: {text}"[:110]
+        round_two = f"hostile{self.klass - 100} " if self.klass > 100 else ""   # -k hostile: the second round
+        return f"{round_two}{self.command}: {text}"[:110]
 
 
 # --------------------------------------------------------------------------------------- generated
@@ -282,5 +286,7 @@ SPECIAL_CASES: tuple[Case, ...] = (
 
 
 def all_cases() -> list[Case]:
-    """Every row: the generated field cases, then the explicit ones."""
-    return generated_cases() + list(SPECIAL_CASES)
+    """Every row: the generated field cases, the explicit ones, then the second round's (``fault_cases_hostile``)."""
+    from fault_cases_hostile import HOSTILE_CASES
+
+    return generated_cases() + list(SPECIAL_CASES) + list(HOSTILE_CASES)

@@ -7,7 +7,9 @@ of them; ``-m "not slow"`` the fast share (see :func:`_fast`).
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 from pathlib import Path
 
 import pytest
@@ -24,8 +26,48 @@ FAST_ROWS = {("model=no_such_model",), ("trainer.accelerator=tpu",), ("ckpt={cra
 def _fast(index: int, case: Case) -> bool:
     """The fast suite runs the first row of every (command, class) and :data:`FAST_ROWS` (about 30 cases,
     under a minute); ``-m slow`` runs the rest."""
+    if case.klass > 100:   # the second round (fault_cases_hostile): all slow, run with -m slow or -k
+        return False
     first = all((c.command, c.klass) != (case.command, case.klass) for c in CASES[:index])
     return first or case.overrides in FAST_ROWS
+
+
+class RowTimeout(Exception):
+    """The row's alarm rang: a read blocked (a FIFO) or never ended (``/dev/zero``)."""
+
+
+@contextlib.contextmanager
+def alarm(seconds: int):
+    """Raise :class:`RowTimeout` in the command after ``seconds`` (the row then fails with exit status 1)."""
+    def ring(signum, frame):  # noqa: ARG001
+        raise RowTimeout(f"still running after {seconds} s")
+
+    previous = signal.signal(signal.SIGALRM, ring)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+@contextlib.contextmanager
+def address_space_room(room_mib: int):
+    """Run under ``RLIMIT_AS`` = this process's current size + ``room_mib`` MiB (restored afterwards); 0: no limit."""
+    import resource
+
+    if room_mib <= 0:
+        yield
+        return
+    from axionml.io.budget import _vm_size
+
+    soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+    limit = _vm_size() + (room_mib << 20)
+    resource.setrlimit(resource.RLIMIT_AS, (limit if hard == resource.RLIM_INFINITY else min(limit, hard), hard))
+    try:
+        yield
+    finally:
+        resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
 
 
 def snapshot(folder: Path) -> dict[str, tuple[int, int]]:
@@ -53,10 +95,16 @@ def argv_of(case: Case, files: dict[str, str]) -> list[str]:
 
 @pytest.mark.parametrize("case", [pytest.param(c, id=c.id, marks=[] if _fast(i, c) else [pytest.mark.slow])
                                   for i, c in enumerate(CASES)])
-def test_bad_input_fails_safely(case: Case, fault_files, tmp_path, capsys):
-    argv = argv_of(case, fault_files)
+def test_bad_input_fails_safely(case: Case, fault_files, tmp_path, capsys, request):
+    files = dict(fault_files)
+    if case.klass > 100:
+        files.update(request.getfixturevalue("hostile_files"))
+    if any("{full}" in arg for arg in case.overrides):
+        files["full"] = request.getfixturevalue("full_disk")
+    argv = argv_of(case, files)
     before = snapshot(tmp_path)
-    code = run_command(case.command, argv)
+    with alarm(case.timeout_s), address_space_room(case.rlimit_room_mib):
+        code = run_command(case.command, argv)
     err = capsys.readouterr().err
     after = snapshot(tmp_path)
     written = sorted(k for k, v in after.items() if before.get(k) != v)
@@ -70,6 +118,8 @@ def test_bad_input_fails_safely(case: Case, fault_files, tmp_path, capsys):
         problems.append(f"the message does not name {case.field!r}")
     if written:
         problems.append(f"wrote {written[:4]}")
+    if case.absent and case.absent in err:
+        problems.append(f"stderr quotes {case.absent!r}")
     assert not problems, "; ".join(problems) + "\n--- stderr (last lines):\n" + "\n".join(lines[-6:])
 
 
