@@ -38,15 +38,24 @@ class RowTimeout(Exception):
 
 @contextlib.contextmanager
 def alarm(seconds: int):
-    """Raise :class:`RowTimeout` in the command after ``seconds`` (the row then fails with exit status 1)."""
+    """Raise :class:`RowTimeout` in the command after ``seconds`` (the row then fails with exit status 1).
+
+    A read blocked inside C code (libhdf5 opening a FIFO retries the interrupted ``open``) never returns to
+    Python: 60 s later :mod:`faulthandler` prints every thread's stack and ends the session (a visible
+    failure, never a hang).
+    """
+    import faulthandler
+
     def ring(signum, frame):  # noqa: ARG001
         raise RowTimeout(f"still running after {seconds} s")
 
     previous = signal.signal(signal.SIGALRM, ring)
     signal.alarm(seconds)
+    faulthandler.dump_traceback_later(seconds + 60, exit=True)
     try:
         yield
     finally:
+        faulthandler.cancel_dump_traceback_later()
         signal.alarm(0)
         signal.signal(signal.SIGALRM, previous)
 

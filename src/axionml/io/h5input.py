@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from axionml.exceptions import DataFileError
+from axionml.exceptions import ConfigError, DataFileError
 from axionml.io.budget import check_budget
 from axionml.io.textinput import file_kind
 
@@ -52,7 +52,7 @@ def open_input_h5(path: str | os.PathLike, field: str = "input",
         raise DataFileError(field, f"{source} is not a readable HDF5 file ({type(err).__name__})", what) from None
     try:
         yield h5
-    except DataFileError:
+    except ConfigError:   # our own refusals (DataFileError, BudgetError) pass unchanged
         raise
     except (OSError, KeyError, ValueError, TypeError, RuntimeError) as err:   # libhdf5 on a damaged file
         raise DataFileError(field, f"{source} is not a readable HDF5 file ({type(err).__name__})", what) from None
