@@ -36,18 +36,16 @@ def hostile_files(tmp_path_factory, fault_ckpt):
 
 def _fill(folder) -> None:
     """Fill the file system of ``folder`` to the last byte."""
-    with open(folder / "filler", "wb") as f:
+    with open(folder / "filler", "wb", buffering=0) as f:
         try:
             while True:
                 f.write(b"\0" * 4096)
-                f.flush()
         except OSError:
             pass
-    with open(folder / "filler-tail", "wb") as f:   # the last partial page
+    with open(folder / "filler-tail", "wb", buffering=0) as f:   # the last partial page
         try:
             while True:
                 f.write(b"\0")
-                f.flush()
         except OSError:
             pass
 

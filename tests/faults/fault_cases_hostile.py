@@ -37,7 +37,8 @@ HOSTILE_CASES: tuple[Case, ...] = (
     Case("realdata", ("output={full}/real", "par={b1855_par}", "tim={b1855_tim}"), "full/real/", 101,
          note="the staged outputs; the staging folder is removed"),
     Case("train", ("hydra.run.dir={full}/run",), "full/run/.hydra/", 101, note="Hydra's config files"),
-    Case("evaluate", ("paths.output_dir={full}/out",), "full/out/", 101, note="after the scoring"),
+    Case("evaluate", ("paths.data_dir={full}/data", "paths.output_dir={full}/out"), "full/data/curves/", 101,
+         note="the test set's write (its outputs' writes: the predict and figure rows)"),
     # 2. text inputs: regular files only, bounded, INCLUDE followed with the same rules
     _tim("{inc_zero_tim}", note="INCLUDE /dev/zero"),
     _tim("{inc_fifo_tim}", note="INCLUDE of a FIFO"),
