@@ -93,6 +93,14 @@ def read_text_input(path: str | os.PathLike, field: str, *, max_bytes: int = MAX
     return text
 
 
+def withhold_quotes(message: str) -> str:
+    """``message`` with every quoted passage replaced by ``'…'``: a library's error about an INCLUDEd file
+    (possibly a system file) must not quote its content."""
+    import re
+
+    return re.sub(r"'[^']*'?|\"[^\"]*\"?", "'…'", message)
+
+
 def tim_include_names(text: str) -> list[str]:
     """The file names of a tim text's ``INCLUDE`` lines, in order (PINT's reading: first word, any case)."""
     names = []

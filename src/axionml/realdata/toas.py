@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from axionml.exceptions import DataFileError
-from axionml.io.textinput import read_tim_tree
+from axionml.io.textinput import read_tim_tree, withhold_quotes
 from axionml.realdata.timing_sanity import check_timing_sanity
 
 #: The PINT example data set used by default.
@@ -177,7 +177,8 @@ def load_timing_data(par: Path, tim: Path) -> TimingData:
     par, tim = Path(par), Path(tim)
     tim_text = read_text(tim, "tim")
     n_text = check_tim_text(tim_text, tim.name)
-    _ = [check_tim_text(text, path.name) for path, text in read_tim_tree(tim)[1:]]   # INCLUDEd files, same rules
+    included = read_tim_tree(tim)[1:]   # the INCLUDEd files: regular, bounded, the same TOA-line rules
+    _ = [check_tim_text(text, path.name) for path, text in included]
     model = load_model(par)
     from pint.residuals import Residuals
     from pint.toa import TOAs
@@ -188,8 +189,9 @@ def load_timing_data(par: Path, tim: Path) -> TimingData:
                 model.remove_component("AbsPhase")  # its TZR TOA would need clock files
             toas = TOAs(str(tim))
     except Exception as err:  # noqa: BLE001 - PINT's tim reader raises ValueError, RuntimeError, IndexError, ...
+        detail = str(err).splitlines()[0][:120] if str(err) else ''
         raise DataFileError("tim", f"PINT cannot read {tim.name} ({type(err).__name__}: "
-                            f"{str(err).splitlines()[0][:120] if str(err) else ''})", "a tim file PINT reads") from err
+                            f"{withhold_quotes(detail) if included else detail})", "a tim file PINT reads") from err
     if toas.ntoas == 0:
         raise DataFileError("tim", f"{tim.name} holds no TOA", "a tim file with TOA lines")
     if n_text >= 0 and "INCLUDE" not in tim_text.upper() and toas.ntoas != n_text:
