@@ -109,7 +109,7 @@ def make_hostile_files(folder: Path, files: dict[str, str], freqs_hz: np.ndarray
     psr_line = next(line for line in par_text.splitlines() if line.split()[:1] in (["PSR"], ["PSRJ"]))
     for stem, psr in (("a", "J1/2"), ("b", "J1_2")):
         (pair_dir / f"{stem}.par").write_text(par_text.replace(psr_line, f"PSR {psr}"))
-        (pair_dir / f"{stem}.tim").write_text(tim_text)
+        (pair_dir / f"{stem}.tim").write_text(Path(files["b1855_tim"]).read_text())   # L-wide_PUPPI TOAs too
     out["same_names"] = str(pair_dir)
     # --- HDF5 inputs that point elsewhere
     rng = np.random.default_rng(1)

@@ -151,7 +151,11 @@ class RealDataSettings:
         par, tim = Path(self.par), Path(self.tim)
         for name, path in (("par", par), ("tim", tim)):
             if not path.is_file():
-                raise DataFileError(name, f"no such file {path}", "an existing par/tim file")
+                from axionml.io.textinput import file_kind   # a FIFO or /dev/zero is named as such
+
+                problem = f"{path} is {file_kind(path.stat().st_mode)}, not a regular file" if path.exists() else \
+                    f"no such file {path}"
+                raise DataFileError(name, problem, "an existing par/tim file")
         return [(par, tim)]
 
 

@@ -68,7 +68,7 @@ def _refuse_toas(name: str, label: str, values: np.ndarray, low: float, high: fl
         first = int(np.flatnonzero(bad)[0])
         raise DataFileError("tim", f"{int(bad.sum())} of {bad.size} TOAs of {name} have a {label} outside "
                             f"[{low:g}, {high:g}] {unit} (first: TOA {first}, {float(values[first]):.6g} {unit})",
-                            f"{label}s of real pulsar TOAs")
+                            f"{label} values of real pulsar TOAs")
 
 
 def tim_efacs(texts: list[str]) -> list[float]:
