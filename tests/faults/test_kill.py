@@ -200,3 +200,27 @@ def test_a_killed_training_resumes_into_its_own_folder_and_leaves_no_empty_run_f
     assert again.returncode == 2 and len(again.stderr.strip().splitlines()) == 1, again.stderr[-2000:]
     assert again.stderr.startswith("train.py: error: ckpt_path: ")
     assert sorted(p.name for p in (tmp_path / "outputs").iterdir()) == ["first"]
+
+
+def test_a_killed_realdata_leaves_a_staging_folder_the_next_run_removes(tmp_path):
+    """SIGKILL while ``axionml realdata`` writes its staged outputs; the rerun removes the orphaned
+    ``.realdata-*.partial`` folder (its writer is gone) and publishes the complete set."""
+    env = environment(tmp_path)
+    out = tmp_path / "real"
+    cmd = [sys.executable, "-m", "axionml.cli", "realdata", f"output={out}", "realdata.n_sim=200",
+           "realdata.limits.enabled=false"]
+    proc = subprocess.Popen(cmd, env=env, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    start = time.monotonic()
+    while proc.poll() is None and not list(out.glob(".realdata-*.partial")):
+        if time.monotonic() - start > 900:
+            proc.kill()
+            pytest.fail("realdata never reached its staged writes")
+        time.sleep(0.002)
+    if proc.poll() is not None:
+        pytest.skip("realdata finished before the staging folder was seen")
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=60)
+    assert list(out.glob(".realdata-*.partial")), "the kill left no staging folder to clean"
+    run_to_end(cmd, env, tmp_path)
+    assert not list(out.glob(".realdata-*.partial")), "the rerun did not remove the killed run's staging folder"
+    assert list(out.glob("*.summary.json"))

@@ -77,3 +77,18 @@ def test_loading_a_damaged_file_names_the_dataset(capsys):
     with pytest.raises(DataFileError, match=r": x: checksum mismatch"):
         CurveSet.load(path)
 
+
+
+def test_a_cached_set_that_fails_validation_is_rebuilt_and_named(capsys, caplog):
+    """Consistent checksums are not enough: a label of 7 (re-summed after the edit) fails CurveSet.validate."""
+    from axionml.io.checksum import store_checksums
+
+    path = _build(capsys)
+    with h5py.File(path, "r+") as h5:
+        h5["label"][0] = 7
+        store_checksums(h5)
+    caplog.clear()
+    with caplog.at_level(logging.WARNING, logger="axionml.data.build"):
+        assert _build(capsys) == path
+    assert path in caplog.text and "label" in caplog.text and "rebuilding" in caplog.text
+    assert set(np.unique(CurveSet.load(path).label)) <= {0, 1}

@@ -78,3 +78,18 @@ def test_symlink_loops_dotdot_and_devices(tmp_path, monkeypatch):
     assert not (tmp_path / "here" / "a").exists()
     with pytest.raises(ConfigError, match="character device"):
         check_output_dir("output", "/dev/full")
+
+
+def test_staging_folders_of_killed_runs_are_removed(tmp_path):
+    from axionml.io.atomic import _host_tag
+    from axionml.realdata.outputs import staged_outputs
+
+    dead = tmp_path / f".realdata-{_host_tag()}.99999999.abcd1234.partial"   # a pid that no process has
+    live = tmp_path / f".realdata-{_host_tag()}.{os.getpid()}.efgh5678.partial"
+    for folder in (dead, live):
+        folder.mkdir()
+        (folder / "B1855+09_L.h5").write_bytes(b"half")
+    published: list = []
+    with staged_outputs(tmp_path, published) as stage:
+        (stage / "new.csv").write_text("1\n")
+    assert not dead.exists() and live.exists() and (tmp_path / "new.csv").is_file()
