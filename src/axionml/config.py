@@ -327,6 +327,7 @@ def instantiate_checked(node, field: str, expected: type | None = None, **kwargs
     """
     from hydra.errors import InstantiationException
     from hydra.utils import instantiate
+    from omegaconf.errors import OmegaConfBaseException
 
     wanted = f"a node whose _target_ builds {expected.__name__}" if expected else f"a valid {field} config"
     if node is None:
@@ -335,6 +336,11 @@ def instantiate_checked(node, field: str, expected: type | None = None, **kwargs
         obj = instantiate(node, **kwargs)
     except InstantiationException as err:
         raise config_error_from(err, field, wanted) from err
+    except OmegaConfBaseException as err:   # an interpolation of this node that does not resolve: name the node
+        key = getattr(err, "full_key", None) or getattr(err, "key", None)
+        problem = (str(err).split("full_key:")[0].strip().splitlines() or [type(err).__name__])[0]
+        raise ConfigError(f"{field}.{key}" if key and not str(key).startswith(field) else (key or field), problem,
+                          wanted) from None
     if expected is not None and not isinstance(obj, expected):
         raise ConfigError(f"{field}._target_", f"built {type(obj).__name__}",
                           f"{expected.__module__}.{expected.__name__}")

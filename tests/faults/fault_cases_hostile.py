@@ -103,6 +103,8 @@ HOSTILE_CASES: tuple[Case, ...] = (
     Case("ablation", ("sweep_dir={sweep_run_empty}",), "curriculum.json", 109, note='"run": []'),
     Case("ablation", ("sweep_dir={sweep_deep}",), "curriculum.json", 109, note="nested 100000 deep"),
     Case("figure peak", ("physics.rho_gev_cm3=5e-324",), "physics.rho_gev_cm3", 109),
+    Case("figure peak", ('physics.rho_gev_cm3=${oc.decode:"[1"}',), "physics", 109,
+         note="a resolver error inside a node blamed 'config'"),
     Case("train realdata", ("simulator.noise_model={noise_json_deep}",), "simulator.noise_model", 109,
          note="a noise.json nested 100000 deep"),
     Case("realdata", ("output=/dev/full",), "output", 109, note="a character device, not 'a regular file'"),

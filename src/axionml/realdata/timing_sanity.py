@@ -17,8 +17,8 @@ and raises one :class:`~axionml.exceptions.DataFileError` naming the file and th
 
 A residual rms above :data:`MAX_RMS_PERIOD_FRACTION` of the spin period (phase-wrapped residuals of a
 model that does not describe its TOAs have rms ≈ P/√12 ≈ 0.29 P) is warned about, not refused: the
-synthetic pairs of the test suite are such pairs.  Fewer unknown keys are warned about by name (a typo'd key would otherwise be ignored silently).  TOAs PINT
-skipped (tim ``SKIP``/``EMIN``/``EMAX``/``FMIN``/``FMAX``) are logged with their count.
+synthetic pairs of the test suite are such pairs.  Fewer unknown keys are warned about by name (a typo'd
+key would otherwise be ignored silently).
 """
 
 from __future__ import annotations
