@@ -47,7 +47,7 @@ def alarm(seconds: int):
     """
     import faulthandler
 
-    def ring(signum, frame):  # noqa: ARG001
+    def ring(signum, frame):
         raise RowTimeout(f"still running after {seconds} s")
 
     previous = signal.signal(signal.SIGALRM, ring)

@@ -58,6 +58,5 @@ def test_declared_shapes_are_checked_before_reading(tmp_path):
 def test_a_fifo_is_refused_before_libhdf5_opens_it(tmp_path):
     fifo = tmp_path / "p.h5"
     os.mkfifo(fifo)
-    with pytest.raises(DataFileError, match="is a FIFO"):
-        with open_input_h5(fifo):
-            pass
+    with pytest.raises(DataFileError, match="is a FIFO"), open_input_h5(fifo):
+        pass

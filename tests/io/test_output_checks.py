@@ -18,12 +18,12 @@ from axionml.io.paths import check_output_dir, check_output_file
 def tiny_tmpfs(tmp_path):
     folder = tmp_path / "tiny"
     folder.mkdir()
-    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(folder)], capture_output=True,
+    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(folder)], capture_output=True, check=False,
                           text=True)
     if done.returncode != 0:
         pytest.skip(f"a tmpfs cannot be mounted here ({done.stderr.strip() or done.returncode})")
     yield folder
-    subprocess.run(["umount", "-l", str(folder)], capture_output=True)
+    subprocess.run(["umount", "-l", str(folder)], capture_output=True, check=False)
 
 
 def test_an_hdf5_write_on_a_full_disk_is_one_error_and_leaves_nothing(tiny_tmpfs):

@@ -5,11 +5,11 @@ from __future__ import annotations
 import logging
 
 import pytest
+from realdata_helpers import PAR, tim_text
 
 from axionml.exceptions import DataFileError
 from axionml.realdata.timing_sanity import tim_efacs, unknown_par_keys
 from axionml.realdata.toas import load_timing_data
-from realdata_helpers import PAR, tim_text
 
 pytestmark = pytest.mark.filterwarnings("ignore")
 

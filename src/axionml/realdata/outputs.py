@@ -24,11 +24,11 @@ import numpy as np
 from axionml.data.curves import SPLIT_TEST, CurveSet
 from axionml.evaluate import report
 from axionml.exceptions import ConfigError
+from axionml.io.atomic import STAGE_PREFIX, STAGE_SUFFIX, clean_orphan_dirs, stage_prefix
 from axionml.realdata.figure import draw_curves
 from axionml.realdata.noisefile import noise_model_dict
 from axionml.realdata.pipeline import PulsarResult, clopper_pearson
 from axionml.realdata.toas import safe_name
-from axionml.io.atomic import STAGE_PREFIX, STAGE_SUFFIX, clean_orphan_dirs, stage_prefix
 
 
 def output_stem(folder: Path, psr: str, backend: str) -> Path:

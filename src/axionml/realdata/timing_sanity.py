@@ -87,8 +87,8 @@ def tim_efacs(texts: list[str]) -> list[float]:
 
 def unknown_par_keys(par_text: str) -> list[str]:
     """Keys of a par file that PINT neither knows nor ignores on purpose (PINT's own alias table)."""
-    from pint.models.timing_model import AllComponents, ignore_params, ignore_prefix
     from pint.exceptions import PrefixError, UnknownParameter
+    from pint.models.timing_model import AllComponents, ignore_params, ignore_prefix
     from pint.utils import split_prefixed_name
 
     components = AllComponents()
