@@ -93,6 +93,7 @@ HOSTILE_CASES: tuple[Case, ...] = (
     Case("realdata", (*B1855, "tim={freq_huge_tim}"), "tim", 106, note="a TOA at 1e30 Hz"),
     Case("realdata", (*B1855, "tim={mjd_negative_tim}"), "tim", 106, note="a TOA at MJD -100"),
     Case("realdata", (*B1855, "tim={mjd_future_tim}"), "tim", 106, note="a TOA at MJD 416794"),
+    Case("realdata", (*B1855, "tim={inc_emax_tim}"), "tim", 106, note="TOAs PINT drops in an INCLUDEd part (EMAX)"),
     Case("realdata-train", (*B1855, "tim={efac_huge_tim}"), "tim", 106,
          note="refused before a noise.json train.py would refuse is written"),
     Case("realdata-train", ("par={f0_huge_par}", "tim={short_tim}"), "par", 106),
@@ -123,4 +124,5 @@ HOSTILE_CASES: tuple[Case, ...] = (
     Case("figure peak", ("+hydra.callbacks.x._target_=builtins.print",), "hydra.callbacks", 111),
     Case("figure waterfall", ("hydra.verbose=true",), "hydra.verbose", 111),
     _par("{esc_name_par}", klass=111, note="ESC sequences in the PSR name"),
+    Case("realdata", (*B1855, "tim={esc_flag_tim}"), "tim", 111, note="an ESC sequence in a backend flag"),
 )

@@ -103,6 +103,10 @@ def make_hostile_files(folder: Path, files: dict[str, str], freqs_hz: np.ndarray
     write("freq_huge.tim", _replace_toa_field(tim_text, 1, "1e24"))
     write("mjd_negative.tim", _replace_toa_field(tim_text, 2, "-100.5"))
     write("mjd_future.tim", _replace_toa_field(tim_text, 2, "416794.5"))
+    write("esc_flag.tim", tim_text.replace(" -f ", " -f \x1b[2J", 1))
+    part = folder / "emax_part.tim"   # an INCLUDEd part whose EMAX makes PINT drop most of its TOAs
+    part.write_text(_with_tim_line(tim_text, "EMAX 1.0"))
+    write("inc_emax.tim", "FORMAT 1\nINCLUDE emax_part.tim\n")
     # --- two pulsars whose names sanitise alike, in one folder
     pair_dir = folder / "same_names"
     pair_dir.mkdir(exist_ok=True)

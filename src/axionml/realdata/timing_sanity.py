@@ -12,7 +12,7 @@ and raises one :class:`~axionml.exceptions.DataFileError` naming the file and th
 * a TOA uncertainty (raw, after the tim's ``EFAC``/``EQUAD``, and after the par's) is outside
   :data:`SIGMA_RANGE_S`;
 * a tim ``EFAC`` command or a par ``EFAC``/``T2EFAC`` is outside :data:`EFAC_RANGE`;
-* the pulsar's name holds control characters (an ESC sequence would reach the terminal);
+* the pulsar's name or a TOA's flag holds control characters (an ESC sequence would reach the terminal);
 * the par holds more than :data:`MAX_UNKNOWN_PAR_KEYS` keys PINT does not know (not a par file).
 
 A residual rms above :data:`MAX_RMS_PERIOD_FRACTION` of the spin period (phase-wrapped residuals of a
@@ -123,6 +123,10 @@ def check_timing_sanity(par: Path, tim: Path, model, toas, resid_s: np.ndarray, 
     if any(not ch.isprintable() for ch in psr):   # an ESC sequence would reach the terminal through every log line
         raise DataFileError("par", f"{par.name}: the PSR name holds {sum(not c.isprintable() for c in psr)} control "
                             "character(s)", "a pulsar name of printable characters")
+    for k, flags in enumerate(toas.table["flags"]):   # backend names reach file names and every log line
+        if not all(str(key).isprintable() and str(value).isprintable() for key, value in flags.items()):
+            raise DataFileError("tim", f"{tim.name}: TOA {k}: a flag holds control characters",
+                                "tim flags of printable characters")
     f0 = float(model.F0.value)
     if not (F0_RANGE_HZ[0] <= f0 <= F0_RANGE_HZ[1]):
         raise DataFileError("par", f"{par.name}: F0 = {f0:g} Hz", f"a pulsar's spin frequency in "

@@ -178,7 +178,7 @@ def load_timing_data(par: Path, tim: Path) -> TimingData:
     tim_text = read_text(tim, "tim")
     n_text = check_tim_text(tim_text, tim.name)
     included = read_tim_tree(tim)[1:]   # the INCLUDEd files: regular, bounded, the same TOA-line rules
-    _ = [check_tim_text(text, path.name) for path, text in included]
+    counts = [check_tim_text(text, path.name) for path, text in included]
     model = load_model(par)
     from pint.residuals import Residuals
     from pint.toa import TOAs
@@ -194,8 +194,10 @@ def load_timing_data(par: Path, tim: Path) -> TimingData:
                             f"{withhold_quotes(detail) if included else detail})", "a tim file PINT reads") from err
     if toas.ntoas == 0:
         raise DataFileError("tim", f"{tim.name} holds no TOA", "a tim file with TOA lines")
-    if n_text >= 0 and "INCLUDE" not in tim_text.upper() and toas.ntoas != n_text:
-        raise DataFileError("tim", f"PINT read {toas.ntoas} of the {n_text} TOA lines of {tim.name}",
+    if n_text >= 0 and min(counts, default=0) >= 0 and toas.ntoas != n_text + sum(counts):   # INCLUDEs counted
+        raise DataFileError("tim", f"PINT read {toas.ntoas} of the {n_text + sum(counts)} TOA lines of {tim.name}"
+                            f"{' and its INCLUDEs' if included else ''} (it drops TOAs after SKIP and outside "
+                            "EMIN/EMAX/FMIN/FMAX)",
                             "TOA lines PINT accepts")
     freq = toas.get_freqs().to_value("Hz")
     err_s = toas.get_errors().to_value("s")
