@@ -99,3 +99,15 @@ def test_sigterm_unwinds_the_work_and_removes_the_temporary_file(tmp_path):
     assert proc.returncode == EXIT_TERMINATED
     assert err.strip().splitlines() == ["prog: error: terminated (SIGTERM)"]
     assert list(tmp_path.iterdir()) == []   # neither the target nor the temporary file
+
+
+def test_control_characters_in_a_message_are_escaped():
+    """An ESC sequence read from a file (a PSR name) reaches the terminal escaped, never raw."""
+    import io
+
+    from axionml.exceptions import DataFileError
+    from axionml.guard import report_failure
+
+    stream = io.StringIO()
+    assert report_failure("axionml", DataFileError("par", "name '\x1b[2JB1855'"), stream) == 2
+    assert "\x1b" not in stream.getvalue() and "\\x1b[2JB1855" in stream.getvalue()

@@ -109,6 +109,8 @@ def report_failure(prog: str, err: BaseException, stream=None) -> int:
     """Print the one line for ``err`` (and the traceback when debugging); return the exit status."""
     stream = sys.stderr if stream is None else stream
     message, status = describe_failure(err)
+    # control characters from a file (an ESC sequence in a PSR name, quoted by PINT) are shown escaped, not sent raw
+    message = "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in message)
     if debug_enabled():
         traceback.print_exception(type(err), err, err.__traceback__, file=stream)
     elif status == EXIT_FAILURE:

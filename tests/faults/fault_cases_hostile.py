@@ -25,8 +25,8 @@ def _tim(value: str, field: str = "tim", **kw) -> Case:
     return Case("realdata", (*B1855, f"tim={value}"), field, 102, **kw)
 
 
-def _par(value: str, klass: int = 106, **kw) -> Case:
-    return Case("realdata", (f"par={value}", "tim={short_tim}"), "par", klass, **kw)
+def _par(value: str, klass: int = 106, field: str = "par", **kw) -> Case:
+    return Case("realdata", (f"par={value}", "tim={short_tim}"), field, klass, **kw)
 
 
 HOSTILE_CASES: tuple[Case, ...] = (
@@ -43,15 +43,15 @@ HOSTILE_CASES: tuple[Case, ...] = (
     _tim("{inc_zero_tim}", note="INCLUDE /dev/zero"),
     _tim("{inc_fifo_tim}", note="INCLUDE of a FIFO"),
     _tim("{inc_system_tim}", absent="root:", note="INCLUDE /etc/passwd: its content is not quoted"),
-    _tim("{inc_missing_tim}", note="INCLUDE of a missing file"),
-    _tim("{inc_cycle_tim}", note="a tim that INCLUDEs itself"),
-    _tim("{inc_folder_tim}", note="INCLUDE of a folder"),
-    _tim("{bom_tim}", note="a UTF-8 byte-order mark"),
-    _tim("{utf16_tim}"),
+    _tim("{inc_missing_tim}", "tim: no such file", note="INCLUDE of a missing file"),
+    _tim("{inc_cycle_tim}", "(a cycle)", note="a tim that INCLUDEs itself"),
+    _tim("{inc_folder_tim}", "is a folder", note="INCLUDE of a folder"),
+    _tim("{bom_tim}", "byte-order mark", note="a UTF-8 byte-order mark"),
+    _tim("{utf16_tim}", "UTF-16"),
     _tim("{fifo}", note="the tim itself a FIFO"),
     _tim("/dev/zero"),
     _tim("/dev/full"),
-    Case("realdata", ("par={bom_par}", "tim={short_tim}"), "par", 102, note="a BOM-prefixed par"),
+    Case("realdata", ("par={bom_par}", "tim={short_tim}"), "par: bom.par starts with a UTF-8 byte-order mark", 102, note="a BOM-prefixed par"),
     Case("realdata", ("par={fifo}", "tim={short_tim}"), "par", 102),
     Case("realdata", ("par=/dev/zero", "tim={short_tim}"), "par", 102),
     Case("realdata-train", (*B1855, "tim={inc_zero_tim}"), "tim", 102),
@@ -66,7 +66,7 @@ HOSTILE_CASES: tuple[Case, ...] = (
          note="external raw storage in /etc/passwd"),
     Case("predict", ("input={fifo_h5}",), "input", 103, note="a FIFO named .h5"),
     Case("predict", ("input=/dev/zero",), "input", 103),
-    Case("predict", ("input={h5_wide}",), "x", 103, note="x declares more columns than freqs_hz has"),
+    Case("predict", ("input={h5_wide}",), "x: declares shape", 103, note="x declares more columns than freqs_hz has"),
     # 4. outputs that would overwrite each other
     Case("realdata", ("par={same_names}",), "par", 104, note="PSR J1/2 and PSR J1_2 in one folder"),
     # 5. declared sizes: refused by the setting's name before the allocation
@@ -116,13 +116,14 @@ HOSTILE_CASES: tuple[Case, ...] = (
     Case("figure peak", ("paths.figures_dir={loop}/figs",), "paths.figures_dir", 110),
     Case("predict", ("output={tmp}/{long_name}.csv",), "output", 110, note="a name over NAME_MAX"),
     # 11. garbage that was accepted silently
-    Case("ablation", ("sweep_dir={sweep_run_string}",), "curriculum.json", 111, note='"run": "extremely_low"'),
+    Case("ablation", ("sweep_dir={sweep_run_string}",), "curriculum.json: run", 111, note='"run": "extremely_low"'),
     Case("ablation", ("sweep_dir={sweep_label_inf}",), "label_fraction", 111),
     Case("ablation", ("sweep_dir={sweep_label_negative}",), "label_fraction", 111),
     Case("figure peak", ("physics.rho_gev_cm3=1e308",), "physics.rho_gev_cm3", 111, note="a NaN figure"),
     Case("train", ("+trainer.max_epochs=-1",), "trainer.max_epochs", 111),
     Case("figure peak", ("+hydra.callbacks.x._target_=builtins.print",), "hydra.callbacks", 111),
     Case("figure waterfall", ("hydra.verbose=true",), "hydra.verbose", 111),
-    _par("{esc_name_par}", klass=111, note="ESC sequences in the PSR name"),
-    Case("realdata", (*B1855, "tim={esc_flag_tim}"), "tim", 111, note="an ESC sequence in a backend flag"),
+    _par("{esc_name_par}", klass=111, field="PSR name holds", absent="\x1b", note="ESC sequences in the PSR name"),
+    Case("realdata", (*B1855, "tim={esc_flag_tim}"), "a flag holds control characters", 111, absent="\x1b",
+         note="an ESC sequence in a backend flag"),
 )

@@ -93,8 +93,8 @@ def make_hostile_files(folder: Path, files: dict[str, str], freqs_hz: np.ndarray
     lines = [line for line in par_text.splitlines() if not line.startswith("F0 ")]
     write("f0_huge.par", "\n".join(lines + ["F0 1e10 1"]) + "\n")
     write("f0_tiny.par", "\n".join(lines + ["F0 1e-6 1"]) + "\n")
-    write("esc_name.par", par_text.replace("PSR ", "PSR \x1b[2J\x1b[31m", 1) if "PSR " in par_text
-          else "PSRJ \x1b[2J" + par_text)
+    psr_line = next(line for line in par_text.splitlines() if line.split()[:1] in (["PSR"], ["PSRJ"]))
+    write("esc_name.par", par_text.replace(psr_line, f"PSR \x1b[2J\x1b[31m{psr_line.split()[1]}\x1b[0m"))
     write("unknown_keys.par", par_text + "".join(f"NOSUCHKEY{k} {k}\n" for k in range(100_000)))
     write("tiny_error.tim", _replace_toa_field(tim_text, 3, "1e-30"))
     write("huge_error.tim", _replace_toa_field(tim_text, 3, "1e9"))
@@ -110,7 +110,6 @@ def make_hostile_files(folder: Path, files: dict[str, str], freqs_hz: np.ndarray
     # --- two pulsars whose names sanitise alike, in one folder
     pair_dir = folder / "same_names"
     pair_dir.mkdir(exist_ok=True)
-    psr_line = next(line for line in par_text.splitlines() if line.split()[:1] in (["PSR"], ["PSRJ"]))
     for stem, psr in (("a", "J1/2"), ("b", "J1_2")):
         (pair_dir / f"{stem}.par").write_text(par_text.replace(psr_line, f"PSR {psr}"))
         (pair_dir / f"{stem}.tim").write_text(Path(files["b1855_tim"]).read_text())   # L-wide_PUPPI TOAs too
