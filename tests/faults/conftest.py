@@ -57,8 +57,8 @@ def full_disk(tmp_path):
 
     folder = tmp_path / "full"
     folder.mkdir()
-    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(folder)], capture_output=True, check=False,
-                          text=True)
+    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(folder)], capture_output=True,
+                          check=False, text=True)
     if done.returncode != 0:
         pytest.skip(f"a tmpfs cannot be mounted here ({done.stderr.strip() or done.returncode}): no full disk to test")
     try:

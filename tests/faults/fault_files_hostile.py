@@ -135,7 +135,8 @@ def make_hostile_files(folder: Path, files: dict[str, str], freqs_hz: np.ndarray
     out["h5_virtual_missing"] = _h5_with(folder / "virtual_missing.h5", freqs_hz, virtual(str(folder / "gone.h5")))
     n_rows = max(1, os.path.getsize("/etc/passwd") // (4 * freqs_hz.size))
     out["h5_external_storage"] = _h5_with(folder / "external_storage.h5", freqs_hz, lambda h5: h5.create_dataset(
-        "x", shape=(n_rows, freqs_hz.size), dtype=np.float32, external=[("/etc/passwd", 0, 4 * n_rows * freqs_hz.size)]))
+        "x", shape=(n_rows, freqs_hz.size), dtype=np.float32,
+        external=[("/etc/passwd", 0, 4 * n_rows * freqs_hz.size)]))
     out["h5_wide"] = _h5_with(folder / "wide.h5", freqs_hz, lambda h5: h5.create_dataset(
         "x", shape=(10, freqs_hz.size + 1), dtype=np.float32))
     out["h5_gzip_declared"] = _h5_with(folder / "gzip_declared.h5", freqs_hz, lambda h5: h5.create_dataset(

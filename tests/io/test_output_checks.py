@@ -18,8 +18,8 @@ from axionml.io.paths import check_output_dir, check_output_file
 def tiny_tmpfs(tmp_path):
     folder = tmp_path / "tiny"
     folder.mkdir()
-    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(folder)], capture_output=True, check=False,
-                          text=True)
+    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(folder)], capture_output=True,
+                          check=False, text=True)
     if done.returncode != 0:
         pytest.skip(f"a tmpfs cannot be mounted here ({done.stderr.strip() or done.returncode})")
     yield folder

@@ -284,7 +284,7 @@ STAGE_SUFFIX = ".partial"
 
 
 def stage_prefix(prefix: str = STAGE_PREFIX) -> str:
-    """``<prefix><host>.<pid>.``: the start of a staging folder's name, naming its writer (for :func:`clean_orphan_dirs`)."""
+    """``<prefix><host>.<pid>.``: the start of a staging folder's name, which names its writer."""
     return f"{prefix}{_host_tag()}.{os.getpid()}."
 
 

@@ -84,7 +84,7 @@ def _gib(n: float) -> str:
 
 
 def check_budget(field: str, n_bytes: float, what: str, allowed: str | None = None) -> None:
-    """Raise :class:`BudgetError` naming ``field`` when ``n_bytes`` (what ``what`` would allocate) exceeds the budget."""
+    """Raise :class:`BudgetError` naming ``field`` when ``n_bytes`` (what ``what`` allocates) exceeds the budget."""
     room, source = available_memory_bytes()
     budget = room * BUDGET_FRACTION
     if not (n_bytes <= budget):   # NaN too
