@@ -34,8 +34,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from axionml.building import instantiate_checked
 from axionml.commands.common import evaluate_settings, physics_settings
-from axionml.config import instantiate_checked
 from axionml.data.build import ensure_curve_set, load_spec
 from axionml.data.curves import CurveSet
 from axionml.evaluate import report
@@ -43,7 +43,6 @@ from axionml.evaluate.scoring import (
     FIXED_THRESHOLD,
     check_grid,
     fitting_factor,
-    load_model,
     network_scores,
     null_whiteness,
     operating_threshold,
@@ -62,7 +61,8 @@ from axionml.evaluate.summary import (
 from axionml.exceptions import ConfigError
 from axionml.figures.efficiency import plot_efficiency
 from axionml.figures.negative_control import plot_negative_control
-from axionml.figures.roc import plot_roc
+from axionml.figures.roc import operating_points, plot_roc
+from axionml.io.paths import check_input_file, check_output_dir, check_relative_name
 
 if TYPE_CHECKING:  # pragma: no cover
     from omegaconf import DictConfig
@@ -90,8 +90,6 @@ def output_dir(output_root: Path, settings: EvaluateSettings, ckpt: str | None) 
 
 def _check_folders(cfg: DictConfig, settings: EvaluateSettings, ckpt: str | None) -> Path:
     """The curve folder, the output folder and the checkpoint, checked before any work; the output folder."""
-    from axionml.io.paths import check_input_file, check_output_dir, check_relative_name
-
     if settings.output_subdir:
         check_relative_name("evaluate.output_subdir", str(settings.output_subdir))
     check_output_dir("paths.data_dir", Path(str(cfg.paths.data_dir)) / "curves")
@@ -99,6 +97,12 @@ def _check_folders(cfg: DictConfig, settings: EvaluateSettings, ckpt: str | None
     if ckpt:
         check_input_file("ckpt", str(ckpt), "an axionml checkpoint (.ckpt) written by train.py")
     return out
+
+
+def _load_model(ckpt):
+    from axionml.training.checkpoint import load_model  # deferred: torch + Lightning (~2 s), not for bound_only
+
+    return load_model(ckpt)
 
 
 def run(cfg: DictConfig) -> list[Path]:
@@ -114,7 +118,7 @@ def run(cfg: DictConfig) -> list[Path]:
     physics = physics_settings(cfg)
     ckpt = None if settings.bound_only else cfg.get("ckpt")
     _check_folders(cfg, settings, ckpt)
-    module = None if settings.bound_only else load_model(ckpt)
+    module = None if settings.bound_only else _load_model(ckpt)
     threshold_source = ""
     if module is not None:  # the network's operating point: evaluate.threshold, else the checkpoint's calibrated one
         threshold, threshold_source = operating_threshold(settings.threshold, module)
@@ -153,7 +157,7 @@ def run(cfg: DictConfig) -> list[Path]:
                 + ("" if module is None else "\nThreshold-free comparison with the bound (ΔAUC = network − optimal):"
                    "\n\n" + report.markdown_bound_table(rows, labels)))
     paths = [report.write_text_atomic(out / "table1.md", table_md), report.write_csv_atomic(out / "table1.csv", rows),
-             plot_roc(rocs, out, "roc", title)]
+             plot_roc(rocs, out, "roc", title, points=operating_points(rows, labels))]
 
     null_mask = curves.label == 0
     per_epoch_fpr = (float(np.mean(net[null_mask] > settings.threshold)) if null_mask.any() and net is not None
@@ -179,4 +183,8 @@ def run(cfg: DictConfig) -> list[Path]:
     if settings.ensemble.enabled and module is not None:
         summary["ensemble"] = ensemble_summary(model, module, definition, tiers, per_epoch_fpr, settings, rng)
     paths.append(report.write_json_atomic(out / "summary.json", summary))
+    if module is not None:
+        from axionml.evaluate.run_board import add_to_run_tensorboard  # deferred: torch's writer, only with a network
+
+        add_to_run_tensorboard(ckpt, out.name, table_md, paths[2])
     return paths

@@ -1,6 +1,6 @@
 """``axionml realdata-train [par=FILE tim=FILE] [overrides...]``: a network matched to one real data set.
 
-The one-command form of ``axionml realdata`` + ``python train.py experiment=realdata`` (issue 13):
+The one-command form of ``axionml realdata`` + ``axionml train experiment=realdata``:
 
 1. the par/tim pair (default: PINT's bundled B1855+09) is read and checked, its TOAs of the
    ``realdata.grid`` backend are cut into masked epochs, outlier epochs are dropped by the same rule as
@@ -14,7 +14,8 @@ The one-command form of ``axionml realdata`` + ``python train.py experiment=real
    curriculum runs (:func:`axionml.training.run.run_curriculum`) in ``<paths.output_dir>/train/<time>``.
 
 It prints the noise-model file and the final checkpoint, which ``axionml realdata ckpt=...`` (same
-par/tim) then uses.  ``realdata.grid.flag_value=auto`` works only when the pair has one backend grid.
+par/tim) then uses.  With ``realdata.grid.flag_value=auto`` (the default) and several backends, the one
+with the most TOAs is used.
 """
 
 from __future__ import annotations
@@ -24,9 +25,22 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+from omegaconf import OmegaConf, open_dict
 
-from axionml.config import instantiate_checked
+from axionml.building import instantiate_checked
+from axionml.evaluate import report
 from axionml.exceptions import ConfigError
+from axionml.io.paths import check_output_dir
+from axionml.realdata.epochs import select_toas
+from axionml.realdata.grids import backend_grids
+from axionml.realdata.noise import fit_noise
+from axionml.realdata.noisefile import noise_model_dict, read_noise_model
+from axionml.realdata.outputs import output_stem
+from axionml.realdata.robust import drop_outlier_epochs
+from axionml.realdata.settings import RealDataSettings
+from axionml.realdata.toas import load_timing_data
+from axionml.training.preflight import check_train_config
+from axionml.training.run import run_curriculum
 
 if TYPE_CHECKING:  # pragma: no cover
     from omegaconf import DictConfig
@@ -35,31 +49,32 @@ log = logging.getLogger(__name__)
 
 def fit_noise_model(cfg: DictConfig) -> Path:
     """Steps 1–2 of the module docstring; the path of the written noise-model file."""
-    from axionml.evaluate import report
-    from axionml.io.paths import check_output_dir
-    from axionml.realdata.epochs import bin_epochs, select_toas
-    from axionml.realdata.grids import backend_grids
-    from axionml.realdata.noise import fit_noise
-    from axionml.realdata.noisefile import noise_model_dict
-    from axionml.realdata.outputs import output_stem
-    from axionml.realdata.robust import drop_outlier_epochs
-    from axionml.realdata.settings import RealDataSettings
-    from axionml.realdata.toas import load_timing_data
-
     settings = instantiate_checked(cfg.realdata, "realdata", RealDataSettings, _convert_="all")
     pairs = settings.pairs()
     if len(pairs) != 1:
         raise ConfigError("par", f"a folder of {len(pairs)} pairs", "one par/tim pair (one matched model per grid)")
     folder = Path(str(cfg.paths.data_dir)) / "real"
     check_output_dir("paths.data_dir", folder)
+    from axionml.realdata.backends import check_flag_value, check_pair_text
+
+    check_flag_value(pairs, settings.grid.flag, settings.grid.flag_value)   # on the tim text, before PINT
+    check_pair_text(*pairs[0])
     data = load_timing_data(*pairs[0])
     grids, _ = backend_grids([data], settings.grid)
+    if len(grids) > 1:          # flag_value=auto with several backends: the one with the most TOAs
+        counts = {value: int(np.sum(data.flag_values(settings.grid.flag) == value)) for value in grids}
+        best = max(sorted(counts), key=counts.get)
+        log.info("%s: backends %s; training on %s (the most TOAs; realdata.grid.flag_value=<backend> picks "
+                 "another)", data.psr, ", ".join(f"{k} ({n} TOAs)" for k, n in counts.items()), best)
+        grids = {best: grids[best]}
     if len(grids) != 1:
         raise ConfigError("realdata.grid.flag_value", f"{len(grids)} backend grids ({', '.join(grids) or 'none'})",
                           "one backend, e.g. realdata.grid.flag_value=" + (next(iter(grids), "L-wide_PUPPI")))
     grid = next(iter(grids.values()))
     select = select_toas(data.flag_values(grid.flag), grid)
-    curves = bin_epochs(data.resid_s[select], data.sigma_s[select], data.freq_hz[select], data.mjd[select], grid)
+    from axionml.realdata.binning import epoch_curves
+
+    curves = epoch_curves(data, select, grid, settings.nuisance, settings.ecorr)[0]   # as axionml realdata
     # the same outlier-epoch rule as `axionml realdata` (realdata.check), so both see the same epochs
     curves, outliers = drop_outlier_epochs(curves, settings.nuisance, settings.noise, settings.check, grid.min_epochs)
     if outliers["n_dropped"]:
@@ -76,8 +91,6 @@ def fit_noise_model(cfg: DictConfig) -> Path:
 
 def grid_overrides(path: Path) -> dict[str, object]:
     """``observation.*`` values giving the noise-model file's grid (one channel per tile)."""
-    from axionml.realdata.noisefile import read_noise_model
-
     freqs = read_noise_model(path).freqs_hz
     width = float(freqs[1] - freqs[0])
     if not np.allclose(np.diff(freqs), width, rtol=1e-9, atol=0.0):
@@ -89,10 +102,6 @@ def grid_overrides(path: Path) -> dict[str, object]:
 
 def run(cfg: DictConfig) -> list[Path]:
     """Fit, write, train (module docstring); returns the noise-model file and the final checkpoint."""
-    from omegaconf import OmegaConf, open_dict
-
-    from axionml.training.preflight import check_train_config
-    from axionml.training.run import run_curriculum
 
     check_train_config(cfg)            # trainer, callbacks, logger, data folder: before any work
     path = fit_noise_model(cfg)

@@ -16,7 +16,10 @@ SNR definitions (DESIGN §4), for a signal ``s_k`` in channel ``k`` with noise `
 * ``matched``: ``sqrt(Σ_k (s_k/σ_k)²)`` — the optimal (matched-filter) SNR that bounds any detector.
 
 The evaluation's Bayes-optimal detector reuses this class for its template bank
-(:meth:`SignalModel.mass_grid_ev` + :meth:`SignalModel.template_s`).
+(:meth:`SignalModel.mass_grid_ev` + :meth:`SignalModel.template_s`; with the group delay also
+:meth:`SignalModel.edge_mass_grid_ev`).  With ``physics.delay=group`` (default) a template is the
+channel-mean group delay on this grid (:mod:`axionml.physics.group_delay`);
+:meth:`SignalModel.fine_template_s` gives it per fine frequency for the waterfall level.
 """
 
 from __future__ import annotations
@@ -167,6 +170,24 @@ class SignalModel:
         nu = lo + (np.arange(n_positions) + 0.5) * (hi - lo) / n_positions
         return np.asarray(mass_for_resonance_ev(nu, self.convention), dtype=float)
 
+    def edge_mass_grid_ev(self, n_each_side: int = 4, step_sigma: float = 0.25) -> np.ndarray:
+        """Extra bank masses (eV) for the group delay: the smeared line at every channel edge ± k·step·σ_β·ν.
+
+        With ``physics.delay=group`` the template changes fastest while the velocity-smeared line
+        (width σ_β·ν) crosses a channel edge; a grid uniform in channel position covers that poorly
+        on wide channels (fitting factor min 0.73 with 64 masses per 10 MHz channel).  Empty for the
+        paper's delay.  Only masses inside :meth:`resonance_range_hz` are returned.
+        """
+        if not getattr(self.physics, "is_group", False):
+            return np.zeros(0)
+        lo, hi = self.resonance_range_hz()
+        edges = self.freqs_hz[0] - 0.5 * self.channel_width_hz + self.channel_width_hz * np.arange(self.n_chan + 1)
+        steps = np.arange(-int(n_each_side), int(n_each_side) + 1) * float(step_sigma)
+        line = edges[:, None] * (1 + steps[None, :] * self.physics.velocity.sigma_beta)
+        nu_r = (line * (1 - self.physics.beta0())).ravel()    # the rest-frame resonance of a line seen there
+        nu_r = nu_r[(nu_r > lo) & (nu_r < hi)]
+        return np.asarray(mass_for_resonance_ev(nu_r, self.convention), dtype=float) if nu_r.size else np.zeros(0)
+
     # ------------------------------------------------------------------ templates
     def template_s(self, m_a_ev: np.ndarray | float) -> np.ndarray:
         """Axion delay Δt(ν_k) in seconds for 1/f_a = 1 GeV⁻¹, shape ``(n_m, n_chan)``.
@@ -184,6 +205,28 @@ class SignalModel:
             raise ConfigError("physics", f"delay template of shape {delay.shape} or non-finite",
                               f"finite delays of shape ({m.size}, {self.n_chan})")
         return delay
+
+    def fine_template_s(self, m_a_ev: np.ndarray | float, n_fine: int) -> np.ndarray:
+        """Group delay of ``n_fine`` equal sub-channels of every channel, 1/f_a = 1 GeV⁻¹, ``(n_m, n_chan, n_fine)`` s.
+
+        Each sub-channel's value is its own channel mean; they are offset so that their mean over a
+        channel is exactly :meth:`template_s` (the reference ν1 term of the whole channel).  What a
+        simulation that delays each fine frequency by its own amount needs (the waterfall level).
+        """
+        require_int("n_fine", n_fine, ge=1)
+        if not getattr(self.physics, "is_group", False):
+            raise ConfigError("physics.delay", f"{getattr(self.physics, 'delay_model', 'paper')!r} has no "
+                              "structure inside a channel here", "physics.delay=group")
+        m = np.atleast_1d(np.asarray(m_a_ev, dtype=float))
+        sub = self.channel_width_hz / n_fine
+        offsets = (np.arange(n_fine) + 0.5) * sub - 0.5 * self.channel_width_hz
+        freqs = (self.freqs_hz[:, None] + offsets[None, :]).ravel()
+        raw = np.asarray(self.physics.delay(freqs[None, :], m[:, None], 1.0, channel_width_hz=sub), dtype=np.float64)
+        raw = raw.reshape(m.size, self.n_chan, n_fine)
+        whole = self.template_s(m)
+        # the sub-channel means average to the channel mean; only the reference term (a constant) differs
+        shift = np.mean(whole - raw.mean(axis=2), axis=1)
+        return raw + shift[:, None, None]
 
     def snr(self, signal_s: np.ndarray, definition: str) -> np.ndarray:
         """SNR of ``signal_s`` (s, ``(..., n_chan)``) against :attr:`sigma_s` by ``definition``."""

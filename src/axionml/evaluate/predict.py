@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import h5py
 import numpy as np
 
 from axionml.exceptions import DataFileError

@@ -22,23 +22,24 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
-_PROG = "train.py"
+_PROG = ["train.py"]   # the program name of the one-line errors (``train.py`` or ``axionml train``)
 
 
 def _fail(err: BaseException, run_dir: Path | None) -> None:
     from axionml.guard import report_failure
     from axionml.training.preflight import tidy_run_dir
 
-    status = report_failure(_PROG, err)
+    status = report_failure(_PROG[0], err)
     if run_dir is not None:
         tidy_run_dir(run_dir)
     raise SystemExit(2 if status == 1 else status)
 
 
-def guard_hydra_writes() -> None:
+def guard_hydra_writes(prog: str = "train.py") -> None:
     """Install the atomic, one-line versions of Hydra's config writer and log set-up (module docstring)."""
     import hydra.core.utils as hydra_utils
 
+    _PROG[0] = prog
     if getattr(hydra_utils._save_config, "_axionml", False):
         return
     original_configure_log = hydra_utils.configure_log

@@ -7,10 +7,13 @@ from pathlib import Path
 from typing import Any
 
 from axionml.exceptions import ConfigError, DataFileError
+from axionml.realdata.coverage import CoverageSettings
+from axionml.realdata.crossfit import CrossFitSettings
 from axionml.realdata.epochs import EpochGrid
 from axionml.realdata.noise import NoiseSettings
 from axionml.realdata.nuisance import Nuisance
 from axionml.realdata.robust import NoiseCheck
+from axionml.realdata.static import LikelihoodSettings
 from axionml.realdata.toas import example_paths
 
 
@@ -78,6 +81,13 @@ class RealDataSettings:
         :class:`~axionml.realdata.epochs.EpochGrid`, :class:`~axionml.realdata.nuisance.Nuisance`,
         :class:`~axionml.realdata.noise.NoiseSettings`, :class:`LimitSettings`,
         :class:`~axionml.realdata.robust.NoiseCheck` (mappings in the config).
+    likelihood
+        :class:`~axionml.realdata.static.LikelihoodSettings`: the static-signal likelihood across the
+        pulsars of each backend grid.
+    crossfit
+        :class:`~axionml.realdata.crossfit.CrossFitSettings`: K-fold calibration of the verdict.
+    coverage
+        :class:`~axionml.realdata.coverage.CoverageSettings`: injections into the real TOAs, whole pipeline.
     n_sim
         Simulated null epochs of the fitted model (thresholds and the simulated-null FPR).
     target_fpr
@@ -91,6 +101,12 @@ class RealDataSettings:
         error before anything runs; ``true`` — such pairs are listed under ``skipped`` in
         ``combined.summary.json`` and the others are analysed (a Tempo2 ``BINARY T2`` par, like the
         9-year J1713+0747's, is converted by PINT, not skipped: :func:`~axionml.realdata.toas.load_model`).
+    ecorr
+        ``true`` (default): the par's ECORR as a covariance within each binned epoch
+        (:mod:`axionml.realdata.ecorr`); ``false``: ignored (the behaviour before it was modelled).
+    distance_model
+        Distances without a ≥ 3σ parallax: ``ne2001`` (default) | ``ne2025`` (``mwprop``, the ``ne`` extra)
+        | ``dm`` (DM / 0.03 cm⁻³; also the fallback), :mod:`axionml.realdata.distance`.
     n_workers
         Local processes that read the pairs and run the pulsar/backend analyses
         (:mod:`axionml.realdata.jobs`); ``None``: every core, 1: in this process.  The numbers do not
@@ -104,6 +120,9 @@ class RealDataSettings:
     noise: NoiseSettings = field(default_factory=NoiseSettings)
     limits: LimitSettings = field(default_factory=LimitSettings)
     check: NoiseCheck = field(default_factory=NoiseCheck)
+    likelihood: LikelihoodSettings = field(default_factory=LikelihoodSettings)
+    crossfit: CrossFitSettings = field(default_factory=CrossFitSettings)
+    coverage: CoverageSettings = field(default_factory=CoverageSettings)
     n_sim: int = 4000
     target_fpr: float = 0.05
     prior_snr: tuple[float, float] = (3.0, 8.0)
@@ -111,6 +130,8 @@ class RealDataSettings:
     seed: int = 0
     skip_bad_pairs: bool = False
     n_workers: int | None = None
+    ecorr: bool = True
+    distance_model: str = "ne2001"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "grid", _build(EpochGrid, self.grid, "realdata.grid"))
@@ -118,6 +139,9 @@ class RealDataSettings:
         object.__setattr__(self, "noise", _build(NoiseSettings, self.noise, "realdata.noise"))
         object.__setattr__(self, "limits", _build(LimitSettings, self.limits, "realdata.limits"))
         object.__setattr__(self, "check", _build(NoiseCheck, self.check, "realdata.check"))
+        object.__setattr__(self, "likelihood", _build(LikelihoodSettings, self.likelihood, "realdata.likelihood"))
+        object.__setattr__(self, "crossfit", _build(CrossFitSettings, self.crossfit, "realdata.crossfit"))
+        object.__setattr__(self, "coverage", _build(CoverageSettings, self.coverage, "realdata.coverage"))
         _positive_int("realdata.n_sim", self.n_sim, 100)
         _positive_int("realdata.bank_offsets_per_channel", self.bank_offsets_per_channel)
         if self.bank_offsets_per_channel % 2:   # an odd midpoint grid puts resonances on channel centres (Δt = ∞)
@@ -126,6 +150,11 @@ class RealDataSettings:
         _positive_int("realdata.seed", self.seed, 0)
         if self.n_workers is not None:
             _positive_int("realdata.n_workers", self.n_workers)
+        from axionml.realdata.distance import check_distance_model
+
+        check_distance_model(self.distance_model)
+        if not isinstance(self.ecorr, bool):
+            raise ConfigError("realdata.ecorr", f"got {self.ecorr!r}", "true | false")
         if not isinstance(self.skip_bad_pairs, bool):
             raise ConfigError("realdata.skip_bad_pairs", f"got {self.skip_bad_pairs!r}", "true | false")
         _fraction("realdata.target_fpr", self.target_fpr)
