@@ -170,7 +170,6 @@ def _run(argv: list[str]):
     """Compose the config of ``argv`` and run its command; return what the command returns."""
     config_dirs, argv = _split_options(argv)
     target, overrides = _resolve(argv)
-    _refuse_hydra_overrides(overrides)
     for folder in config_dirs:   # a broken YAML file is named before Hydra parses it
         check_yaml_folder(CONFIG_DIR_OPTION, folder)
     module_name, func_name = target.split(":")
@@ -182,6 +181,7 @@ def _run(argv: list[str]):
                if not any(o.split("=", 1)[0].lstrip("+~") == p.split("=", 1)[0] for o in overrides)]
     if part is not None:
         return _show_config(part, resolve, [*presets, *overrides], config_dirs)
+    _refuse_hydra_overrides(overrides)   # they would be ignored by the command
     cfg = compose_config([*presets, *overrides], config_dirs=config_dirs)
     return getattr(importlib.import_module(module_name), func_name)(cfg)
 
