@@ -13,6 +13,7 @@ from dataclasses import fields
 from hydra.errors import InstantiationException
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
 from axionml.exceptions import ConfigError, config_error_in
 
@@ -50,6 +51,11 @@ def instantiate_checked(node, field: str, expected: type | None = None, **kwargs
         obj = instantiate(node, **kwargs)
     except InstantiationException as err:
         raise config_error_from(err, field, wanted) from err
+    except OmegaConfBaseException as err:   # an interpolation of this node that does not resolve: name the node
+        key = getattr(err, "full_key", None) or getattr(err, "key", None)
+        problem = (str(err).split("full_key:")[0].strip().splitlines() or [type(err).__name__])[0]
+        raise ConfigError(f"{field}.{key}" if key and not str(key).startswith(field) else (key or field), problem,
+                          wanted) from None
     if expected is not None and not isinstance(obj, expected):
         raise ConfigError(f"{field}._target_", f"built {type(obj).__name__}",
                           f"{expected.__module__}.{expected.__name__}")

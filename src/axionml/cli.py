@@ -37,6 +37,7 @@ from omegaconf import OmegaConf
 
 from axionml.config import compose_config
 from axionml.exceptions import ConfigError
+from axionml.io.textinput import check_yaml_folder
 from axionml.guard import run_guarded
 from axionml.logs import print_each_line_once
 
@@ -117,6 +118,13 @@ def _command_names() -> list[str]:
     return sorted({k[0] if isinstance(k, tuple) else k for k in COMMANDS})
 
 
+def _refuse_hydra_overrides(overrides: Sequence[str]) -> None:
+    """``hydra.*`` / ``hydra/<group>=`` settings only mean something to ``python train.py``: refused, not ignored."""
+    for override in overrides:
+        key = override.split("=", 1)[0].lstrip("+~")
+        if key == "hydra" or key.startswith(("hydra.", "hydra/")):
+            raise ConfigError(key, "is a setting of train.py's Hydra run; axionml commands do not use it",
+                              "overrides of the config tree (conf/), or python train.py for hydra.* settings")
 def _command_help(name: str, target: str) -> str:
     """``axionml <name> --help``: the usage line and the docstring of the command's module and function."""
     module_name, func_name = target.split(":")
@@ -162,6 +170,8 @@ def _run(argv: list[str]):
     """Compose the config of ``argv`` and run its command; return what the command returns."""
     config_dirs, argv = _split_options(argv)
     target, overrides = _resolve(argv)
+    for folder in config_dirs:   # a broken YAML file is named before Hydra parses it
+        check_yaml_folder(CONFIG_DIR_OPTION, folder)
     module_name, func_name = target.split(":")
     name = " ".join(argv[: len(argv) - len(overrides)])
     if any(item in ("-h", "--help") for item in overrides):
@@ -171,6 +181,7 @@ def _run(argv: list[str]):
                if not any(o.split("=", 1)[0].lstrip("+~") == p.split("=", 1)[0] for o in overrides)]
     if part is not None:
         return _show_config(part, resolve, [*presets, *overrides], config_dirs)
+    _refuse_hydra_overrides(overrides)   # they would be ignored by the command
     cfg = compose_config([*presets, *overrides], config_dirs=config_dirs)
     return getattr(importlib.import_module(module_name), func_name)(cfg)
 

@@ -95,6 +95,37 @@ def _network(module, result, settings: RealDataSettings, fixed: float | None, rn
             "_module": module}
 
 
+#: Working float64 arrays of one simulated or real epoch on the grid (x, mask, residual, sigma, scores, spare).
+_ARRAYS_PER_EPOCH = 6
+
+
+def check_realdata_budget(job: RealDataSettings, n_toa: int) -> None:
+    """Refuse, by setting, a grid or a simulation count whose arrays cannot fit in memory (:mod:`axionml.io.budget`):
+    the epochs (at most one per TOA) and the detector bank on ``realdata.grid.n_chan`` channels, and the
+    ``realdata.n_sim`` simulated null epochs, before any of them is allocated."""
+    from axionml.io.budget import check_budget
+
+    n_chan = int(job.grid.n_chan)
+    check_budget("realdata.grid.n_chan", 8.0 * n_chan * max(n_toa * 3, n_chan * job.bank_offsets_per_channel),
+                 f"a grid of {n_chan} channels (binned epochs and the detector bank)")
+    check_budget("realdata.n_sim", 8.0 * _ARRAYS_PER_EPOCH * job.n_sim * n_chan,
+                 f"{job.n_sim} simulated null epochs of {n_chan} channels")
+
+
+def check_distinct_stems(folder: Path, names: list[tuple[str, str]]) -> None:
+    """Refuse pulsar/backend names that sanitise to one output name (``PSR J1/2`` and ``J1_2``), which
+    would overwrite each other's files, before any analysis."""
+    from axionml.realdata.outputs import output_stem
+
+    seen: dict[str, tuple[str, str]] = {}
+    for psr, backend in names:
+        stem = output_stem(folder, psr, backend).name
+        if stem in seen and seen[stem] != (psr, backend):
+            raise DataFileError("par", f"the pulsars {seen[stem][0]!r} and {psr!r} would both write {stem}.*",
+                                "pulsar names (PSR) that stay distinct as file names, or separate output folders")
+        seen[stem] = (psr, backend)
+
+
 def _coverage(settings: RealDataSettings, physics, static, analysed, results):
     """``realdata.coverage.enabled``: the end-to-end injections of :mod:`axionml.realdata.coverage` — static
     signals per backend grid (physical convention) and signals at the per-epoch limit, static and in every other
@@ -127,7 +158,7 @@ def run(cfg: DictConfig) -> list[Path]:
     folder = Path(str(cfg.get("output") or Path(str(cfg.paths.data_dir)) / "real"))
     if folder.suffix:
         raise ConfigError("output", f"got {str(folder)!r}", "a folder (the files are named after each pulsar)")
-    check_output_dir("output" if cfg.get("output") else "paths.data_dir", folder)
+    folder = check_output_dir("output" if cfg.get("output") else "paths.data_dir", folder)   # `..` resolved
     pairs = settings.pairs()
     check_flag_value(pairs, settings.grid.flag, settings.grid.flag_value)   # on the tim text, before PINT
     for pair in pairs:              # missing, binary, wideband files: refused in seconds, not after PINT's reads
@@ -160,6 +191,13 @@ def run(cfg: DictConfig) -> list[Path]:
         if not any(d is data for d, _ in jobs):
             skipped.append({"psr": data.psr, "par": str(data.par), "reason": f"no TOA on the backends "
                             f"{', '.join(grids) or '(none with a usable grid)'}"})
+    if module is not None and len(jobs) == 1:   # one grid: a model trained on another is refused before the analysis
+        check_same_grid("ckpt", module.freqs_hz, jobs[0][1].grid.freqs_hz, error=DataFileError,
+                        allowed="a model trained on the realdata.grid channels")
+    _ = [check_realdata_budget(job, int(data.mjd.size)) for data, job in jobs]   # before any array is made
+    check_distinct_stems(folder, [(data.psr, job.grid.flag_value) for data, job in jobs])
+
+
     if module is not None and jobs:     # a model scores the backends of its own grid; none: refused before the analysis
         def fits(job) -> bool:
             try:

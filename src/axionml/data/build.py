@@ -198,6 +198,24 @@ def _likelihood(ctx: BuildContext) -> str:
     return "white-noise approximation"
 
 
+#: Bytes a curve set holds per curve and channel while it is built and written (x and template float32,
+#: the float64 delay and sigma of the simulation, the in-memory HDF5 image of the write).
+BYTES_PER_CURVE_CHANNEL = 32
+
+
+def check_set_budget(spec, which: str, n_chan: int) -> None:
+    """Refuse, naming the ``data.*`` count, a set whose arrays cannot fit in memory (:mod:`axionml.io.budget`)."""
+    from axionml.io.budget import check_budget
+
+    if which == "pretrain":
+        field, n = "data.n_pretrain_pairs", 2 * int(spec.n_pretrain_pairs)
+    elif which == "test":
+        field, n = "data.n_test_per_tier", int(spec.n_test_per_tier) * len(spec.tier_names)
+    else:
+        field, n = "data.n_per_tier", int(spec.n_per_tier)
+    check_budget(field, float(n) * n_chan * BYTES_PER_CURVE_CHANNEL, f"set {which!r} of {n} curves x {n_chan} channels")
+
+
 def build_curve_set(cfg: DictConfig, which: str, executor: Any = None) -> CurveSet:
     """Simulate set ``which`` (``pretrain``, ``test`` or a tier name) in memory.
 
@@ -212,6 +230,7 @@ def build_curve_set(cfg: DictConfig, which: str, executor: Any = None) -> CurveS
     relevant_json = json.dumps(relevant, sort_keys=True, default=str)
     operator_dir = _operator_dir(cfg)
     ctx = _cached_context(relevant_json, operator_dir)   # fail fast (bad config) before any worker starts
+    check_set_budget(spec, which, int(np.size(ctx.signal.freqs_hz)))   # before the plan allocates anything
     plan = make_plan(spec, ctx.injection, which, relevant["seed"])
     n = plan.label.size
     blocks = [(index, plan.rows(index)) for index in range(plan.n_blocks)]
@@ -266,23 +285,29 @@ def build_curve_set(cfg: DictConfig, which: str, executor: Any = None) -> CurveS
 
 
 def _cached_file_ok(path: Path, expected_hash: str) -> bool:
-    """True if ``path`` is this config's set and every dataset still matches its stored SHA-256."""
-    import h5py
-
-    from axionml.io.checksum import verify_checksums
+    """True if ``path`` is this config's set, every dataset is a plain one with its stored SHA-256 still
+    matching, and the set passes :meth:`CurveSet.validate`; otherwise it is rebuilt (the reason is logged
+    with the path)."""
+    from axionml.data.curves import CurveSet
+    from axionml.exceptions import ConfigError
+    from axionml.io.checksum import CHECKSUM_ATTR
+    from axionml.io.h5input import has_dataset, open_input_h5, plain_dataset
 
     try:
-        with h5py.File(path, "r") as h5:
+        with open_input_h5(path, str(path)) as h5:
             stored = h5.attrs.get("config_hash")
             stored = stored.decode() if isinstance(stored, bytes) else stored
-            if stored != expected_hash or "x" not in h5 or "label" not in h5:
+            if stored != expected_hash or not has_dataset(h5, "x") or not has_dataset(h5, "label"):
                 return False
-            damaged = verify_checksums(h5)   # a file without checksums (older format) is rebuilt too
-    except (OSError, KeyError, ValueError, RuntimeError):   # h5py's errors for a damaged file
+            unsummed = [name for name in h5 if CHECKSUM_ATTR not in plain_dataset(h5, name, path).attrs]
+            if unsummed:   # an older format: rebuilt too
+                log.warning("cached curve set %s: %s: no checksum", path, unsummed[0])
+                return False
+        CurveSet.load(path).validate()   # checksums, dtypes, shapes, values
+    except (ConfigError, OSError, KeyError, RuntimeError) as err:   # h5py's errors for a damaged file
+        log.warning("cached curve set %s: %s", path, err)
         return False
-    if damaged:
-        log.warning("cached curve set %s: %s", path, damaged)
-    return damaged is None
+    return True
 
 
 def ensure_curve_set(cfg: DictConfig, which: str, executor: Any = None) -> Path:

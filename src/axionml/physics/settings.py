@@ -49,6 +49,10 @@ def _velocity(value) -> VelocityModel:
     return VelocityModel(**{k: value[k] for k in value})
 
 
+#: Dark-matter densities the delay is computed for (GeV/cm³): finite delays, far beyond any halo model.
+RHO_RANGE_GEV_CM3 = (1.0e-12, 1.0e12)
+
+
 @dataclass(frozen=True, init=False)
 class PhysicsSettings:
     """The physics choices of a run, validated on construction.
@@ -109,6 +113,10 @@ class PhysicsSettings:
             if np.ndim(value) != 0 or isinstance(value, bool):
                 raise ConfigError(f"physics.{name}", f"got {value!r}", "one finite number > 0")
             object.__setattr__(self, name, float(require_positive_finite(f"physics.{name}", value)))
+        low, high = RHO_RANGE_GEV_CM3   # a subnormal density underflows the delay, 1e308 overflows it to NaN
+        if not low <= self.rho_gev_cm3 <= high:
+            raise ConfigError("physics.rho_gev_cm3", f"got {self.rho_gev_cm3!r}", f"a density in [{low:g}, {high:g}] "
+                              "GeV/cm^3 (the local dark-matter density is ~0.4)")
         if self.bandpass_rolloff > 1:
             raise ConfigError("physics.bandpass_rolloff", f"got {self.bandpass_rolloff!r}", "a roll-off in (0, 1]")
         if self.bandpass == "raised_cosine" and self.velocity.sigma_km_s == 0:
