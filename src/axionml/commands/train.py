@@ -150,9 +150,9 @@ def cli(argv: list[str] | None = None, prog: str = "train.py") -> int:
             if status:
                 return status
             sys.argv = [sys.argv[0], *argv]
-            from axionml.io.hydra_outputs import guard_hydra_writes
+            from axionml.commands.hydra_outputs import guard_hydra_writes
 
-            guard_hydra_writes(prog)   # Hydra's .hydra/*.yaml atomic, its failures one line (axionml.io.hydra_outputs)
+            guard_hydra_writes(prog)   # Hydra's .hydra/*.yaml atomic, its failures one line (axionml.commands.hydra_outputs)
             try:
                 main()
             except Terminated:
