@@ -21,8 +21,13 @@ def main(ckpt: str, overrides: list[str], n_boot: int = 1000) -> None:
     from axionml.data.build import ensure_curve_set, load_spec
     from axionml.data.curves import CurveSet
     from axionml.evaluate.metrics import roc_auc
-    from axionml.evaluate.scoring import (load_model, network_scores, optimal_detector, signal_model_for,
-                                          tier_optimal_scores)
+    from axionml.evaluate.scoring import (
+        load_model,
+        network_scores,
+        optimal_detector,
+        signal_model_for,
+        tier_optimal_scores,
+    )
 
     cfg = compose_config([f"ckpt={ckpt}", *overrides])
     spec = load_spec(cfg.data)

@@ -37,8 +37,8 @@ from omegaconf import OmegaConf
 
 from axionml.config import compose_config
 from axionml.exceptions import ConfigError
-from axionml.io.textinput import check_yaml_folder
 from axionml.guard import run_guarded
+from axionml.io.textinput import check_yaml_folder
 from axionml.logs import print_each_line_once
 
 #: ``command`` or ``(command, subcommand)`` -> ``"module:function"``, imported on use so that the

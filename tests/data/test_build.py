@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from axionml import cli
-from axionml.config import compose_config
 from axionml.commands.build_data import run
+from axionml.config import compose_config
 from axionml.data.build import build_curve_set, config_hash, curve_set_path, ensure_curve_set
 from axionml.data.curves import SPLIT_TEST, SPLIT_TRAIN, SPLIT_VAL, CurveSet
 from axionml.exceptions import ConfigError

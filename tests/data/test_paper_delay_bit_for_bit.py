@@ -9,7 +9,6 @@ import json
 from pathlib import Path
 
 import pytest
-
 from paper_delay_checksums import checksums
 
 GOLDEN = json.loads((Path(__file__).parent / "paper_delay_checksums.json").read_text())

@@ -9,7 +9,7 @@ import pytest
 
 from axionml.config import compose_config
 from axionml.data.blocks import leakage
-from axionml.data.build import _cached_context, _block_seed, build_curve_set, relevant_config
+from axionml.data.build import _block_seed, _cached_context, build_curve_set, relevant_config
 from axionml.data.curves import SPLIT_VAL
 from axionml.data.plan import block_sizes, make_plan
 

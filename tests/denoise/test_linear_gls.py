@@ -11,11 +11,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from astropy import units as u
+from denoise_helpers import PULSAR, make_block
 
 from axionml.denoise.linear_gls import LinearGlsOperator
 from axionml.denoise.pint_gls import PintGlsDenoiser
 from axionml.exceptions import ConfigError
-from denoise_helpers import PULSAR, make_block
 
 AMP, GAM = -12.5, 4.0
 

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from denoise_helpers import PULSAR, make_block
 
 from axionml.denoise.linear_fit import LinearFitDenoiser
 from axionml.denoise.nuisance import HYPERPARAMETER_BOUNDS, NuisanceTerms
 from axionml.denoise.pint_gls import PintGlsDenoiser
 from axionml.exceptions import ConfigError
 from axionml.simulate.base import TimingBlock
-from denoise_helpers import PULSAR, make_block
 
 AMP, GAM = -12.5, 4.0
 RED = dict(red_noise_log10_amplitude=AMP, red_noise_spectral_index=GAM)

@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from denoise_helpers import PULSAR, make_block
 from scipy import stats
 
 from axionml.denoise.pint_gls import PintGlsDenoiser
 from axionml.exceptions import ConfigError, DataFileError
-from denoise_helpers import PULSAR, make_block
 
 TRUE_AMP, TRUE_GAM = -12.5, 4.0
 

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 
 from axionml.cli import main
-from axionml.config import compose_config
 from axionml.commands.evaluate import run
+from axionml.config import compose_config
 
 TINY = ["experiment=smoke", "data.n_test_per_tier=20", "data.n_workers=1",
         "evaluate.efficiency.n_signal_per_point=10", "evaluate.efficiency.n_null=50",

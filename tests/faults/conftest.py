@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import pytest
-
 from fault_files import FREQS_HZ, make_fault_files
 
 
@@ -11,6 +10,7 @@ from fault_files import FREQS_HZ, make_fault_files
 def fault_ckpt(tmp_path_factory):
     """A checkpoint written by ``Trainer.save_checkpoint`` after one epoch of the tiny model on the smoke grid."""
     import torch
+
     from tiny_checkpoint import train_tiny_checkpoint
 
     torch.set_num_threads(1)

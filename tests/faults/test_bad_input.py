@@ -14,9 +14,8 @@ import sys
 from pathlib import Path
 
 import pytest
-
-from fault_runner import run_command
 from fault_cases import BASE, Case, all_cases
+from fault_runner import run_command
 
 CASES = all_cases()
 #: Rows that always run in the fast suite, besides the first row of every (command, class).

@@ -5,7 +5,6 @@ import pytest
 from axionml.cli import main
 
 
-
 def test_peak_figure_is_written(physics_conf, tmp_path, capsys, png_ok):
     out = tmp_path / "figs"
     assert main(["figure", "peak", f"paths.figures_dir={out}"]) == 0

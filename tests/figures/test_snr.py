@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from axionml import cli
+from axionml.commands.figure import paper_convention_config
 from axionml.config import compose_config
 from axionml.data.build import build_context, relevant_config
-from axionml.commands.figure import paper_convention_config
 from axionml.figures.snr import PAPER_EXAMPLES, simulate_example
 
 

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from axionml.cli import main
-from axionml.config import compose_config
-from axionml.commands.figure import waterfall_simulator
 from axionml.building import settings_from
+from axionml.cli import main
+from axionml.commands.figure import waterfall_simulator
+from axionml.config import compose_config
 from axionml.figures.waterfall import WaterfallFigure, simulate_panels
 
 # two tiles instead of twenty keep the test fast; the code path is the same

@@ -9,8 +9,8 @@ from astropy import units as u
 from axionml.physics import constants as c
 from axionml.physics.delay import DISPERSION_CONSTANT_S_HZ2, PINT_DISPERSION_CONSTANT_S_HZ2
 from axionml.physics.units import HBAR_C_EV_CM, HBAR_EV_S, PLANCK_EV_S
-from axionml.simulate.radiometer import gain_k_per_jy
 from axionml.simulate.observation import Observation
+from axionml.simulate.radiometer import gain_k_per_jy
 
 
 @pytest.mark.parametrize(("ours", "name"), [

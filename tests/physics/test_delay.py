@@ -13,7 +13,6 @@ from axionml.physics import (
     plasma_delay,
     resonance_frequency_hz,
 )
-
 from axionml.physics import PhysicsSettings as _PhysicsSettings
 from axionml.physics import axion_delay as _axion_delay
 

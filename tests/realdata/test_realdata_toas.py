@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from realdata_helpers import PAR, tim_text
 
 from axionml.exceptions import DataFileError
 from axionml.realdata.toas import check_tim_text, load_timing_data, pulsar_distance_m, safe_name
-
-from realdata_helpers import PAR, tim_text
 
 pytestmark = pytest.mark.filterwarnings("ignore")
 

@@ -11,7 +11,7 @@ import torch
 
 from axionml.exceptions import ConfigError, DataFileError
 from axionml.realdata.epochs import EpochCurves
-from axionml.realdata.noise import FittedNoise, NoiseSettings, fit_noise
+from axionml.realdata.noise import fit_noise
 from axionml.realdata.noisefile import noise_model_dict, read_noise_model
 from axionml.realdata.nuisance import Nuisance
 

@@ -5,11 +5,17 @@ import math
 import numpy as np
 import pytest
 
+from axionml.physics import DISPERSION_CONSTANT_S_HZ2
 from axionml.simulate.observation import Observation
 from axionml.simulate.pulsar import Pulsar
-from axionml.physics import DISPERSION_CONSTANT_S_HZ2
-from axionml.simulate.radiometer import (bin_noise_mjy, gain_k_per_jy, profile_snr, sample_noise_mjy,
-                                         smearing_time_s, toa_sigma_s)
+from axionml.simulate.radiometer import (
+    bin_noise_mjy,
+    gain_k_per_jy,
+    profile_snr,
+    sample_noise_mjy,
+    smearing_time_s,
+    toa_sigma_s,
+)
 
 
 def test_gbt_gain():

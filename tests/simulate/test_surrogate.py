@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from axionml.exceptions import ConfigError
+from axionml.physics import dispersion_delay_s
 from axionml.simulate.observation import Observation
 from axionml.simulate.pulsar import Pulsar
 from axionml.simulate.radiometer import toa_sigma_s
 from axionml.simulate.rednoise import NoiseModel
-from axionml.physics import dispersion_delay_s
 from axionml.simulate.surrogate import AnalyticSimulator, ToaSimulator
 
 OBS = Observation(channels_per_tile=8)   # 160 channels: small and fast

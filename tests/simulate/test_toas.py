@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from axionml.exceptions import ConfigError
-from axionml.simulate.observation import Observation
 from axionml.physics import dispersion_delay_s
+from axionml.simulate.observation import Observation
 from axionml.simulate.psrsigsim_compat import fourier_shift
 from axionml.simulate.pulsar import Pulsar
 from axionml.simulate.radiometer import bin_noise_mjy, toa_sigma_s

@@ -11,6 +11,7 @@ from training_helpers import Recorder, tiny_overrides
 
 from axionml.config import compose_config
 
+
 @pytest.fixture(autouse=True, scope="session")
 def _one_torch_thread(one_torch_thread):
     """Training tests run on one torch thread (see the root conftest)."""

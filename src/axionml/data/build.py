@@ -39,7 +39,7 @@ from omegaconf import DictConfig, OmegaConf
 from axionml.data.blocks import BuildContext, build_context, simulate_rows
 from axionml.data.curves import CurveSet
 from axionml.data.plan import make_plan, which_key
-from axionml.data.tiers import CurveSetSpec, load_spec
+from axionml.data.tiers import load_spec
 from axionml.exceptions import ConfigError, require_int
 from axionml.simulate.base import TimingBlock
 

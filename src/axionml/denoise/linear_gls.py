@@ -106,7 +106,7 @@ class LinearGlsOperator:
         self._chol = self._factor(self.log10_amplitude, self.spectral_index)
 
     @classmethod
-    def from_pint(cls, model, toas, shape: tuple[int, int], reference_delay_s: np.ndarray) -> "LinearGlsOperator":
+    def from_pint(cls, model, toas, shape: tuple[int, int], reference_delay_s: np.ndarray) -> LinearGlsOperator:
         """Build from a PINT model (with ``PLRedNoise``) and the TOAs of ``reference_delay_s``.
 
         ``reference_delay_s`` are the delays the TOAs were made with (e.g. the model's own dispersion
@@ -160,7 +160,7 @@ class LinearGlsOperator:
             raise ConfigError("denoise.fit_params", f"the GLS normal matrix is singular ({err})",
                               "free timing parameters that the TOAs constrain") from err
 
-    def with_hyperparameters(self, log10_amplitude: float, spectral_index: float) -> "LinearGlsOperator":
+    def with_hyperparameters(self, log10_amplitude: float, spectral_index: float) -> LinearGlsOperator:
         """A copy with other ``(TNREDAMP, TNREDGAM)`` (reuses ``MᵀN⁻¹M``; one k×k factorisation)."""
         new = object.__new__(LinearGlsOperator)
         new.__dict__.update(self.__dict__)
@@ -202,7 +202,7 @@ class LinearGlsOperator:
         return noise[..., 0].reshape(*lead, self.model_delay_s.shape[0])
 
     # ------------------------------------------------------------------ σ and storage
-    def with_sigma(self, sigma_s: np.ndarray) -> "LinearGlsOperator":
+    def with_sigma(self, sigma_s: np.ndarray) -> LinearGlsOperator:
         """This operator for TOAs with 1σ ``sigma_s`` (s, any shape of ``n_toa`` values); ``self`` if unchanged."""
         sigma = np.ascontiguousarray(sigma_s, dtype=float).ravel()
         if np.array_equal(sigma, self.sigma_s):
@@ -227,7 +227,7 @@ class LinearGlsOperator:
         return target
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> "LinearGlsOperator":
+    def load(cls, path: str | os.PathLike) -> LinearGlsOperator:
         """Read an operator written by :meth:`save` (:class:`DataFileError` if the file is not one)."""
         try:
             with np.load(path, allow_pickle=False) as data:

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 from axionml.exceptions import DataFileError

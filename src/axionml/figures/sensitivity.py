@@ -15,11 +15,10 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-
-from dataclasses import replace
 
 from axionml.exceptions import ConfigError
 from axionml.figures.realdata_overlay import RealLimit, draw_realdata_limits, read_overlays, y_range_with

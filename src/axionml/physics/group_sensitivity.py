@@ -10,7 +10,6 @@ import numpy as np
 from axionml.physics.delay import delay_prefactor_s_ev2
 from axionml.physics.units import energy_per_hz_ev_s, require_positive_finite
 
-
 #: Group delay, ``worst`` alignment: grid phases (fractions of a channel) tried; the smallest peak is kept.
 GROUP_PHASES: tuple[float, ...] = (0.0, 0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875)
 #: Group delay, ``candidates``: the line's half-window in σ_β·ν_r (outside it τ_s is monotonic).

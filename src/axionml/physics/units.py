@@ -15,6 +15,7 @@ Two mappings from an observed frequency ν to a photon energy are supported (DES
 from __future__ import annotations
 
 import numpy as np
+
 from axionml.exceptions import ConfigError, require_choice
 from axionml.physics import constants as const
 

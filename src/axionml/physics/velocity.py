@@ -57,7 +57,7 @@ def direction_icrs(ra: str | float, dec: str | float) -> tuple[float, float, flo
 def galactic_to_icrs_matrix() -> np.ndarray:
     """The 3×3 rotation taking Galactic Cartesian vectors to ICRS Cartesian (astropy's frames)."""
     from astropy import units as u
-    from astropy.coordinates import CartesianRepresentation, Galactic, ICRS
+    from astropy.coordinates import ICRS, CartesianRepresentation, Galactic
 
     basis = CartesianRepresentation(np.eye(3) * u.kpc)
     icrs = Galactic(basis).transform_to(ICRS()).cartesian.xyz.value

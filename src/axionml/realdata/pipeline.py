@@ -19,10 +19,10 @@ import numpy as np
 
 from axionml.data.injection import SignalModel
 from axionml.physics.delay import mass_for_resonance_ev, resonance_frequency_hz
+from axionml.realdata.binning import epoch_curves
 from axionml.realdata.crossfit import CrossFit, cross_fit
 from axionml.realdata.detect import ProjectedOptimalDetector, masked_peak_score, peak_score_threshold
 from axionml.realdata.distance import pulsar_distance
-from axionml.realdata.binning import epoch_curves
 from axionml.realdata.epochs import EpochCurves, select_toas
 from axionml.realdata.limits import per_epoch_limit, stacked_amplitude, upper_limit
 from axionml.realdata.noise import FittedNoise, NoiseSettings, fit_noise

@@ -205,7 +205,7 @@ class RealDataSettings:
         par, tim = Path(self.par), Path(self.tim)
         for name, path in (("par", par), ("tim", tim)):
             if not path.is_file():
-                from axionml.io.textinput import file_kind   # a FIFO or /dev/zero is named as such
+                from axionml.io.textinput import file_kind  # a FIFO or /dev/zero is named as such
 
                 problem = f"{path} is {file_kind(path.stat().st_mode)}, not a regular file" if path.exists() else \
                     f"no such file {path}"

@@ -37,6 +37,7 @@ from astropy import units as u
 from axionml.physics.delay import dispersion_delay_s
 from axionml.simulate.pulsar import Pulsar
 
+
 def fine_delay_transfer(n: int, fine_shift_samples: np.ndarray) -> np.ndarray:
     """Transfer ``mean_j e^{−2πi k s_j / N}`` per harmonic ``k`` of a channel whose fine frequencies
     are delayed by ``s_j`` samples (last axis), shape ``(..., N//2 + 1)``: the channel's pulse is the

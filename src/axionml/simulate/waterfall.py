@@ -47,13 +47,13 @@ import numpy as np
 
 from axionml.exceptions import ConfigError, require_choice
 from axionml.physics.delay import dispersion_delay_s
+from axionml.simulate import psrsigsim_compat as compat
 from axionml.simulate.base import TimingBlock
 from axionml.simulate.observation import Observation
 from axionml.simulate.pulsar import Pulsar
 from axionml.simulate.radiometer import bin_noise_mjy, gain_k_per_jy, smearing_time_s, toa_sigma_s
 from axionml.simulate.rednoise import NoiseModel
 from axionml.simulate.toas import channel_delays
-from axionml.simulate import psrsigsim_compat as compat
 
 
 @dataclass(frozen=True)
