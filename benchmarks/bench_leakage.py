@@ -5,7 +5,8 @@ For each (level, ``injection.per``, SNR) the blocks of one tier are simulated tw
 (:func:`axionml.data.blocks.leakage`).  Reported per row (one JSON line each, a table on stderr): the
 rms and the largest |Δx| over the noise curves and channels (σ units), and how many noise curves
 share a block with a signal (rows also carry ``section``/``name``/``value``/``unit``/``note`` for
-``benchmarks/run_all.py``; ``--json`` drops the table).  With ``injection.per=pulsar`` no noise curve shares a timing fit with a
+``benchmarks/run_all.py``; ``--json`` drops the table).  With ``injection.per=pulsar`` no noise curve shares a timing
+fit with a
 signal, so the leak is exactly 0; with ``per=epoch`` (the paper's setup) it is not.
 
 Default: 100 channels (the smoke grid), 16-epoch blocks, one 192-curve tier at matched SNR 8–10 and

@@ -1,4 +1,5 @@
-"""The tables of docs/group_delay.md: sensitivity boundary group vs paper, optical depth (a measurement, not a speed claim).
+"""The tables of docs/group_delay.md: sensitivity boundary group vs paper, optical depth (a measurement, not a speed
+claim).
 
     PYTHONPATH=src OMP_NUM_THREADS=1 python benchmarks/group_delay_tables.py
 """

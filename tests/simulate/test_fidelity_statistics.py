@@ -2,7 +2,8 @@
 
 One block of epochs on the default 640-channel grid at each level, with the default noise (radiometer
 + red noise): ``waterfall`` (PsrSigSim + template timing) and ``toa`` both denoised by the PINT
-red-noise GLS fit, ``analytic`` by the same fit as a linear GLS (``denoise=linear_fit``).  Residuals are whitened by the radiometer
+red-noise GLS fit, ``analytic`` by the same fit as a linear GLS (``denoise=linear_fit``).  Residuals are whitened by the
+radiometer
 σ of each channel (the same for every level).  Claims checked:
 
 * per-channel σ: the waterfall's per-channel timing errors agree with the radiometer σ within 10%,

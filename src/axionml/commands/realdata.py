@@ -14,7 +14,8 @@ per-epoch verdict); always ``static.limits.csv`` and ``static.summary.json`` —
 signal per backend grid across its pulsars that pass the whiteness gate (:mod:`axionml.realdata.static`) —
 and, with ``realdata.coverage.enabled``, ``coverage.csv`` and ``per_epoch_selection.csv``
 (:mod:`axionml.realdata.coverage`).  Pairs are read and analyses run on ``realdata.n_workers`` local processes
-(:mod:`axionml.realdata.jobs`; the numbers do not depend on it).  The whole set is written all-or-nothing (:func:`~axionml.realdata.outputs.staged_outputs`).
+(:mod:`axionml.realdata.jobs`; the numbers do not depend on it).  The whole set is written all-or-nothing
+(:func:`~axionml.realdata.outputs.staged_outputs`).
 """
 
 from __future__ import annotations

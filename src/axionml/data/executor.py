@@ -120,7 +120,8 @@ class LocalExecutor(_Reentrant):
         """Yield ``(i, fn(items[i]))`` in order of ``i``; ``fn`` must be picklable (module-level).
 
         With ``n_workers=None`` the worker count follows the amount of work: the first item (and,
-        when that one says a pool pays, a second, warm one) runs here, timed, and the rest go to a process pool only if they would take longer in this
+        when that one says a pool pays, a second, warm one) runs here, timed, and the rest go to a process pool only if
+        they would take longer in this
         process than a pool costs to start (:data:`POOL_START_S` per set: spawning, re-importing,
         pickling results back); a short set is faster in one process.
         """

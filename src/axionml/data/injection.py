@@ -114,7 +114,8 @@ class SignalModel:
                 raise ConfigError("nuisance_basis", f"shape {self.nuisance_basis.shape}", f"(q, {f.size})")
 
     def project(self, white: np.ndarray) -> np.ndarray:
-        """Whitened signals ``(..., n_chan)`` as the timing fit leaves them: ``P_⊥ white`` (unchanged without a basis)."""
+        """Whitened signals ``(..., n_chan)`` as the timing fit leaves them: ``P_⊥ white`` (unchanged without a
+        basis)."""
         white = np.asarray(white, dtype=np.float64)
         basis = self.nuisance_basis
         if basis is None or basis.shape[0] == 0:

@@ -251,7 +251,8 @@ class LinearGlsOperator:
         return float(rnr - d @ scipy.linalg.cho_solve(chol, d) + logdet_a + np.sum(np.log(phi)))
 
     def fit_hyperparameters(self, delay_s: np.ndarray, start: tuple[float, float] | None = None) -> tuple[float, float]:
-        """Maximum-likelihood ``(TNREDAMP, TNREDGAM)`` for one block (Nelder–Mead inside :data:`HYPERPARAMETER_BOUNDS`)."""
+        """Maximum-likelihood ``(TNREDAMP, TNREDGAM)`` for one block (Nelder–Mead inside
+        :data:`HYPERPARAMETER_BOUNDS`)."""
         r, _ = self._prefit(delay_s)
         if r.shape[0] != 1:
             raise ConfigError("delay_s", f"got {r.shape[0]} blocks", "one block (n_epochs, n_chan)")

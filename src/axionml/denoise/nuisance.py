@@ -156,7 +156,8 @@ class NuisanceTerms:
 
     def operator(self, freqs_hz: np.ndarray, epochs_mjd: np.ndarray, pepoch_mjd: float,
                  red_noise: tuple[float, float, int] | None) -> StructuredGls:
-        """The :class:`StructuredGls` of these terms on a block's grid (``red_noise`` = (TNREDAMP, TNREDGAM, TNREDC))."""
+        """The :class:`StructuredGls` of these terms on a block's grid
+        (``red_noise`` = (TNREDAMP, TNREDGAM, TNREDC))."""
         freqs = np.asarray(freqs_hz, dtype=float)
         epochs = np.asarray(epochs_mjd, dtype=float)
         timing, names = self.epoch_columns(epochs, pepoch_mjd)
@@ -315,7 +316,8 @@ class StructuredGls:
 
     def residual(self, r: np.ndarray, sigma_s: np.ndarray, log10_amplitude: float | None = None,
                  spectral_index: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """``(r − M x̂, red noise A_noise x̂_noise)``: residuals ``(n_real, E, K)`` and fitted red noise ``(n_real, E)``."""
+        """``(r − M x̂, red noise A_noise x̂_noise)``: residuals ``(n_real, E, K)`` and fitted red noise
+        ``(n_real, E)``."""
         x = self.coefficients(r, sigma_s, log10_amplitude, spectral_index)
         out = self.model(x)
         np.subtract(r, out, out=out)       # r − M x̂; zero σ⁻²-weighted mean: the offset column is unpenalised

@@ -123,7 +123,8 @@ def optimal_detector(model: SignalModel, snr_definition: str, offsets_per_channe
                      curves: CurveSet | None = None) -> OptimalDetector:
     """The Bayes-optimal detector on ``model``'s grid; its ``kind`` names the likelihood's exactness.
 
-    ``offsets_per_channel`` bank masses per channel (:func:`build_bank`).  ``curves`` is the set it will score (its ``simulator``/``denoise`` attrs decide the kind); ``None``
+    ``offsets_per_channel`` bank masses per channel (:func:`build_bank`).  ``curves`` is the set it will score (its
+    ``simulator``/``denoise`` attrs decide the kind); ``None``
     means fresh analytic-level draws (:func:`draw_white_curves`), for which it is exact.
     """
     kind = "exact"

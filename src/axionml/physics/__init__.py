@@ -2,7 +2,8 @@
 
 Public API (DESIGN §2): :func:`axion_delay`, :func:`plasma_delay`, :func:`dispersion_delay_s`,
 :func:`resonance_frequency_hz`, :func:`mass_for_resonance_ev`, :class:`PhysicsSettings` (``delay``: group | paper);
-the group delay a channel measures (:mod:`axionml.physics.group_delay`, :mod:`axionml.physics.velocity`); plus unit conversions
+the group delay a channel measures (:mod:`axionml.physics.group_delay`, :mod:`axionml.physics.velocity`); plus unit
+conversions
 (:mod:`axionml.physics.units`), the sensitivity computation (:mod:`axionml.physics.sensitivity`)
 and AxionLimits file reading (:mod:`axionml.physics.limits`).  Names are imported on first use, so a
 command that needs only the delay does not load the sensitivity and limits modules.

@@ -16,11 +16,13 @@ memory at a few × n_m × chunk × 8 bytes).  :func:`delay_matrix` gives the ful
 Group delay (``physics.delay=group``)
 -------------------------------------
 Every channel is the channel-mean group delay over the resolution Δν (what a timing channel
-measures; :func:`~axionml.physics.group_sensitivity.group_max_delay_over_band`), relative to the reference channel at ν1.  The smeared
+measures; :func:`~axionml.physics.group_sensitivity.group_max_delay_over_band`), relative to the reference channel at
+ν1.  The smeared
 line is resolved by fine grids, so ``worst`` takes the smallest peak over eight grid phases, and
 ``candidates`` scans the band ends plus every channel within ±8 σ_β·ν of the line.  Beside each
 boundary the largest optical depth of the line at that coupling is computed
-(:func:`~axionml.physics.group_sensitivity.max_optical_depth_over_band`, :attr:`SensitivityResult.optical_depth_at_boundary`).
+(:func:`~axionml.physics.group_sensitivity.max_optical_depth_over_band`,
+:attr:`SensitivityResult.optical_depth_at_boundary`).
 
 Grid alignment (documented choice)
 ----------------------------------

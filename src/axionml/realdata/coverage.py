@@ -193,7 +193,8 @@ def per_epoch_selection(result, data, grid, limit_rows, physics, settings, rng: 
         return []
     s = replace(settings, grid=grid, n_sim=min(settings.n_sim, 800))
     phys = replace(physics, convention="physical")
-    # the template the per-epoch limit assumed: uniform density out to the analysis' distance, the pulsar's own line of sight
+    # the template the per-epoch limit assumed: uniform density out to the analysis' distance, the pulsar's own line of
+    # sight
     as_assumed = replace(line_of_sight(data, settings.likelihood.halo, physics, result.distance_m), column_ratio=1.0,
                          distance_m=result.distance_m)
     select = select_toas(data.flag_values(grid.flag), grid)

@@ -54,7 +54,8 @@ def binomial_interval(k: int, n: int, target: float, level: float = 0.95) -> dic
 @dataclass
 class CrossFit:
     """The cross-fitted scores of one pulsar/backend: per epoch its ``fold``, ``score`` and its fold's ``threshold``;
-    per fold its model (``models``) and held-out epochs (``held_out``); the simulated-null FPR at the fold thresholds."""
+    per fold its model (``models``) and held-out epochs (``held_out``); the simulated-null FPR at the fold
+    thresholds."""
 
     fold: np.ndarray
     score: np.ndarray

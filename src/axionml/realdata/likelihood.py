@@ -173,7 +173,8 @@ def _system(pulsars: list[PulsarTerms], sigma_p: float, sigma_q: float | None):
 
 def minus2_log_l(pulsars: list[PulsarTerms], w: list[np.ndarray], rr: float, sigma_p: float,
                  sigma_q: float | None) -> float:
-    """``−2 log L`` at ``a = 0`` with the pattern marginalised (module docstring), for data vectors ``w`` (K,) per pulsar."""
+    """``−2 log L`` at ``a = 0`` with the pattern marginalised (module docstring), for data vectors ``w`` (K,) per
+    pulsar."""
     psi, place, n_par = _system(pulsars, sigma_p, sigma_q)
     k = pulsars[0].A.shape[0]
     chol = cho_factor(psi)
@@ -184,7 +185,8 @@ def minus2_log_l(pulsars: list[PulsarTerms], w: list[np.ndarray], rr: float, sig
 
 def fit_widths(pulsars: list[PulsarTerms], w: list[np.ndarray], rr: float,
                pulsar_pattern: bool) -> tuple[float, float | None]:
-    """Type-II maximum-likelihood ``σ_P`` (and ``σ_Q`` with ``pulsar_pattern``) in µs, within :data:`SIGMA_BOUNDS_US`."""
+    """Type-II maximum-likelihood ``σ_P`` (and ``σ_Q`` with ``pulsar_pattern``) in µs, within
+    :data:`SIGMA_BOUNDS_US`."""
     from scipy.optimize import minimize, minimize_scalar
 
     lo, hi = np.log(SIGMA_BOUNDS_US)

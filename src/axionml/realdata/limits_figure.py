@@ -1,10 +1,12 @@
 """``<PSR>_<backend>.limits.png``: the 95% limits on 1/f_a over the band, and the residuals against MJD.
 
 Left: 1/f_a [GeV⁻¹] against m_a [eV] in the physical convention (E = hν, the headline): the static-signal
-likelihood of the backend grid (null-calibrated — the headline —, pattern terms marginalised, and without them), the single-pulsar stacked
+likelihood of the backend grid (null-calibrated — the headline —, pattern terms marginalised, and without them), the
+single-pulsar stacked
 limit, and the per-epoch ones — the 95% detection *efficiency* (in-sample and cross-fitted thresholds)
 and the count-based 95% confidence level.  Right: each epoch's weighted-mean residual (µs, with its error)
-against MJD (less the mean over epochs: the offline residuals carry an arbitrary phase), the cross-fitted positives and the epochs the outlier rule dropped marked.
+against MJD (less the mean over epochs: the offline residuals carry an arbitrary phase), the cross-fitted positives and
+the epochs the outlier rule dropped marked.
 """
 
 from __future__ import annotations

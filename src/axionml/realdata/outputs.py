@@ -138,7 +138,8 @@ def write_pulsar(result: PulsarResult, folder: Path, convention: str, limits: li
                  template_s: np.ndarray, network: dict[str, object] | None = None,
                  min_epochs: int = 1000, static_rows: list[dict[str, object]] | None = None) -> list[Path]:
     """Write the curve set, scores CSV, limits CSV, summary JSON, the curves and limits PNGs
-    (:mod:`axionml.realdata.limits_figure`; ``static_rows``: the static likelihood of its backend grid) and the noise-model file
+    (:mod:`axionml.realdata.limits_figure`; ``static_rows``: the static likelihood of its backend grid) and the
+    noise-model file
     (``.noise.json``, :mod:`axionml.realdata.noisefile`) for one pulsar/backend
     (``template_s``: the delay drawn in the figure's signal panel)."""
     stem = output_stem(folder, result.psr, result.flag_value)

@@ -1,7 +1,8 @@
 """One receiver/backend of one pulsar, from par/tim to whitened curves, verdict numbers and limits.
 
 :func:`analyse` runs, in order: PINT residuals (:mod:`~axionml.realdata.toas`) → epochs and masks
-(:mod:`~axionml.realdata.epochs`) → outlier epochs dropped (:mod:`~axionml.realdata.robust`) → the noise model fitted to them (:mod:`~axionml.realdata.noise`) →
+(:mod:`~axionml.realdata.epochs`) → outlier epochs dropped (:mod:`~axionml.realdata.robust`) → the noise model fitted to
+them (:mod:`~axionml.realdata.noise`) →
 whitened real curves and simulated nulls on the same masks and σ → the peak search and the optimal
 detector on both, before (the simulation's white-noise assumption) and after (the fitted model) →
 the cross-fitted scores (:mod:`~axionml.realdata.crossfit`: each epoch scored with a model and threshold

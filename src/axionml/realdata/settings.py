@@ -69,7 +69,8 @@ class LimitSettings:
 
 @dataclass(frozen=True)
 class CoverageSettings:
-    """``realdata.coverage`` (the study: :mod:`axionml.realdata.coverage`): ``enabled``, ``amplitude_factors`` (multiples of the quoted limit a₉₅),
+    """``realdata.coverage`` (the study: :mod:`axionml.realdata.coverage`): ``enabled``, ``amplitude_factors``
+    (multiples of the quoted limit a₉₅),
     ``n_realisations`` (the real residuals plus sign-flipped ones), ``band_positions`` (masses)."""
 
     enabled: bool = False

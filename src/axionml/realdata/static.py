@@ -89,7 +89,8 @@ class LikelihoodSettings:
 
 def limit_masses(freqs_hz: np.ndarray, masses_per_channel: int = 1) -> dict[str, np.ndarray]:
     """``{convention: masses_ev}`` of the limit grid: resonances ``masses_per_channel`` per channel, the first a
-    quarter cell above the lower edge of the grid less two channels (as :func:`~axionml.realdata.pipeline.bank_templates`),
+    quarter cell above the lower edge of the grid less two channels (as
+    :func:`~axionml.realdata.pipeline.bank_templates`),
     chosen once as frequencies and mapped to a mass in each convention (so every convention has the same list)."""
     freqs = np.asarray(freqs_hz, dtype=np.float64)
     width = float(freqs[1] - freqs[0])
