@@ -11,5 +11,6 @@ from axionml.commands.train import cli, main, train  # noqa: F401 - main/train f
 if __name__ == "__main__":
     from axionml.launch import reexec_with_allocator
 
-    reexec_with_allocator(__file__)   # CPU training's allocator setting (docs/performance.md); AXIONML_ALLOCATOR=default: off
+    # CPU training's allocator setting (docs/performance.md); AXIONML_ALLOCATOR=default: off
+    reexec_with_allocator(__file__)
     sys.exit(cli())

@@ -69,7 +69,8 @@ def main(argv=None) -> int:
                "value": local["build_s"] / dask["build_s"], "unit": "x local",
                "with_fixed": (local["build_s"] + local["fixed_s"]) / (dask["build_s"] + dask["fixed_s"]),
                "note": f"{args.curves} analytic curves x 160 ch: local {local['build_s']:.1f} s, dask "
-                       f"{dask['build_s']:.1f} s; fixed cost dask {dask['fixed_s']:.1f} s, local {local['fixed_s']:.1f} s"}
+                       f"{dask['build_s']:.1f} s; fixed cost dask {dask['fixed_s']:.1f} s, "
+                       f"local {local['fixed_s']:.1f} s"}
         rows.append(row)
         print(json.dumps(row) if args.json else f"{row['name']:<36} {row['value']:.2f} "
               f"(with fixed cost {row['with_fixed']:.2f})  {row['note']}", flush=True)

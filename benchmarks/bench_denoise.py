@@ -183,7 +183,8 @@ def main(argv: list[str] | None = None) -> int:
             continue
         extra = ""
         if r["part"] == "fixed":
-            extra = (f"; dense operator build {r['dense_build_wall_s']:.1f} s (max|Δ| {r['dense_max_abs_diff_s']:.2g} s),"
+            extra = (f"; dense operator build {r['dense_build_wall_s']:.1f} s "
+                     f"(max|Δ| {r['dense_max_abs_diff_s']:.2g} s),"
                      f" structured build+apply {r['structured_build_apply_wall_s'] * 1e3:.1f} ms"
                      f" (max|Δ| {r['structured_max_abs_diff_s']:.2g} s)")
         elif r["part"] == "structured":

@@ -77,8 +77,9 @@ def main(argv: list[str] | None = None) -> int:
                     row = measure(level, per, snr)
                 row.update({"section": "leakage", "name": f"{level}, injection.per={per}, matched SNR "
                             f"{snr[0]:g}-{snr[1]:g}", "value": float(row.get("rms_leak_sigma", float("nan"))),
-                            "unit": "rms Δx/σ", "note": row.get("skipped", f"{row.get('noise_curves_sharing_a_fit_with_a_signal')}"
-                                                               f" of {row.get('n_noise_curves')} noise curves share a fit")})
+                            "unit": "rms Δx/σ",
+                            "note": row.get("skipped", f"{row.get('noise_curves_sharing_a_fit_with_a_signal')}"
+                                                       f" of {row.get('n_noise_curves')} noise curves share a fit")})
                 rows.append(row)
                 print(json.dumps(row), flush=True)
     if args.json:
@@ -88,7 +89,8 @@ def main(argv: list[str] | None = None) -> int:
     for r in rows:
         if "skipped" in r:
             continue
-        print(f"{r['level']:<10}{r['injection_per']:<8}{'%g–%g' % tuple(r['snr_matched']):>12}{r['n_noise_curves']:>14}"
+        lo, hi = r['snr_matched']
+        print(f"{r['level']:<10}{r['injection_per']:<8}{f'{lo:g}–{hi:g}':>12}{r['n_noise_curves']:>14}"
               f"{r['noise_curves_sharing_a_fit_with_a_signal']:>9}{r['rms_leak_sigma']:>10.4f}{r['max_leak_sigma']:>8.3f}",
               file=sys.stderr)
     return 0

@@ -172,7 +172,8 @@ def _table(rows: list[dict]) -> str:
             lines.append(f"{r['level']:<10}{r.get('workers', 1):>8}{r['code']:>8}  {r.get('skipped', r.get('error'))}")
             continue
         lines.append(f"{r['level']:<10}{r['workers']:>8}{r['code']:>8}{r['n']:>8}{r[key]:>12.1f} {key:<17}"
-                     f"{r.get('curves_per_cpu_s', float('nan')):>10.0f}{r.get('startup_s', float('nan')):>11.2f}{r['wall_s']:>9.1f}{r['load_before'][0]:>9.1f}"
+                     f"{r.get('curves_per_cpu_s', float('nan')):>10.0f}{r.get('startup_s', float('nan')):>11.2f}"
+                     f"{r['wall_s']:>9.1f}{r['load_before'][0]:>9.1f}"
                      f"  >= {target:g}")
     return "\n".join(lines)
 

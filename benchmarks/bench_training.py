@@ -190,7 +190,8 @@ def main(argv: list[str] | None = None) -> int:
     cfg = attention["config"]
     print(f"training on CPU: batch {args.batch}, {args.n_chan} channels, {args.threads} torch thread(s), "
           f"{args.steps} AdamW steps after {args.warmup} warm-up, best of {args.rounds} rounds; "
-          f"n_filters={cfg['n_filters']} depth={cfg['depth']} kernel_sizes={cfg['kernel_sizes']} lstm_hidden={cfg['lstm_hidden']}")
+          f"n_filters={cfg['n_filters']} depth={cfg['depth']} kernel_sizes={cfg['kernel_sizes']} "
+          f"lstm_hidden={cfg['lstm_hidden']}")
     print("| model | params | samples/CPU-s | CPU-s/step | wall samples/s | peak memory (MiB) |")
     print("|---|---:|---:|---:|---:|---:|")
     names = {"bare": "tsai InceptionTimePlus (bare)", "attention": "attention-InceptionTime (ours)"}

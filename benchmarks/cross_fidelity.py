@@ -75,7 +75,8 @@ def markdown(rows: list[dict]) -> str:
     for train_level, test_level in pairs:
         cells, kind = [], ""
         for tier in tiers:
-            get = {r["detector"]: r for r in rows if (r["train"], r["test"], r["tier"]) == (train_level, test_level, tier)}
+            get = {r["detector"]: r for r in rows
+                   if (r["train"], r["test"], r["tier"]) == (train_level, test_level, tier)}
             net, opt = get.get("network"), get.get("optimal")
             kind = opt["likelihood"] if opt else kind
             cells.append(f"{net['auc']:.3f} / {opt['auc']:.3f}, {net['tpr_at_5pct_fpr']:.2f} / "

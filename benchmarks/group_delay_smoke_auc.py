@@ -33,7 +33,8 @@ def main(ckpt: str, overrides: list[str], n_boot: int = 1000) -> None:
     spec = load_spec(cfg.data)
     curves = CurveSet.load(ensure_curve_set(cfg, "test"))
     model = signal_model_for(physics_settings(cfg), curves, spec.edge_margin_channels)
-    detector = optimal_detector(model, str(curves.attrs["snr_definition"]), int(cfg.evaluate.optimal.offsets_per_channel),
+    detector = optimal_detector(model, str(curves.attrs["snr_definition"]),
+                                int(cfg.evaluate.optimal.offsets_per_channel),
                                 curves)
     net = network_scores(load_model(ckpt), curves.x, mask=curves.mask)
     corr = detector.correlations(curves.x)
@@ -64,7 +65,8 @@ def main(ckpt: str, overrides: list[str], n_boot: int = 1000) -> None:
         point = {k: roc_auc(labels, v) for k, v in scores.items()}
         ci = {k: np.percentile(v, [2.5, 97.5]) for k, v in boot.items()}
         print(f"| {tier} [{low:g}, {high:g}) | {mask.sum()} | {distinct} | {point['net']:.4f} "
-              f"[{ci['net'][0]:.4f}, {ci['net'][1]:.4f}] | {point['opt']:.4f} [{ci['opt'][0]:.4f}, {ci['opt'][1]:.4f}] | "
+              f"[{ci['net'][0]:.4f}, {ci['net'][1]:.4f}] | {point['opt']:.4f} "
+              f"[{ci['opt'][0]:.4f}, {ci['opt'][1]:.4f}] | "
               f"{point['net'] - point['opt']:+.4f} [{ci['diff'][0]:+.4f}, {ci['diff'][1]:+.4f}] |")
 
 

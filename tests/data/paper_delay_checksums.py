@@ -37,7 +37,7 @@ def checksums(extra: list[str], levels=tuple(LEVELS)) -> dict[str, dict[str, str
             path = ensure_curve_set(cfg, "high")
             sums = {}
             with h5py.File(path, "r") as f:
-                def visit(name, obj):
+                def visit(name, obj, sums=sums):
                     if isinstance(obj, h5py.Dataset):
                         data = np.ascontiguousarray(obj[()])
                         sums[name] = hashlib.sha256(data.tobytes()).hexdigest()

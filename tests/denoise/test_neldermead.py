@@ -37,7 +37,10 @@ def test_random_quadratics_match_scipy():
     for _ in range(20):
         a = rng.normal(size=(2, 2))
         centre = rng.uniform(-3, 3, size=2)
-        fun = lambda x, a=a, c=centre: float((x - c) @ (a @ a.T + 0.1 * np.eye(2)) @ (x - c))
+
+        def fun(x, a=a, c=centre):
+            return float((x - c) @ (a @ a.T + 0.1 * np.eye(2)) @ (x - c))
+
         x0 = rng.uniform(-2, 2, size=2)
         assert np.array_equal(minimize_bounded(fun, x0, [-2, -2], [2, 2], 1e-4, 1e-6),
                               _scipy(fun, x0, [-2, -2], [2, 2], 1e-4, 1e-6))

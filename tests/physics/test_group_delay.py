@@ -35,7 +35,8 @@ def test_reference_values_to_1e_9():
     assert channel_mean_delay_s(energy(1.39375e9), energy(1.40625e9), M_A, SIGMA_B) == pytest.approx(
         -1.89745971497e14, rel=1e-9, abs=0)
     assert smeared_group_delay_s(energy(1.4e9), M_A, SIGMA_B) == pytest.approx(-1.37706629929e16, rel=1e-9, abs=0)
-    assert smeared_group_delay_s(energy(1.4e9), M_A, SIGMA_B, BETA_SUN) == pytest.approx(1.56823913260e15, rel=1e-9, abs=0)
+    assert smeared_group_delay_s(energy(1.4e9), M_A, SIGMA_B, BETA_SUN) == pytest.approx(1.56823913260e15, rel=1e-9,
+                                                                                         abs=0)
     assert smeared_phase_s_ev(energy(1.4003e9), M_A, SIGMA_B) == pytest.approx(-1.61557219689e7, rel=1e-9, abs=0)
 
 
@@ -70,7 +71,8 @@ def test_smeared_phase_equals_principal_value_average_over_beta(nu_hz, beta0):
 def test_smeared_group_delay_is_the_derivative_of_the_smeared_phase(beta0):
     e = energy(np.linspace(1.395e9, 1.405e9, 41))
     step = 1e-4 * SIGMA_B * e
-    fd = (smeared_phase_s_ev(e + step, M_A, SIGMA_B, beta0) - smeared_phase_s_ev(e - step, M_A, SIGMA_B, beta0)) / (2 * step)
+    fd = ((smeared_phase_s_ev(e + step, M_A, SIGMA_B, beta0) - smeared_phase_s_ev(e - step, M_A, SIGMA_B, beta0))
+          / (2 * step))
     tau = smeared_group_delay_s(e, M_A, SIGMA_B, beta0)
     np.testing.assert_allclose(tau, fd, rtol=1e-5, atol=1e-7 * np.max(np.abs(tau)))
 
@@ -98,7 +100,8 @@ def test_raised_cosine_bandpass_equals_quadrature_of_the_weighted_group_delay():
     kinks = sorted([M_A / 2, centre - (1 - alpha) * width / 2, centre + (1 - alpha) * width / 2])
     num = integrate.quad(lambda e: weight(e) * smeared_group_delay_s(e, M_A, SIGMA_B), a, b, limit=800,
                          points=kinks, epsabs=0, epsrel=1e-12)[0]
-    den = integrate.quad(weight, a, b, limit=200, points=[centre - (1 - alpha) * width / 2, centre + (1 - alpha) * width / 2])[0]
+    den = integrate.quad(weight, a, b, limit=200,
+                         points=[centre - (1 - alpha) * width / 2, centre + (1 - alpha) * width / 2])[0]
     assert den == pytest.approx(width, rel=1e-9, abs=0)
     got = channel_mean_delay_s(lo, hi, M_A, SIGMA_B, bandpass="raised_cosine", rolloff=alpha)
     assert got == pytest.approx(num / den, rel=1e-9, abs=0)
@@ -164,7 +167,8 @@ def test_phase_and_optical_depth_are_one_faddeeva_function():
     from axionml.physics.units import HBAR_EV_S
     for nu in (1.3997e9, 1.4e9, 1.4004e9):
         e = energy(nu)
-        z = [(1 - M_A / (2 * e) - BETA_SUN) / (np.sqrt(2) * SIGMA_B), (1 + M_A / (2 * e) - BETA_SUN) / (np.sqrt(2) * SIGMA_B)]
+        z = [(1 - M_A / (2 * e) - BETA_SUN) / (np.sqrt(2) * SIGMA_B),
+             (1 + M_A / (2 * e) - BETA_SUN) / (np.sqrt(2) * SIGMA_B)]
         w = [np.sqrt(2) / SIGMA_B * np.sqrt(np.pi) / 2 * wofz(zz) for zz in z]
         assert smeared_phase_s_ev(e, M_A, SIGMA_B, BETA_SUN) == pytest.approx(
             -1 / (8 * e) * (w[0].imag + w[1].imag), rel=1e-10, abs=0)

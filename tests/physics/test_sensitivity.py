@@ -119,7 +119,7 @@ def test_study_runs_scenarios_and_validates():
     with pytest.raises(ConfigError, match="dt_min_s"):
         Scenario("bad", -1.0, 1e9, 2e9)
     with pytest.raises(ConfigError, match="band.high_hz"):
-        Scenario("bad", 1e-8, 2e9, 1e9).grid
+        Scenario("bad", 1e-8, 2e9, 1e9).grid  # noqa: B018 - the property access is what raises
 
 
 def test_paper_nine_orders_of_magnitude_claim():

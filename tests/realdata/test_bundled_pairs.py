@@ -22,7 +22,8 @@ PAIRS = [
     ("NGC6440E.par", "NGC6440E.tim", 2, "narrowband per-channel TOAs"),         # Princeton TOAs, no channels
     ("waves.par", "waves_withpn.tim", 2, "frequency 0"),                        # photon TOAs
     ("J0740+6620.FCP+21.wb.DMX3.0.par", "J0740+6620.FCP+21.wb.tim", 2, "needs narrowband per-channel TOAs"),
-    ("J1614-2230_NANOGrav_12yv3.wb.gls.par", "J1614-2230_NANOGrav_12yv3.wb.tim", 2, "needs narrowband per-channel TOAs"),
+    ("J1614-2230_NANOGrav_12yv3.wb.gls.par", "J1614-2230_NANOGrav_12yv3.wb.tim", 2,
+     "needs narrowband per-channel TOAs"),
     ("test-wb-0.par", "test-wb-0.tim", 2, "needs narrowband per-channel TOAs"),
 ]
 

@@ -39,7 +39,8 @@ def test_bad_settings_and_missing_files(tmp_path, capsys, write_pair):
     assert status == 2 and "no such file" in cap.err and not out.exists()
     status, out, cap = run_cli(tmp_path, capsys, "realdata.noise.tails=maybe")
     assert status == 2 and "realdata.noise.tails" in cap.err
-    status, out, cap = run_cli(tmp_path, capsys, f"par={p}", f"tim={p.with_suffix('.tim')}", "realdata.grid.flag_value=X",
+    status, out, cap = run_cli(tmp_path, capsys, f"par={p}", f"tim={p.with_suffix('.tim')}",
+                               "realdata.grid.flag_value=X",
                                "realdata.grid.first_centre_hz=1.4e9", "realdata.grid.channel_width_hz=1e7",
                                "realdata.grid.n_chan=4")
     assert status == 2 and "no TOA has backend key" in cap.err and "'X'" in cap.err and "-f" in cap.err

@@ -34,7 +34,8 @@ def _detector(settings):
 def test_every_epoch_is_scored_at_its_own_folds_threshold():
     rng = np.random.default_rng(0)
     settings = RealDataSettings(n_sim=400, crossfit={"k": 3})
-    fit = cross_fit(_curves(rng, pattern_s=0.5e-6 * rng.standard_normal(FREQS.size)), settings, _detector(settings), rng)
+    fit = cross_fit(_curves(rng, pattern_s=0.5e-6 * rng.standard_normal(FREQS.size)), settings, _detector(settings),
+                    rng)
     assert list(fit.fold[:6]) == [0, 1, 2, 0, 1, 2] and len(fit.models) == 3
     for j in range(3):
         assert np.unique(fit.threshold[fit.fold == j]).size == 1

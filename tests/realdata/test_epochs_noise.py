@@ -52,7 +52,8 @@ def synthetic_curves(rng, n_epochs=200, n_chan=40, pattern_s=None, dof=np.inf, e
     mask = rng.random((n_epochs, n_chan)) > drop
     noise = rng.standard_normal((n_epochs, n_chan)) if not np.isfinite(dof) else \
         rng.standard_t(dof, (n_epochs, n_chan)) * np.sqrt((dof - 2) / dof)
-    r = efac * sigma * noise + rng.normal(0, 5e-6, (n_epochs, 1)) + rng.normal(0, 1e-6, (n_epochs, 1)) * (freqs / 1.4e9) ** -2
+    r = (efac * sigma * noise + rng.normal(0, 5e-6, (n_epochs, 1))
+         + rng.normal(0, 1e-6, (n_epochs, 1)) * (freqs / 1.4e9) ** -2)
     if pattern_s is not None:
         r = r + pattern_s[None]
     return EpochCurves(freqs, np.where(mask, r, 0.0), sigma, mask, mask.astype(int), np.arange(n_epochs) * 10.0)

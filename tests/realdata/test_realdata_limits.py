@@ -59,10 +59,13 @@ def test_per_epoch_limit_has_the_target_efficiency(setup):
     lim = per_epoch_limit(sim_fn, score_fn, threshold, templates[20], 400, rng)
     assert lim["efficiency_at_a95"] >= 0.95 and lim["efficiency_at_half_a95"] < 0.9
     # fresh noise at a95 is detected about 95% of the time
-    fresh = score_fn(noise.simulate(curves, 2000, np.random.default_rng(99), np.broadcast_to(lim["a95"] * templates[20], (2000, 40))))
+    fresh = score_fn(noise.simulate(curves, 2000, np.random.default_rng(99),
+                                    np.broadcast_to(lim["a95"] * templates[20], (2000, 40))))
     assert 0.91 < np.mean(fresh > threshold) < 0.99
 
 
 def test_amplitude_at_efficiency_on_a_step():
-    assert amplitude_at_efficiency(lambda a: float(a >= 3.0), 0.95, a_start=1.0, rel_tol=1e-3) == pytest.approx(3.0, rel=2e-3)
-    assert amplitude_at_efficiency(lambda a: float(a >= 3.0), 0.95, a_start=100.0, rel_tol=1e-3) == pytest.approx(3.0, rel=2e-3)
+    assert amplitude_at_efficiency(lambda a: float(a >= 3.0), 0.95, a_start=1.0,
+                                   rel_tol=1e-3) == pytest.approx(3.0, rel=2e-3)
+    assert amplitude_at_efficiency(lambda a: float(a >= 3.0), 0.95, a_start=100.0,
+                                   rel_tol=1e-3) == pytest.approx(3.0, rel=2e-3)

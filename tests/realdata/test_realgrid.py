@@ -180,7 +180,8 @@ def test_mask_channel_input_loss_and_datamodule(tmp_path):
     label = np.r_[np.zeros(20), np.ones(20)].astype(np.int8)
     curves = CurveSet(freqs_hz=FREQS_HZ, x=xs, sigma_s=np.ones(50), label=label,
                       snr_peak=np.zeros(n), snr_matched=np.zeros(n), m_a_ev=np.where(label == 1, 1e-22, np.nan),
-                      inv_fa_gev=np.where(label == 1, 1e-18, np.nan), tier=np.zeros(n, dtype=np.int8), split=np.zeros(n, dtype=np.int8),
+                      inv_fa_gev=np.where(label == 1, 1e-18, np.nan), tier=np.zeros(n, dtype=np.int8),
+                      split=np.zeros(n, dtype=np.int8),
                       mask=np.tile(mask[:1], (n, 1)),
                       attrs={"config_yaml": "{}", "seed": 0, "simulator": "realgrid", "convention": "physical",
                              "tier_names": ["high"], "snr_definition": "matched"})

@@ -96,7 +96,10 @@ def test_line_of_sight_moves_the_group_delay_resonance_and_column_scales_the_tem
     assert phys.beta0(ra=318.0, dec=48.0) > 7e-4 > -7e-4 > phys.beta0(ra=138.0, dec=-48.0)
     nu = np.linspace(1.3e9, 1.5e9, 4001)
     m = limit_masses(FREQS)["physical"][14:15]          # resonance near 1.35 GHz
-    peak = lambda los: nu[np.argmax(np.abs(static_template_s(phys, nu, np.full(nu.size, 1e5), m, los)[0]))]
+
+    def peak(los):
+        return nu[np.argmax(np.abs(static_template_s(phys, nu, np.full(nu.size, 1e5), m, los)[0]))]
+
     assert peak(towards_apex) > peak(away) * (1 + 1e-3)          # the two lines of sight differ by ~2 beta0
     t0 = static_template_s(phys, FREQS, np.full(FREQS.size, 12.5e6), m, base)
     assert np.allclose(static_template_s(phys, FREQS, np.full(FREQS.size, 12.5e6), m, denser), 2 * t0)

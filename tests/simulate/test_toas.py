@@ -61,13 +61,15 @@ def test_sigma_equals_radiometer_bound(template):
 def test_unwrap_recovers_dm_sweep(template):
     obs = Observation()
     period_s = N / obs.sample_rate_hz
-    true = dispersion_delay_s(obs.freqs_hz, 11.52, constant="pint") + np.random.default_rng(0).normal(0, 20e-6, obs.n_chan)
+    true = (dispersion_delay_s(obs.freqs_hz, 11.52, constant="pint")
+            + np.random.default_rng(0).normal(0, 20e-6, obs.n_chan))
     assert true.max() - true.min() > 10 * period_s  # the sweep wraps ≈ 10 periods
     wrapped = np.mod(true, period_s)
     assert np.allclose(unwrap_delays(wrapped, dispersion_delay_s(obs.freqs_hz, 11.52, constant="pint"), period_s), true,
                        atol=1e-12)
     rows = fourier_shift(np.tile(template, (obs.n_chan, 1)), true * obs.sample_rate_hz)
-    delay, sigma, _ = channel_delays(rows, template, obs.sample_rate_hz, dispersion_delay_s(obs.freqs_hz, 11.52, constant="pint"))
+    delay, sigma, _ = channel_delays(rows, template, obs.sample_rate_hz,
+                                     dispersion_delay_s(obs.freqs_hz, 11.52, constant="pint"))
     assert np.allclose(delay, true, atol=1e-11)
 
 

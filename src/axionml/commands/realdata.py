@@ -265,10 +265,12 @@ def run(cfg: DictConfig) -> list[Path]:
         flags = carried_flags([f for data in datasets for f in data.flags])
         raise DataFileError("par", f"no pulsar has usable epochs on backend {settings.grid.flag_value!r} (TOA flags "
                             f"{flags}; {reasons or 'no backend'})", "narrowband per-channel TOAs (several channels per "
-                            "epoch) on a backend with a usable grid; realdata.grid.flag_value=auto or a backend they share")
+                            "epoch) on a backend with a usable grid; realdata.grid.flag_value=auto or a backend "
+                            "they share")
     static = []
     if settings.likelihood.enabled and settings.limits.enabled:   # one likelihood per backend grid (realdata.static)
-        keep = {id(r) for r, _, _ in analysed if len(analysed) == 1 or whiteness_gate(r.summary, settings.check) is None}
+        keep = {id(r) for r, _, _ in analysed
+                if len(analysed) == 1 or whiteness_gate(r.summary, settings.check) is None}
         static = static_limits([a for a in analysed if id(a[0]) in keep], physics, settings.likelihood,
                                settings.limits.masses_per_channel, np.random.default_rng([settings.seed, 18]))
     coverage, selection = _coverage(settings, physics, static, analysed, results)
@@ -276,7 +278,8 @@ def run(cfg: DictConfig) -> list[Path]:
     with staged_outputs(folder, written) as stage:      # all files or none (axionml.realdata.outputs)
         if static:
             report.write_csv_atomic(stage / "static.limits.csv", [row for s in static for row in s.rows()])
-            report.write_json_atomic(stage / "static.summary.json", static_summary(static, settings.limits.report_positions))
+            report.write_json_atomic(stage / "static.summary.json",
+                                     static_summary(static, settings.limits.report_positions))
         if coverage:
             report.write_csv_atomic(stage / "coverage.csv", [p.row() for p in coverage])
         if selection:
@@ -288,7 +291,8 @@ def run(cfg: DictConfig) -> list[Path]:
             write_pulsar(result, stage, str(physics.convention), limits, mid[mid.shape[0] // 2], network,
                          evaluate.ensemble.min_epochs, grid_rows)
         for data in {r.psr: d for d in datasets for r, _, _ in results if r.psr == d.psr}.values():
-            report.write_json_atomic(output_stem(stage, data.psr, "x").with_name(f"{safe_name(data.psr)}.noisedict.json"),
+            report.write_json_atomic(output_stem(stage, data.psr, "x")
+                                     .with_name(f"{safe_name(data.psr)}.noisedict.json"),
                                      enterprise_noise_dict(data.psr, data.white_noise))   # enterprise's names
         if len(results) > 1 or skipped:
             white, excluded = split_by_whiteness([r for r, _, _ in results], settings.check)   # realdata.robust

@@ -218,7 +218,8 @@ class CurveSet:
 
         if self.mask is not None:
             if self.mask.dtype != np.bool_ or self.mask.shape != self.x.shape:
-                raise DataFileError("mask", f"dtype {self.mask.dtype}, shape {self.mask.shape}", f"bool {self.x.shape} like x")
+                raise DataFileError("mask", f"dtype {self.mask.dtype}, shape {self.mask.shape}",
+                                    f"bool {self.x.shape} like x")
             if np.any(self.x[~self.mask] != 0):
                 raise DataFileError("mask", "x is non-zero on a masked channel", "x = 0 where mask is False")
 
@@ -326,7 +327,8 @@ class CurveSet:
                         h5.create_dataset(name, data=getattr(self, name))
                 for key, value in self.attrs.items():
                     h5.attrs[key] = _to_attr(value)
-                store_checksums(h5, known=known)   # per-dataset SHA-256 (axionml.io.checksum), verified on load and reuse
+                # per-dataset SHA-256 (axionml.io.checksum), verified on load and reuse
+                store_checksums(h5, known=known)
         return target
 
     @classmethod

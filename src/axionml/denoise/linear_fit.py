@@ -91,7 +91,8 @@ class LinearFitDenoiser:
     def reference_delay_s(self, block: TimingBlock, pulsar) -> np.ndarray:
         """The reference model's delay ``k_DM·DM/ν²`` (s, ``(n_chan,)``): the pulsar's DM, the block's k_DM."""
         dm = float(getattr(pulsar, "dm_pc_cm3", block.dm_pc_cm3))
-        return dispersion_delay_s(block.freqs_hz, dm, constant=block_dispersion_constant(block, self.dispersion_constant))
+        return dispersion_delay_s(block.freqs_hz, dm,
+                                  constant=block_dispersion_constant(block, self.dispersion_constant))
 
     def denoise(self, block: TimingBlock, pulsar) -> DenoisedBlock:
         """``y_k − y`` (s) of every epoch and channel of ``block`` and the fitted hyperparameters."""

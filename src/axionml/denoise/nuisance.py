@@ -59,9 +59,11 @@ def check_hyperparameters(prefix: str, log10_amplitude, spectral_index) -> tuple
     """``(TNREDAMP, TNREDGAM)`` as floats inside :data:`HYPERPARAMETER_BOUNDS`, else a :class:`ConfigError`
     naming ``<prefix>.red_noise_log10_amplitude`` or ``<prefix>.red_noise_spectral_index``."""
     amp = require_number(f"{prefix}.red_noise_log10_amplitude", log10_amplitude,
-                         ge=HYPERPARAMETER_BOUNDS["TNREDAMP"][0], le=HYPERPARAMETER_BOUNDS["TNREDAMP"][1], hint="TNREDAMP")
+                         ge=HYPERPARAMETER_BOUNDS["TNREDAMP"][0], le=HYPERPARAMETER_BOUNDS["TNREDAMP"][1],
+                         hint="TNREDAMP")
     gam = require_number(f"{prefix}.red_noise_spectral_index", spectral_index,
-                         ge=HYPERPARAMETER_BOUNDS["TNREDGAM"][0], le=HYPERPARAMETER_BOUNDS["TNREDGAM"][1], hint="TNREDGAM")
+                         ge=HYPERPARAMETER_BOUNDS["TNREDGAM"][0], le=HYPERPARAMETER_BOUNDS["TNREDGAM"][1],
+                         hint="TNREDGAM")
     return amp, gam
 
 

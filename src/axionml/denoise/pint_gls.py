@@ -259,7 +259,8 @@ class PintGlsDenoiser:
         check_block(block)
         dm = _model_dm(block, pulsar)
         freqs = np.asarray(block.freqs_hz, dtype=float)
-        reference = np.broadcast_to(dispersion_delay_s(freqs, dm, constant="pint"), (block.n_epochs, block.n_chan)).copy()
+        reference = np.broadcast_to(dispersion_delay_s(freqs, dm, constant="pint"),
+                                    (block.n_epochs, block.n_chan)).copy()
         model, toas, _ = self._model_and_toas(block, pulsar, reference, red_noise=red_noise)
         from axionml.denoise.linear_gls import LinearGlsOperator
 

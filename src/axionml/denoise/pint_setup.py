@@ -168,7 +168,8 @@ def par_text(pulsar, *, dm_pc_cm3: float, tzr_mjd: float, site: PintSite, fit_pa
         epochs = np.asarray(dmx_epochs_mjd, dtype=float)
         half = 0.5 * (float(np.min(np.diff(epochs))) if epochs.size > 1 else 1.0)
         for i, epoch in enumerate(epochs, start=1):
-            lines += [f"DMX_{i:04d} 0.0 1", f"DMXR1_{i:04d} {float(epoch - half)!r}", f"DMXR2_{i:04d} {float(epoch + half)!r}"]
+            lines += [f"DMX_{i:04d} 0.0 1", f"DMXR1_{i:04d} {float(epoch - half)!r}",
+                      f"DMXR2_{i:04d} {float(epoch + half)!r}"]
     lines += [f"FD{j} 0.0 1" for j in range(1, int(fd_terms) + 1)]
     if red_noise is not None:
         amp, gam, n_harm = red_noise

@@ -38,7 +38,8 @@ def read_curves_for_scoring(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     source = Path(path)
     with open_input_h5(source, "input") as h5:   # a plain internal dataset or one line (axionml.io.h5input)
         if not has_dataset(h5, "freqs_hz"):
-            raise DataFileError(f"{source}: freqs_hz", "missing", "channel centres in Hz (a curve-set file, axionml.data.curves)")
+            raise DataFileError(f"{source}: freqs_hz", "missing",
+                                "channel centres in Hz (a curve-set file, axionml.data.curves)")
         freqs = read_dataset(h5, "freqs_hz", source, dtype=np.float64, ndim=1)
         n_chan = int(freqs.size)
         if has_dataset(h5, "x"):
@@ -91,5 +92,6 @@ def read_mask_for_scoring(path: str | Path, shape: tuple[int, int]) -> np.ndarra
             return None
         mask = read_dataset(h5, "mask", source, ndim=2, columns=shape[1])
     if mask.shape != tuple(shape) or not (mask.dtype == np.bool_ or np.isin(mask, (0, 1)).all()):
-        raise DataFileError(f"{source}: mask", f"shape {mask.shape}, dtype {mask.dtype}", f"0/1 (or bool) of shape {shape}")
+        raise DataFileError(f"{source}: mask", f"shape {mask.shape}, dtype {mask.dtype}",
+                            f"0/1 (or bool) of shape {shape}")
     return mask.astype(bool)

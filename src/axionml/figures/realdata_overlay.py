@@ -48,7 +48,9 @@ def _label(rows: list[dict[str, str]], path: Path) -> str:
     if first.get("n_pulsars"):
         grids = {r.get("backend", "") for r in rows}
         most = max(int(float(r["n_pulsars"])) for r in rows)
-        return f"{most} pulsars combined" if len(grids) <= 1 else f"combined, {len(grids)} backends (≤ {most} pulsars each)"
+        if len(grids) <= 1:
+            return f"{most} pulsars combined"
+        return f"combined, {len(grids)} backends (≤ {most} pulsars each)"
     return path.stem
 
 

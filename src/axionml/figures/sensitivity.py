@@ -38,7 +38,8 @@ def check_colours(study: SensitivityStudy) -> None:
     from matplotlib.colors import is_color_like
 
     fields = [(f"scenario {s.name}.color", s.color) for s in study.scenarios]
-    fields += [(f"overlay {o.file}.{name}", getattr(o, name)) for o in study.bounds for name in ("facecolor", "edgecolor")]
+    fields += [(f"overlay {o.file}.{name}", getattr(o, name))
+               for o in study.bounds for name in ("facecolor", "edgecolor")]
     for field, value in fields:
         if not is_color_like(value):
             raise ConfigError(field, f"got {value!r}", "a matplotlib colour, e.g. 'pink', '#ff0000' or 'none'")
@@ -137,7 +138,8 @@ def plot_sensitivity(physics: PhysicsSettings, study: SensitivityStudy, curves: 
     axes[0].set_ylabel(r"$1/f_a$ [GeV$^{-1}$]")
     axes[0].plot([], [], " ", label=f"hatched: optical depth > {OPAQUE_THRESHOLD:g} (delay-only model breaks)")
     axes[0].legend(loc="lower right", fontsize=6, framealpha=0.9)
-    fig.suptitle(f"Axion parameter space a pulsar-timing search can probe; grid alignment: {study.alignment}", fontsize=10)
+    fig.suptitle(f"Axion parameter space a pulsar-timing search can probe; grid alignment: {study.alignment}",
+                 fontsize=10)
     metadata = {"Description": f"{panels[0].describe()} | {panels[1].describe()}", "Bounds": ",".join(drawn),
                 "RealDataLimits": ",".join(study.overlays)}
     png = save_figure(fig, folder, "sensitivity", metadata=metadata)
@@ -153,4 +155,5 @@ def _save_pdf(fig, target: Path) -> None:
         with atomic_path(target) as tmp:
             fig.savefig(tmp, format="pdf", metadata={"Creator": "axionml"})
     except OSError as err:
-        raise ConfigError("paths.figures_dir", f"cannot write {target}: {err.strerror or err}", "a writable folder") from err
+        raise ConfigError("paths.figures_dir", f"cannot write {target}: {err.strerror or err}",
+                          "a writable folder") from err

@@ -75,7 +75,8 @@ class WaterfallFigure:
         import matplotlib
 
         if not isinstance(self.cmap, str) or self.cmap not in matplotlib.colormaps:
-            raise ConfigError("figure.waterfall.cmap", f"got {self.cmap!r}", "a matplotlib colour map name, e.g. 'viridis'")
+            raise ConfigError("figure.waterfall.cmap", f"got {self.cmap!r}",
+                              "a matplotlib colour map name, e.g. 'viridis'")
         require_int("figure.waterfall.red_noise_epoch", self.red_noise_epoch, ge=0, allow_none=True)
 
 
@@ -123,7 +124,8 @@ def _display(data: np.ndarray, freqs_hz: np.ndarray, settings: WaterfallFigure, 
     factor = settings.phase_bins_per_pixel
     n_cols = data.shape[1] // factor
     if n_cols < 1:
-        raise ConfigError("figure.waterfall.phase_bins_per_pixel", f"{factor} is more than the {data.shape[1]} phase bins",
+        raise ConfigError("figure.waterfall.phase_bins_per_pixel",
+                          f"{factor} is more than the {data.shape[1]} phase bins",
                           f"an integer in [1, {data.shape[1]}]")
     image = data[rows, :n_cols * factor].reshape(int(rows.sum()), n_cols, factor).mean(axis=2)
     return image, freqs_hz[rows]

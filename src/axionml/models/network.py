@@ -50,7 +50,8 @@ class AttentionInceptionNet(nn.Module):
         features = self.encoder.out_channels
         self.head = ClassificationHead(features, s.dropout, s.n_classes)
         self.latent = LatentProjection(features, s.latent_dim, s.latent_pool)
-        self.decoder = LatentDecoder(s.latent_dim, n_chan, s.decoder_hidden, out_channels=1)   # the curve; a mask channel is never rebuilt
+        # the curve; a mask channel is never rebuilt
+        self.decoder = LatentDecoder(s.latent_dim, n_chan, s.decoder_hidden, out_channels=1)
         self.n_chan = n_chan
 
     @property

@@ -296,7 +296,8 @@ def axion_delay(freqs_hz, m_a_ev, inv_fa_gev, *, rho_gev_cm3=DEFAULT_RHO_GEV_CM3
         raise ConfigError("axion_delay arguments", f"shapes do not broadcast: {err}",
                           "NumPy-broadcastable arrays, e.g. freqs (n_chan,) and m_a_ev (n_m, 1)") from err
     if width is not None and np.any(width >= 2 * freqs):
-        raise ConfigError("channel_width_hz", "a channel extends to 0 Hz or below", "< 2 x the channel centre frequency")
+        raise ConfigError("channel_width_hz", "a channel extends to 0 Hz or below",
+                          "< 2 x the channel centre frequency")
     prefactor = delay_prefactor_s_ev2(inv_fa, rho, dist)
     return delay_unit_coupling_s(freqs, m, ref_freq_hz=ref, convention=convention, shape=shape,
                                  channel_width_hz=width, prefactor_s_ev2=prefactor)

@@ -20,9 +20,11 @@ def _group_delays(freqs, masses, grid, physics, prefactor):
     from axionml.physics.group_delay import relative_group_delay_s
 
     return relative_group_delay_s(freqs, masses, ref_freq_hz=physics.ref_freq_hz,
-                                  slope_ev_s=energy_per_hz_ev_s(physics.convention), channel_width_hz=grid.resolution_hz,
+                                  slope_ev_s=energy_per_hz_ev_s(physics.convention),
+                                  channel_width_hz=grid.resolution_hz,
                                   sigma_beta=physics.velocity.sigma_beta, beta0=physics.beta0(),
-                                  prefactor_s_ev2=prefactor, bandpass=physics.bandpass, rolloff=physics.bandpass_rolloff)
+                                  prefactor_s_ev2=prefactor, bandpass=physics.bandpass,
+                                  rolloff=physics.bandpass_rolloff)
 
 
 def group_max_delay_over_band(m, grid, physics, inv_fa: float, alignment: str, chunk_channels: int,

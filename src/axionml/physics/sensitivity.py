@@ -258,7 +258,8 @@ def _as_records(value, cls, field_name):
             except TypeError as err:
                 raise ConfigError(field_name, str(err), f"entries with the fields of {cls.__name__}") from err
         else:
-            raise ConfigError(field_name, f"entry {item!r} is not a mapping", f"mappings with the fields of {cls.__name__}")
+            raise ConfigError(field_name, f"entry {item!r} is not a mapping",
+                              f"mappings with the fields of {cls.__name__}")
     return tuple(out)
 
 

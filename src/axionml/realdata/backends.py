@@ -113,7 +113,7 @@ def check_flag_value(pairs: Sequence[tuple[Path, Path]], flag: str, flag_value: 
     if flag_value == AUTO:
         return
     seen: list[dict[str, str]] = []
-    for par, tim in pairs:
+    for _par, tim in pairs:
         try:
             text = read_text(Path(tim), "tim")
         except DataFileError:

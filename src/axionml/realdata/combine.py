@@ -141,7 +141,8 @@ def combined_summary(results, rows, skipped, settings, min_epochs: int, excluded
                          "n_outlier_epochs_dropped": r.summary.get("outlier_epochs", {}).get("n_dropped", 0),
                          "whitened_var": r.summary["after_fitted_noise_model"]["whiteness_real"]["var"]}
                         for r in results],
-            "skipped": skipped, "excluded_from_verdict": list(excluded), "n_pulsars": len({r.psr for r in results}), "n_analyses": len(results),
+            "skipped": skipped, "excluded_from_verdict": list(excluded), "n_pulsars": len({r.psr for r in results}),
+            "n_analyses": len(results),
             "n_epochs_total": sum(r.curves.n_epochs for r in results),
             "masked_fraction": float(sum((~r.curves.mask).sum() for r in results)
                                      / sum(r.curves.mask.size for r in results)),

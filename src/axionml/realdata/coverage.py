@@ -112,7 +112,8 @@ def coverage_study(analyses, static_result, physics, settings, rng: np.random.Ge
     for res, data, grid in analyses:
         select = select_toas(data.flag_values(grid.flag), grid)
         pulsars.append(_Pulsar(data, replace(settings, grid=grid), select,
-                               toa_epoch_ids(data.mjd[select], grid.epoch_gap_days), line_of_sight(data, lik.halo, physics, res.distance_m, res.distance_source)))
+                               toa_epoch_ids(data.mjd[select], grid.epoch_gap_days),
+                               line_of_sight(data, lik.halo, physics, res.distance_m, res.distance_source)))
     fit = static_result.fit
     points = []
     for i in band_indices(limit_masses_hz(static_result), cov.band_positions):
@@ -146,7 +147,8 @@ def coverage_study(analyses, static_result, physics, settings, rng: np.random.Ge
             points.append(CoveragePoint(
                 backend=static_result.backend, convention=static_result.convention, m_a_ev=m, amplitude_factor=factor,
                 a_injected=a_inj, n_realisations=len(covered), epochs_kept_by_outlier_rule=float(np.mean(kept)),
-                gate_pass=float(np.mean(gates)), recovered_over_injected=float(np.mean(recovered)) if recovered else float("nan"),
+                gate_pass=float(np.mean(gates)),
+                recovered_over_injected=float(np.mean(recovered)) if recovered else float("nan"),
                 coverage=float(np.mean(covered)) if covered else float("nan"), coverage_real_residuals=real_covered,
                 exclusion_vs_observed=float(np.mean(excluded)) if excluded else float("nan"),
                 coverage_calibrated=float(np.mean(covered_cal)) if covered_cal else float("nan")))
@@ -188,7 +190,8 @@ def per_epoch_selection(result, data, grid, limit_rows, physics, settings, rng: 
     from axionml.realdata.static import band_indices, toa_widths_hz
 
     key = "per_epoch_crossfit_efficiency95_inv_fa_gev"
-    rows = sorted((r for r in limit_rows if r["convention"] == "physical" and key in r), key=lambda r: r["resonance_hz"])
+    rows = sorted((r for r in limit_rows if r["convention"] == "physical" and key in r),
+                  key=lambda r: r["resonance_hz"])
     if not rows:
         return []
     s = replace(settings, grid=grid, n_sim=min(settings.n_sim, 800))
@@ -227,15 +230,18 @@ def per_epoch_selection(result, data, grid, limit_rows, physics, settings, rng: 
             noise = fit_noise(curves, s.nuisance, s.noise)
             x, _ = noise.whiten(curves)
             gates.append(whiteness_gate({"after_fitted_noise_model": {"whiteness_real": whiteness(x, curves.mask),
-                                                                      "noise_model": noise.summary()}}, s.check) is None)
+                                                                      "noise_model": noise.summary()}},
+                                        s.check) is None)
             positive = cross_fit(curves, s, detector, rng).positive
             kept.append(curves.n_epochs / n_all)
             det_kept.append(float(positive[inj].mean()) if inj.any() else float("nan"))
             det_all.append(int(positive[inj].sum()) / max(n_binned, 1))
             others.append(float(positive[~inj].mean()) if (~inj).any() else float("nan"))
-        out.append(PerEpochSelection(psr=data.psr, backend=grid.flag_value, convention="physical", m_a_ev=float(row["m_a_ev"]),
+        out.append(PerEpochSelection(psr=data.psr, backend=grid.flag_value, convention="physical",
+                                     m_a_ev=float(row["m_a_ev"]),
                                      inv_fa_gev=float(row[key]), every=int(every), n_realisations=n_realisations,
                                      epochs_kept_by_outlier_rule=float(np.mean(kept)), gate_pass=float(np.mean(gates)),
-                                     detected_of_kept=float(np.nanmean(det_kept)), detected_of_binned=float(np.mean(det_all)),
+                                     detected_of_kept=float(np.nanmean(det_kept)),
+                                     detected_of_binned=float(np.mean(det_all)),
                                      positive_of_not_injected=float(np.nanmean(others)) if others else float("nan")))
     return out

@@ -75,10 +75,12 @@ class CrossFit:
         out = binomial_interval(int(self.positive.sum()), int(self.score.size), self.target_fpr)
         out.update({"detector": "optimal", "folds": len(self.models), "sim_null_fpr_at_fold_thresholds":
                     self.null_positive / max(self.n_null, 1), "n_sim_null": self.n_null,
-                    "fold_rule": "epoch e in fold e mod K; each fold scored with a model and threshold fitted without it"})
+                    "fold_rule": "epoch e in fold e mod K; each fold scored with a model and threshold fitted "
+                                 "without it"})
         return out
 
-    def simulate_margins(self, detector, prior_snr, signal_s: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+    def simulate_margins(self, detector, prior_snr, signal_s: np.ndarray, n: int,
+                         rng: np.random.Generator) -> np.ndarray:
         """``score − fold threshold`` of ``n`` simulated epochs carrying ``signal_s`` (n_chan,) s, drawn from every
         fold's model on its held-out epochs (``n`` split evenly over the folds)."""
         out = []

@@ -148,7 +148,8 @@ class Column:
     profile: str
 
     def __str__(self) -> str:
-        return f"{self.value / KPC_M:.4g} ± {self.error / KPC_M:.2g} GeV cm^-3 kpc ({self.profile}, {self.distance.source})"
+        return (f"{self.value / KPC_M:.4g} ± {self.error / KPC_M:.2g} GeV cm^-3 kpc "
+                f"({self.profile}, {self.distance.source})")
 
 
 def line_of_sight_column(data, rho_gev_cm3: float, halo=None, model: str = "ne2001", n_nodes: int = 24) -> Column:
@@ -185,7 +186,10 @@ def marginalised_upper_limit(a_hat: float, a_sigma: float, factors: np.ndarray, 
     mix = w / f / np.sum(w / f)
     loc, scale = a_hat / f, a_sigma / f
     parts = truncnorm(-loc / scale, np.inf, loc=loc, scale=scale)
-    cdf = lambda a: float(np.sum(mix * parts.cdf(a))) - level
+
+    def cdf(a):
+        return float(np.sum(mix * parts.cdf(a))) - level
+
     high = float(np.max(parts.ppf(level)))          # the widest component's quantile bounds the mixture's
     if cdf(high) <= 0:
         return high
@@ -193,7 +197,8 @@ def marginalised_upper_limit(a_hat: float, a_sigma: float, factors: np.ndarray, 
     return low if cdf(low) >= 0 else float(brentq(cdf, low, high, xtol=1e-12 * high))
 
 
-def add_distance_limits(rows: list[dict[str, object]], distance: Distance, n_nodes: int = 24) -> list[dict[str, object]]:
+def add_distance_limits(rows: list[dict[str, object]], distance: Distance,
+                        n_nodes: int = 24) -> list[dict[str, object]]:
     """Beside each limit row's power-constrained persistent limit: the uniform-prior 95% limit at the central
     distance and marginalised over the distance (``persistent_inv_fa_95_gev_fixed_distance``,
     ``persistent_inv_fa_95_gev_distance_marginalised``), and the distance's source and relative error."""

@@ -216,14 +216,17 @@ def compare(par: Path, tim: Path, backend: str | None = None, physics=None, sett
         ax_bayes = math.sqrt(marginalised_upper_limit(float(row["persistent_a_hat"]), float(row["persistent_a_sigma"]),
                                                       np.ones(1), np.ones(1)))
         out.append({"psr": data.psr, "backend": backend, "m_a_ev": float(row["m_a_ev"]),
-                    "resonance_mhz": float(row["resonance_hz"]) / 1e6, "distance_kpc": result.distance_m / 3.0856775814913673e19,
+                    "resonance_mhz": float(row["resonance_hz"]) / 1e6,
+                    "distance_kpc": result.distance_m / 3.0856775814913673e19,
                     "distance_source": result.distance_source, "delay": getattr(physics, "delay_model", "paper"),
                     "enterprise_epoch_offsets": bool(epoch_offsets),
                     "n_toa_with_signal": int(np.count_nonzero(template)), "n_epochs_axionml": result.curves.n_epochs,
-                    "axionml_a_hat": float(row["persistent_a_hat"]), "axionml_a_sigma": float(row["persistent_a_sigma"]),
+                    "axionml_a_hat": float(row["persistent_a_hat"]),
+                    "axionml_a_sigma": float(row["persistent_a_sigma"]),
                     "enterprise_a_hat": a_hat, "enterprise_a_sigma": a_sigma,
                     "axionml_inv_fa_95_gev": float(row["persistent_inv_fa_95_gev"]), "enterprise_inv_fa_95_gev": ent_pc,
-                    "axionml_inv_fa_95_gev_uniform_prior": ax_bayes, "enterprise_inv_fa_95_gev_uniform_prior": ent_bayes,
+                    "axionml_inv_fa_95_gev_uniform_prior": ax_bayes,
+                    "enterprise_inv_fa_95_gev_uniform_prior": ent_bayes,
                     "limit_ratio_axionml_over_enterprise": float(row["persistent_inv_fa_95_gev"]) / ent_pc,
                     "sigma_ratio_axionml_over_enterprise": float(row["persistent_a_sigma"]) / a_sigma})
     return out

@@ -62,7 +62,8 @@ class EpochGrid:
             raise ConfigError("realdata.grid.min_coverage", f"got {value!r}", "a fraction in (0, 1]")
         object.__setattr__(self, "flag", str(self.flag).strip().lstrip("-").lower())   # as PINT stores flag names
         if not str(self.flag) or not str(self.flag_value):
-            raise ConfigError("realdata.grid.flag", f"got {self.flag!r}={self.flag_value!r}", "a tim flag and its value")
+            raise ConfigError("realdata.grid.flag", f"got {self.flag!r}={self.flag_value!r}",
+                              "a tim flag and its value")
 
     @property
     def freqs_hz(self) -> np.ndarray:
@@ -112,7 +113,8 @@ def select_toas(flag_values: np.ndarray, grid: EpochGrid) -> np.ndarray:
     select = values == grid.flag_value
     if not select.any():
         found = sorted(set(values.tolist()) - {""})[:8]
-        raise ConfigError("realdata.grid.flag_value", f"no TOA has {'backend' if grid.flag == 'auto' else '-' + grid.flag} "
+        raise ConfigError("realdata.grid.flag_value",
+                          f"no TOA has {'backend' if grid.flag == 'auto' else '-' + grid.flag} "
                           f"{grid.flag_value!r}",
                           ", ".join(repr(v) for v in found) or f"(no TOA carries -{grid.flag})")
     return select

@@ -29,7 +29,8 @@ def draw_curves(result, path: Path, template_s: np.ndarray, seed: int = 0) -> Pa
     sig = noise.simulate(curves, N_SHOWN, rng, signal)
     fig = new_figure(10.0, 7.5)
     axes = fig.subplots(2, 2, sharex=True)
-    panels = [(axes[0, 0], result.x[:N_SHOWN], curves.mask[:N_SHOWN], f"real epochs ({result.psr} {result.flag_value})"),
+    panels = [(axes[0, 0], result.x[:N_SHOWN], curves.mask[:N_SHOWN],
+               f"real epochs ({result.psr} {result.flag_value})"),
               (axes[0, 1], null["x"], null["mask"], "simulated nulls (fitted noise model, real masks)"),
               (axes[1, 0], sig["x"], sig["mask"], f"simulated signal, matched SNR {SIGNAL_SNR:g}")]
     for ax, x, mask, title in panels:

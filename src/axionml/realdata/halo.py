@@ -65,7 +65,10 @@ class HaloProfile:
         r = np.asarray(r_kpc, dtype=np.float64)
         if self.profile == "uniform":
             return np.ones_like(r)
-        shape = lambda x: 1.0 / (x * (1.0 + x) ** 2)
+
+        def shape(x):
+            return 1.0 / (x * (1.0 + x) ** 2)
+
         return shape(np.maximum(r, 1e-3) / self.scale_radius_kpc) / shape(R_SUN_KPC / self.scale_radius_kpc)
 
     def column_ratio(self, direction_gal: np.ndarray, distance_m: float) -> float:
@@ -104,7 +107,8 @@ class LineOfSight:
 
     def summary(self) -> dict[str, object]:
         return {"psr": self.psr, "distance_kpc": self.distance_m / KPC_M, "distance_source": self.distance_source,
-                "ra_deg": self.ra_deg, "dec_deg": self.dec_deg, "l_deg": self.l_deg, "b_deg": self.b_deg, "halo_profile": self.profile,
+                "ra_deg": self.ra_deg, "dec_deg": self.dec_deg, "l_deg": self.l_deg, "b_deg": self.b_deg,
+                "halo_profile": self.profile,
                 "column_over_local_density_times_distance": self.column_ratio,
                 "equivalent_distance_kpc": self.equivalent_distance_m / KPC_M, "beta0": self.beta0}
 

@@ -55,7 +55,8 @@ def draw_limits(result, limit_rows, static_rows, path: Path, convention: str = "
     w = np.where(curves.mask, curves.sigma_s**-2.0, 0.0)
     mean_us = (w * curves.resid_s).sum(1) / w.sum(1) * 1e6
     err_us = w.sum(1) ** -0.5 * 1e6
-    mean_us = mean_us - np.average(mean_us, weights=err_us**-2.0)     # the offline residuals' absolute phase is arbitrary
+    # the offline residuals' absolute phase is arbitrary
+    mean_us = mean_us - np.average(mean_us, weights=err_us**-2.0)
     right.errorbar(curves.mjd, mean_us, yerr=err_us, fmt="o", ms=3, lw=0.8, color="C0", label="epoch mean residual")
     if result.crossfit is not None and result.crossfit.positive.any():
         pos = result.crossfit.positive

@@ -109,7 +109,8 @@ def read_noise_model(path: str | Path, field: str = "simulator.noise_model") -> 
         raise DataFileError(field, f"no such file {path}", "the <PSR>_<backend>.noise.json file written by "
                             "`axionml realdata` (run it first, with the same par/tim)")
     if path.stat().st_size > MAX_BYTES:
-        raise DataFileError(field, f"{path} is {path.stat().st_size} bytes", f"a noise-model file under {MAX_BYTES} bytes")
+        raise DataFileError(field, f"{path} is {path.stat().st_size} bytes",
+                            f"a noise-model file under {MAX_BYTES} bytes")
     try:
         doc = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as err:   # RecursionError: nested deep

@@ -158,14 +158,17 @@ def analyse(data: TimingData, settings: RealDataSettings, physics, rng: np.rando
     naive_det = replace(detectors, optimal=ProjectedOptimalDetector(naive.nuisance, curves.freqs_hz, templates))
     white = naive.simulate(curves, settings.n_sim, rng)
     white_thr = {"peak": detectors.peak_threshold,
-                 "optimal": float(np.quantile(naive_det.scores(white["x"], white["mask"], white["scale_s"], white["epoch"])["optimal"],
+                 "optimal": float(np.quantile(naive_det.scores(white["x"], white["mask"], white["scale_s"],
+                                                               white["epoch"])["optimal"],
                                               1.0 - settings.target_fpr))}
     before = _model_check(curves, naive, naive_det, settings.n_sim, rng, settings.target_fpr, white_thr)
     noise = fit_noise(curves, settings.nuisance, settings.noise)
     white = FittedNoise(settings.nuisance, curves.freqs_hz, np.zeros(grid.n_chan),
-                        settings=NoiseSettings(pattern=False, floor=False, tails=False)).simulate(curves, settings.n_sim, rng)
+                        settings=NoiseSettings(pattern=False, floor=False, tails=False)
+                        ).simulate(curves, settings.n_sim, rng)
     white_thr_after = {"peak": detectors.peak_threshold,
-                       "optimal": float(np.quantile(detectors.scores(white["x"], white["mask"], white["scale_s"], white["epoch"])["optimal"],
+                       "optimal": float(np.quantile(detectors.scores(white["x"], white["mask"], white["scale_s"],
+                                                                     white["epoch"])["optimal"],
                                                     1.0 - settings.target_fpr))}
     after = _model_check(curves, noise, detectors, settings.n_sim, rng, settings.target_fpr, white_thr_after)
     result = PulsarResult(psr=data.psr, flag_value=grid.flag_value, distance_m=distance_m,
@@ -211,8 +214,8 @@ def pulsar_limits(result: PulsarResult, settings: RealDataSettings, physics, rng
                                        bank_templates(phys, curves.freqs_hz, settings.bank_offsets_per_channel)[1])
         stacked = upper_limit(stacked_amplitude(settings.nuisance, curves.freqs_hz, templates,
                                                 result.x_unsubtracted, result.scale_s, curves.mask))
-        scorers = {"optimal": (lambda sim: det.score(sim["x"], sim["mask"], sim["scale_s"], *settings.prior_snr,
-                                                     groups=sim["epoch"]),
+        scorers = {"optimal": (lambda sim, det=det: det.score(sim["x"], sim["mask"], sim["scale_s"],
+                                                              *settings.prior_snr, groups=sim["epoch"]),
                                result.thresholds["optimal"])}
         if network_score is not None:
             scorers["network"] = network_score
@@ -252,9 +255,14 @@ def cross_fitted_limits(crossfit: CrossFit, detector, settings: RealDataSettings
     from scipy.stats import beta
 
     limits = settings.limits
-    sim_fn = lambda signal, noise_rng: {"margin": crossfit.simulate_margins(
-        detector, settings.prior_snr, np.asarray(signal)[0], limits.n_sim, noise_rng)}
-    score_fn = lambda sim: sim["margin"]
+
+    def sim_fn(signal, noise_rng):
+        return {"margin": crossfit.simulate_margins(
+            detector, settings.prior_snr, np.asarray(signal)[0], limits.n_sim, noise_rng)}
+
+    def score_fn(sim):
+        return sim["margin"]
+
     eff = per_epoch_limit(sim_fn, score_fn, 0.0, template_s, limits.n_sim, rng, limits.efficiency, guess)
     k, n = int(crossfit.positive.sum()), int(crossfit.score.size)
     p_star = float(beta.ppf(0.95, k + 1, n - k)) if k < n else 1.0

@@ -119,6 +119,7 @@ def whiteness_gate(summary: dict, check: NoiseCheck) -> str | None:
                 f"{check.max_var_ratio:g}] (max |x| {after['whiteness_real']['max_abs']:.3g}): the noise model "
                 "does not describe these residuals")
     if dof is not None and dof < check.min_dof:
-        return (f"fitted Student-t dof {dof:.3g} < {check.min_dof:g} (max |x| {after['whiteness_real']['max_abs']:.3g}):"
+        return (f"fitted Student-t dof {dof:.3g} < {check.min_dof:g} "
+                f"(max |x| {after['whiteness_real']['max_abs']:.3g}):"
                 " a few extreme residuals dominate the variance, the noise model does not describe them")
     return None

@@ -227,5 +227,6 @@ def folder_pairs(folder: Path) -> list[tuple[Path, Path]]:
         if tim is not None:
             pairs.append((par, tim))
     if not pairs:
-        raise DataFileError("par", f"no par/tim pairs in folder {folder}", "a folder with <name>.par and <name>.tim files")
+        raise DataFileError("par", f"no par/tim pairs in folder {folder}",
+                            "a folder with <name>.par and <name>.tim files")
     return pairs

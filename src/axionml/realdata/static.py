@@ -74,7 +74,8 @@ class LikelihoodSettings:
         elif not isinstance(self.halo, HaloProfile):
             raise ConfigError("realdata.likelihood.halo", f"got {self.halo!r}", "a mapping of halo settings")
         if self.pattern_width not in WIDTH_FITS:
-            raise ConfigError("realdata.likelihood.pattern_width", f"got {self.pattern_width!r}", " | ".join(WIDTH_FITS))
+            raise ConfigError("realdata.likelihood.pattern_width", f"got {self.pattern_width!r}",
+                              " | ".join(WIDTH_FITS))
         if isinstance(self.n_null, bool) or not isinstance(self.n_null, int) or self.n_null < 0:
             raise ConfigError("realdata.likelihood.n_null", f"got {self.n_null!r}", "an integer >= 0")
 
@@ -127,7 +128,8 @@ def binned_templates(physics, data, grid: EpochGrid, curves_mjd: np.ndarray, mas
         try:
             rows = [index[float(m)] for m in curves_mjd]
         except KeyError as err:
-            raise ConfigError("realdata.grid", "an analysed epoch is not among the binned TOAs", "the same grid") from err
+            raise ConfigError("realdata.grid", "an analysed epoch is not among the binned TOAs",
+                              "the same grid") from err
         out.append(binned.resid_s[rows])
     return np.stack(out, axis=1)
 
@@ -239,7 +241,8 @@ def static_summary(results: list[StaticResult], positions) -> dict[str, object]:
     the fit summary and the limit at the band positions (the same resonances in both conventions)."""
     out: dict[str, object] = {"headline_convention": "physical",
                               "headline_limit": "static_calibrated_inv_fa_95_gev (sigma_a times the sign-flip null "
-                              "scatter of the significance where it exceeds 1: the limit that covers)", "model": "a = (1/f_a)^2 shared; templates per TOA "
+                              "scatter of the significance where it exceeds 1: the limit that covers)",
+                              "model": "a = (1/f_a)^2 shared; templates per TOA "
                               "scaled by each pulsar's halo column and Doppler-shifted; per-channel pattern of the "
                               "backend marginalised with a fitted prior width; per-epoch terms projected", "grids": {}}
     for r in sorted(results, key=lambda r: (r.backend, CONVENTIONS.index(r.convention))):

@@ -94,7 +94,8 @@ def check_tim_text(text: str, name: str, field: str = "tim") -> int:
             try:
                 value = float(word)
             except ValueError:
-                raise DataFileError(field, f"{name} line {number}: the {label} (field {2 if label == 'frequency' else 4}) "
+                raise DataFileError(field, f"{name} line {number}: the {label} "
+                                    f"(field {2 if label == 'frequency' else 4}) "
                                     "is not a number",
                                     "a finite number > 0") from None
             if not (math.isfinite(value) and value > 0):
@@ -289,5 +290,6 @@ def ng9_folder() -> Path:
     folder = Path(spec.origin).parent / "datafiles" / "ng9" if spec and spec.origin else None
     if folder is None or not folder.is_dir():
         raise DataFileError("par", "the NANOGrav 9-year files are not installed",
-                            "make pta (axionml's pta extra: enterprise-pulsar, after apt-get install libsuitesparse-dev)")
+                            "make pta (axionml's pta extra: enterprise-pulsar, after apt-get install "
+                            "libsuitesparse-dev)")
     return folder

@@ -213,7 +213,8 @@ def _dispersing_ism_class() -> type:
             transfer = None
             if self._fine_delay_s is not None:   # each fine frequency of a channel delayed by its own amount
                 if self._fine_delay_s.ndim != 2 or self._fine_delay_s.shape[0] != signal.Nchan:
-                    raise ValueError(f"fine_delay_s has shape {self._fine_delay_s.shape}, expected ({signal.Nchan}, n_fine)")
+                    raise ValueError(f"fine_delay_s has shape {self._fine_delay_s.shape}, "
+                                     f"expected ({signal.Nchan}, n_fine)")
                 transfer = fine_delay_transfer(signal.data.shape[-1], self._fine_delay_s * rate_hz)
             added = ((delays_s + (0.0 if transfer is None else self._fine_delay_s.mean(axis=1))) * u.s).to(u.ms)
             signal._delay = added if signal.delay is None else signal._delay + added

@@ -261,7 +261,8 @@ class WaterfallSimulator:
         pulse_rng, noise_rng = rng.spawn(2)
         with compat.global_numpy_seed(pulse_rng):   # PsrSigSim's χ² pulse draws, one seeding per epoch
             tiles = [self._render_tile(t, extra[t * cpt:(t + 1) * cpt],
-                                       None if fine is None else fine[t * cpt:(t + 1) * cpt]) for t in range(obs.n_tiles)]
+                                       None if fine is None else fine[t * cpt:(t + 1) * cpt])
+                     for t in range(obs.n_tiles)]
         units = np.concatenate([t[3] for t in tiles])
         data = np.concatenate([t[2] for t in tiles]) * units[:, None]
         calibration = np.full(n_chan, np.nan)

@@ -239,7 +239,8 @@ class Curriculum(Callback):
         return {"run": self.protocol.names, "seed": self.seed, "position": self.position,
                 "stage_start_epoch": self.stage_start_epoch, "pending": self.pending, "finished": self.finished,
                 "history": {k: list(v) for k, v in self.history.items()},
-                "best": {k: dict(v) for k, v in self.best.items()}, "ended": {k: dict(v) for k, v in self.ended.items()}}
+                "best": {k: dict(v) for k, v in self.best.items()},
+                "ended": {k: dict(v) for k, v in self.ended.items()}}
 
     def load_state_dict(self, state_dict: dict[str, Any]) -> None:
         check_resumable(state_dict, self.protocol.names)
