@@ -11,7 +11,7 @@ import pytest
 from axionml.cli import main
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "realdata"))
-from realdata_helpers import PAR, tim_text  # noqa: E402
+from realdata_helpers import PAR, tim_text
 
 pytestmark = pytest.mark.filterwarnings("ignore")
 

@@ -43,7 +43,7 @@ def run_command(command: str, overrides: list[str]) -> int:
             return int(main([*command.split(), *overrides]))
         except SystemExit as err:
             return _exit_code(err)
-    except Exception:  # noqa: BLE001 - an escaped exception is what the suite measures
+    except Exception:  # an escaped exception is what the suite measures
         traceback.print_exc()
         return 1
     finally:

@@ -78,7 +78,7 @@ def test_600_concurrent_writes_to_one_file_all_succeed(tmp_path):
     def write(i: int) -> None:
         try:
             write_text_atomic(target, payloads[i % len(payloads)], fsync=False)
-        except Exception as err:  # noqa: BLE001 - counted
+        except Exception as err:  # counted
             errors.append(err)
 
     with ThreadPoolExecutor(max_workers=8) as pool:

@@ -24,7 +24,7 @@ def axion_delay(*args, **kwargs):
     return _axion_delay(*args, **{"delay": "paper", **kwargs})
 
 
-def PhysicsSettings(**kwargs):  # noqa: N802 - the settings with the paper's delay
+def PhysicsSettings(**kwargs):  # the settings with the paper's delay
     return _PhysicsSettings(**{"delay": "paper", **kwargs})
 
 SMALL_BAND = ChannelGrid(1e9, 2e9, 1e6)  # 1000 channels

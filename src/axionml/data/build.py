@@ -103,7 +103,7 @@ def curve_set_path(cfg: DictConfig, which: str) -> Path:
     spec.check_which(which)
     try:
         data_dir = cfg.paths.data_dir
-    except Exception as err:  # noqa: BLE001 - omegaconf raises several types
+    except Exception as err:  # omegaconf raises several types
         raise ConfigError("paths.data_dir", "missing from the config", "a folder path") from err
     return Path(str(data_dir)) / "curves" / f"{which}-{config_hash(cfg, which)}.h5"
 
@@ -161,7 +161,7 @@ def _operator_dir(cfg: DictConfig) -> str | None:
     """``<paths.data_dir>/operators``, where cached timing-fit operators live (``None`` without a data dir)."""
     try:
         return str(Path(str(cfg.paths.data_dir)) / "operators")
-    except Exception:  # noqa: BLE001 - omegaconf raises several types; no data dir = memory only
+    except Exception:  # omegaconf raises several types; no data dir = memory only
         return None
 
 

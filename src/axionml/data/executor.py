@@ -238,7 +238,7 @@ class DaskExecutor(_Reentrant):
             self.client = Client(self._cluster)
         try:
             self.client.wait_for_workers(1, timeout=self.wait_timeout_s)
-        except Exception:  # noqa: BLE001 - close what was started before reporting
+        except Exception:  # close what was started before reporting
             self._stop()
             raise
         log.info("dask: %d worker thread(s) at %s%s", self._threads(), self.client.scheduler.address,

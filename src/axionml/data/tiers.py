@@ -145,7 +145,7 @@ def load_spec(data_cfg: Any) -> CurveSetSpec:
     node = data_cfg if isinstance(data_cfg, DictConfig) else OmegaConf.create(data_cfg)
     try:
         key = json.dumps(OmegaConf.to_container(node, resolve=True))   # key order kept: tiers are ordered
-    except Exception:  # noqa: BLE001 - unresolvable or not JSON-able: let Hydra report it below
+    except Exception:  # unresolvable or not JSON-able: let Hydra report it below
         key = None
     if key is not None:
         return copy.deepcopy(_spec_of(key))

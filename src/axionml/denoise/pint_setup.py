@@ -89,7 +89,7 @@ class PintSite:
             TopoObs(self.observatory, itrf_xyz=xyz, clock_file=self.clock_file or "",
                     clock_dir=self.clock_dir, apply_gps2utc=False, overwrite=True,
                     origin="axionml simulation site (no clock file)")
-        import pint.observatory.special_locations  # noqa: F401 - registers "@", "geo", ...
+        import pint.observatory.special_locations  # registers "@", "geo", ...
         import pint.observatory.topo_obs  # noqa: F401 - registers PINT's site list
         from pint.observatory import Observatory, get_observatory
 
@@ -112,7 +112,7 @@ class PintSite:
 
             try:  # only a kernel already in astropy's cache works offline
                 astropy.coordinates.solar_system_ephemeris.set(self.ephem.lower())
-            except Exception as err:  # noqa: BLE001 - astropy raises several types offline
+            except Exception as err:  # astropy raises several types offline
                 raise ConfigError("denoise.ephem", f"ephemeris {self.ephem!r} is not available "
                                   f"offline ({err})", "'builtin', or set denoise.ephem_path") from err
 
@@ -186,7 +186,7 @@ def load_model(text: str | None = None, *, par_file: str | None = None):
         raise DataFileError(field, f"{par_file!r} does not exist", "an existing tempo2-style .par file")
     try:
         return get_model(par_file if par_file is not None else io.StringIO(text))
-    except Exception as err:  # noqa: BLE001 - PINT raises many types for bad par input
+    except Exception as err:  # PINT raises many types for bad par input
         raise DataFileError(field, f"PINT could not read the timing model: {err}",
                             "a valid tempo2-style par file") from err
 

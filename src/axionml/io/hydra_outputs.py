@@ -52,13 +52,13 @@ def guard_hydra_writes(prog: str = "train.py") -> None:
         output_dir = Path(output_dir)
         try:
             write_text_atomic(output_dir / filename, OmegaConf.to_yaml(cfg), fsync=False)
-        except Exception as err:  # noqa: BLE001 - a full disk, a read-only folder: one line, no partial file
+        except Exception as err:  # a full disk, a read-only folder: one line, no partial file
             _fail(err, output_dir.parent)
 
     def configure_log(log_config, verbose_config=False) -> None:
         try:
             original_configure_log(log_config, verbose_config)
-        except Exception as err:  # noqa: BLE001 - dictConfig raises ValueError/TypeError/AttributeError
+        except Exception as err:  # dictConfig raises ValueError/TypeError/AttributeError
             from axionml.exceptions import ConfigError
 
             inner = err.__cause__ or err

@@ -121,7 +121,7 @@ def pulsar_distance(data, model: str = "ne2001") -> Distance:
                                     f"b {b_deg:.2f} deg", sigma_ln=NE_SIGMA_LN)
             except ImportError:
                 note = f"; {model} not used: mwprop is not installed (pip install 'axionml[ne]')"
-            except Exception as err:  # noqa: BLE001 - the model's own numerical failures
+            except Exception as err:  # the model's own numerical failures
                 note = f"; {model} failed ({type(err).__name__}: {str(err)[:60]})"
     if estimate is None and dm_ok:
         estimate = Distance(dm / MEAN_NE_CM3 * PARSEC_M, "dm", f"DM {dm:.4g} pc cm^-3 / <n_e> {MEAN_NE_CM3} cm^-3"

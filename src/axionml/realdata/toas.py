@@ -171,7 +171,7 @@ def load_model(par: Path):
             # a Tempo2 ``BINARY T2`` par (NANOGrav 9-year J1713+0747, to DDK) is converted by PINT to the binary
             # model its parameters imply (DD/ELL1/BT...); any other binary name PINT does not know is refused
             model = get_model(str(par), allow_T2=True)
-    except Exception as err:  # noqa: BLE001 - PINT raises a dozen types (TimingModelError, AssertionError, ...)
+    except Exception as err:  # PINT raises a dozen types (TimingModelError, AssertionError, ...)
         raise DataFileError("par", f"PINT cannot build a timing model from {par.name} "
                             f"({type(err).__name__}: {str(err).splitlines()[0][:120] if str(err) else ''})",
                             "a par file PINT reads (PSR, F0, known BINARY, complete parameters)") from err
@@ -202,7 +202,7 @@ def load_timing_data(par: Path, tim: Path) -> TimingData:
             if "AbsPhase" in model.components:
                 model.remove_component("AbsPhase")  # its TZR TOA would need clock files
             toas = TOAs(str(tim))
-    except Exception as err:  # noqa: BLE001 - PINT's tim reader raises ValueError, RuntimeError, IndexError, ...
+    except Exception as err:  # PINT's tim reader raises ValueError, RuntimeError, IndexError, ...
         detail = str(err).splitlines()[0][:120] if str(err) else ''
         raise DataFileError("tim", f"PINT cannot read {tim.name} ({type(err).__name__}: "
                             f"{withhold_quotes(detail) if included else detail})", "a tim file PINT reads") from err
@@ -231,7 +231,7 @@ def load_timing_data(par: Path, tim: Path) -> TimingData:
 
             ecorr_column, ecorr_s = ecorr_per_toa(model, toas)
             galactic = _galactic_deg(model)
-    except Exception as err:  # noqa: BLE001 - PINT's residual path raises many types for inconsistent pairs
+    except Exception as err:  # PINT's residual path raises many types for inconsistent pairs
         raise DataFileError("par/tim", f"PINT could not compute residuals of {tim.name} against {par.name} "
                             f"offline ({type(err).__name__}: {str(err)[:100]})", "a matching par/tim pair") from err
     resid, sigma = np.asarray(resid, dtype=float), np.asarray(sigma, dtype=float)
@@ -251,7 +251,7 @@ def _galactic_deg(model) -> tuple[float, float]:
     """Galactic (l, b) in degrees of the model's position; NaN when it has no astrometry."""
     try:
         gal = model.coords_as_ICRS().galactic
-    except Exception:  # noqa: BLE001 - a model without astrometry component
+    except Exception:  # a model without astrometry component
         return float("nan"), float("nan")
     return float(gal.l.deg), float(gal.b.deg)
 

@@ -191,7 +191,7 @@ def _dispersing_ism_class() -> type:
         _smear_s = None
         _fine_delay_s = None
 
-        def disperse(self, signal, dm, extra_delay_s=None, smear_s=None, fine_delay_s=None):  # noqa: D102
+        def disperse(self, signal, dm, extra_delay_s=None, smear_s=None, fine_delay_s=None):
             self._extra_delay_s = None if extra_delay_s is None else np.asarray(extra_delay_s, dtype=float)
             self._smear_s = None if smear_s is None else np.asarray(smear_s, dtype=float)
             self._fine_delay_s = None if fine_delay_s is None else np.asarray(fine_delay_s, dtype=float)
