@@ -5,7 +5,8 @@ For each (level, ``injection.per``, SNR) the blocks of one tier are simulated tw
 (:func:`axionml.data.blocks.leakage`).  Reported per row (one JSON line each, a table on stderr): the
 rms and the largest |Δx| over the noise curves and channels (σ units), and how many noise curves
 share a block with a signal (rows also carry ``section``/``name``/``value``/``unit``/``note`` for
-``benchmarks/run_all.py``; ``--json`` drops the table).  With ``injection.per=pulsar`` no noise curve shares a timing fit with a
+``benchmarks/run_all.py``; ``--json`` drops the table).  With ``injection.per=pulsar`` no noise curve shares a timing
+fit with a
 signal, so the leak is exactly 0; with ``per=epoch`` (the paper's setup) it is not.
 
 Default: 100 channels (the smoke grid), 16-epoch blocks, one 192-curve tier at matched SNR 8–10 and
@@ -76,8 +77,9 @@ def main(argv: list[str] | None = None) -> int:
                     row = measure(level, per, snr)
                 row.update({"section": "leakage", "name": f"{level}, injection.per={per}, matched SNR "
                             f"{snr[0]:g}-{snr[1]:g}", "value": float(row.get("rms_leak_sigma", float("nan"))),
-                            "unit": "rms Δx/σ", "note": row.get("skipped", f"{row.get('noise_curves_sharing_a_fit_with_a_signal')}"
-                                                               f" of {row.get('n_noise_curves')} noise curves share a fit")})
+                            "unit": "rms Δx/σ",
+                            "note": row.get("skipped", f"{row.get('noise_curves_sharing_a_fit_with_a_signal')}"
+                                                       f" of {row.get('n_noise_curves')} noise curves share a fit")})
                 rows.append(row)
                 print(json.dumps(row), flush=True)
     if args.json:
@@ -87,7 +89,8 @@ def main(argv: list[str] | None = None) -> int:
     for r in rows:
         if "skipped" in r:
             continue
-        print(f"{r['level']:<10}{r['injection_per']:<8}{'%g–%g' % tuple(r['snr_matched']):>12}{r['n_noise_curves']:>14}"
+        lo, hi = r['snr_matched']
+        print(f"{r['level']:<10}{r['injection_per']:<8}{f'{lo:g}–{hi:g}':>12}{r['n_noise_curves']:>14}"
               f"{r['noise_curves_sharing_a_fit_with_a_signal']:>9}{r['rms_leak_sigma']:>10.4f}{r['max_leak_sigma']:>8.3f}",
               file=sys.stderr)
     return 0

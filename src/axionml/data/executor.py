@@ -120,7 +120,8 @@ class LocalExecutor(_Reentrant):
         """Yield ``(i, fn(items[i]))`` in order of ``i``; ``fn`` must be picklable (module-level).
 
         With ``n_workers=None`` the worker count follows the amount of work: the first item (and,
-        when that one says a pool pays, a second, warm one) runs here, timed, and the rest go to a process pool only if they would take longer in this
+        when that one says a pool pays, a second, warm one) runs here, timed, and the rest go to a process pool only if
+        they would take longer in this
         process than a pool costs to start (:data:`POOL_START_S` per set: spawning, re-importing,
         pickling results back); a short set is faster in one process.
         """
@@ -237,7 +238,7 @@ class DaskExecutor(_Reentrant):
             self.client = Client(self._cluster)
         try:
             self.client.wait_for_workers(1, timeout=self.wait_timeout_s)
-        except Exception:  # noqa: BLE001 - close what was started before reporting
+        except Exception:  # close what was started before reporting
             self._stop()
             raise
         log.info("dask: %d worker thread(s) at %s%s", self._threads(), self.client.scheduler.address,

@@ -59,9 +59,11 @@ def check_hyperparameters(prefix: str, log10_amplitude, spectral_index) -> tuple
     """``(TNREDAMP, TNREDGAM)`` as floats inside :data:`HYPERPARAMETER_BOUNDS`, else a :class:`ConfigError`
     naming ``<prefix>.red_noise_log10_amplitude`` or ``<prefix>.red_noise_spectral_index``."""
     amp = require_number(f"{prefix}.red_noise_log10_amplitude", log10_amplitude,
-                         ge=HYPERPARAMETER_BOUNDS["TNREDAMP"][0], le=HYPERPARAMETER_BOUNDS["TNREDAMP"][1], hint="TNREDAMP")
+                         ge=HYPERPARAMETER_BOUNDS["TNREDAMP"][0], le=HYPERPARAMETER_BOUNDS["TNREDAMP"][1],
+                         hint="TNREDAMP")
     gam = require_number(f"{prefix}.red_noise_spectral_index", spectral_index,
-                         ge=HYPERPARAMETER_BOUNDS["TNREDGAM"][0], le=HYPERPARAMETER_BOUNDS["TNREDGAM"][1], hint="TNREDGAM")
+                         ge=HYPERPARAMETER_BOUNDS["TNREDGAM"][0], le=HYPERPARAMETER_BOUNDS["TNREDGAM"][1],
+                         hint="TNREDGAM")
     return amp, gam
 
 
@@ -156,7 +158,8 @@ class NuisanceTerms:
 
     def operator(self, freqs_hz: np.ndarray, epochs_mjd: np.ndarray, pepoch_mjd: float,
                  red_noise: tuple[float, float, int] | None) -> StructuredGls:
-        """The :class:`StructuredGls` of these terms on a block's grid (``red_noise`` = (TNREDAMP, TNREDGAM, TNREDC))."""
+        """The :class:`StructuredGls` of these terms on a block's grid
+        (``red_noise`` = (TNREDAMP, TNREDGAM, TNREDC))."""
         freqs = np.asarray(freqs_hz, dtype=float)
         epochs = np.asarray(epochs_mjd, dtype=float)
         timing, names = self.epoch_columns(epochs, pepoch_mjd)
@@ -315,7 +318,8 @@ class StructuredGls:
 
     def residual(self, r: np.ndarray, sigma_s: np.ndarray, log10_amplitude: float | None = None,
                  spectral_index: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """``(r − M x̂, red noise A_noise x̂_noise)``: residuals ``(n_real, E, K)`` and fitted red noise ``(n_real, E)``."""
+        """``(r − M x̂, red noise A_noise x̂_noise)``: residuals ``(n_real, E, K)`` and fitted red noise
+        ``(n_real, E)``."""
         x = self.coefficients(r, sigma_s, log10_amplitude, spectral_index)
         out = self.model(x)
         np.subtract(r, out, out=out)       # r − M x̂; zero σ⁻²-weighted mean: the offset column is unpenalised

@@ -1,10 +1,12 @@
 """``<PSR>_<backend>.limits.png``: the 95% limits on 1/f_a over the band, and the residuals against MJD.
 
 Left: 1/f_a [GeV⁻¹] against m_a [eV] in the physical convention (E = hν, the headline): the static-signal
-likelihood of the backend grid (null-calibrated — the headline —, pattern terms marginalised, and without them), the single-pulsar stacked
+likelihood of the backend grid (null-calibrated — the headline —, pattern terms marginalised, and without them), the
+single-pulsar stacked
 limit, and the per-epoch ones — the 95% detection *efficiency* (in-sample and cross-fitted thresholds)
 and the count-based 95% confidence level.  Right: each epoch's weighted-mean residual (µs, with its error)
-against MJD (less the mean over epochs: the offline residuals carry an arbitrary phase), the cross-fitted positives and the epochs the outlier rule dropped marked.
+against MJD (less the mean over epochs: the offline residuals carry an arbitrary phase), the cross-fitted positives and
+the epochs the outlier rule dropped marked.
 """
 
 from __future__ import annotations
@@ -53,7 +55,8 @@ def draw_limits(result, limit_rows, static_rows, path: Path, convention: str = "
     w = np.where(curves.mask, curves.sigma_s**-2.0, 0.0)
     mean_us = (w * curves.resid_s).sum(1) / w.sum(1) * 1e6
     err_us = w.sum(1) ** -0.5 * 1e6
-    mean_us = mean_us - np.average(mean_us, weights=err_us**-2.0)     # the offline residuals' absolute phase is arbitrary
+    # the offline residuals' absolute phase is arbitrary
+    mean_us = mean_us - np.average(mean_us, weights=err_us**-2.0)
     right.errorbar(curves.mjd, mean_us, yerr=err_us, fmt="o", ms=3, lw=0.8, color="C0", label="epoch mean residual")
     if result.crossfit is not None and result.crossfit.positive.any():
         pos = result.crossfit.positive

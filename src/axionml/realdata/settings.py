@@ -69,7 +69,8 @@ class LimitSettings:
 
 @dataclass(frozen=True)
 class CoverageSettings:
-    """``realdata.coverage`` (the study: :mod:`axionml.realdata.coverage`): ``enabled``, ``amplitude_factors`` (multiples of the quoted limit a₉₅),
+    """``realdata.coverage`` (the study: :mod:`axionml.realdata.coverage`): ``enabled``, ``amplitude_factors``
+    (multiples of the quoted limit a₉₅),
     ``n_realisations`` (the real residuals plus sign-flipped ones), ``band_positions`` (masses)."""
 
     enabled: bool = False
@@ -205,7 +206,7 @@ class RealDataSettings:
         par, tim = Path(self.par), Path(self.tim)
         for name, path in (("par", par), ("tim", tim)):
             if not path.is_file():
-                from axionml.io.textinput import file_kind   # a FIFO or /dev/zero is named as such
+                from axionml.io.textinput import file_kind  # a FIFO or /dev/zero is named as such
 
                 problem = f"{path} is {file_kind(path.stat().st_mode)}, not a regular file" if path.exists() else \
                     f"no such file {path}"
@@ -226,5 +227,6 @@ def folder_pairs(folder: Path) -> list[tuple[Path, Path]]:
         if tim is not None:
             pairs.append((par, tim))
     if not pairs:
-        raise DataFileError("par", f"no par/tim pairs in folder {folder}", "a folder with <name>.par and <name>.tim files")
+        raise DataFileError("par", f"no par/tim pairs in folder {folder}",
+                            "a folder with <name>.par and <name>.tim files")
     return pairs

@@ -37,6 +37,7 @@ from astropy import units as u
 from axionml.physics.delay import dispersion_delay_s
 from axionml.simulate.pulsar import Pulsar
 
+
 def fine_delay_transfer(n: int, fine_shift_samples: np.ndarray) -> np.ndarray:
     """Transfer ``mean_j e^{−2πi k s_j / N}`` per harmonic ``k`` of a channel whose fine frequencies
     are delayed by ``s_j`` samples (last axis), shape ``(..., N//2 + 1)``: the channel's pulse is the
@@ -190,7 +191,7 @@ def _dispersing_ism_class() -> type:
         _smear_s = None
         _fine_delay_s = None
 
-        def disperse(self, signal, dm, extra_delay_s=None, smear_s=None, fine_delay_s=None):  # noqa: D102
+        def disperse(self, signal, dm, extra_delay_s=None, smear_s=None, fine_delay_s=None):
             self._extra_delay_s = None if extra_delay_s is None else np.asarray(extra_delay_s, dtype=float)
             self._smear_s = None if smear_s is None else np.asarray(smear_s, dtype=float)
             self._fine_delay_s = None if fine_delay_s is None else np.asarray(fine_delay_s, dtype=float)
@@ -212,7 +213,8 @@ def _dispersing_ism_class() -> type:
             transfer = None
             if self._fine_delay_s is not None:   # each fine frequency of a channel delayed by its own amount
                 if self._fine_delay_s.ndim != 2 or self._fine_delay_s.shape[0] != signal.Nchan:
-                    raise ValueError(f"fine_delay_s has shape {self._fine_delay_s.shape}, expected ({signal.Nchan}, n_fine)")
+                    raise ValueError(f"fine_delay_s has shape {self._fine_delay_s.shape}, "
+                                     f"expected ({signal.Nchan}, n_fine)")
                 transfer = fine_delay_transfer(signal.data.shape[-1], self._fine_delay_s * rate_hz)
             added = ((delays_s + (0.0 if transfer is None else self._fine_delay_s.mean(axis=1))) * u.s).to(u.ms)
             signal._delay = added if signal.delay is None else signal._delay + added

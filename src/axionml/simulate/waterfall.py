@@ -47,13 +47,13 @@ import numpy as np
 
 from axionml.exceptions import ConfigError, require_choice
 from axionml.physics.delay import dispersion_delay_s
+from axionml.simulate import psrsigsim_compat as compat
 from axionml.simulate.base import TimingBlock
 from axionml.simulate.observation import Observation
 from axionml.simulate.pulsar import Pulsar
 from axionml.simulate.radiometer import bin_noise_mjy, gain_k_per_jy, smearing_time_s, toa_sigma_s
 from axionml.simulate.rednoise import NoiseModel
 from axionml.simulate.toas import channel_delays
-from axionml.simulate import psrsigsim_compat as compat
 
 
 @dataclass(frozen=True)
@@ -261,7 +261,8 @@ class WaterfallSimulator:
         pulse_rng, noise_rng = rng.spawn(2)
         with compat.global_numpy_seed(pulse_rng):   # PsrSigSim's χ² pulse draws, one seeding per epoch
             tiles = [self._render_tile(t, extra[t * cpt:(t + 1) * cpt],
-                                       None if fine is None else fine[t * cpt:(t + 1) * cpt]) for t in range(obs.n_tiles)]
+                                       None if fine is None else fine[t * cpt:(t + 1) * cpt])
+                     for t in range(obs.n_tiles)]
         units = np.concatenate([t[3] for t in tiles])
         data = np.concatenate([t[2] for t in tiles]) * units[:, None]
         calibration = np.full(n_chan, np.nan)
