@@ -152,7 +152,7 @@ def cli(argv: list[str] | None = None, prog: str = "train.py") -> int:
             sys.argv = [sys.argv[0], *argv]
             from axionml.commands.hydra_outputs import guard_hydra_writes
 
-            guard_hydra_writes(prog)   # Hydra's .hydra/*.yaml atomic, its failures one line (axionml.commands.hydra_outputs)
+            guard_hydra_writes(prog)   # .hydra/*.yaml written atomically, failures one line
             try:
                 main()
             except Terminated:
