@@ -122,8 +122,9 @@ def _run(args: list, cwd: Path, env: dict, timeout: int = 600) -> subprocess.Com
     return proc
 
 
-@pytest.mark.slow
-def test_installed_wheel_runs_from_an_empty_folder(tmp_path):
+def _build_wheel(tmp_path: Path) -> tuple[dict[str, str], Path, Path]:
+    """A wheel of a copy of the sources, built offline: ``(environment without PYTHONPATH/AXIONML_*, the
+    copied source folder, the wheel)``."""
     pytest.importorskip("setuptools")
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH" and not k.startswith("AXIONML_")}
     env["OMP_NUM_THREADS"] = "1"
@@ -132,6 +133,12 @@ def test_installed_wheel_runs_from_an_empty_folder(tmp_path):
     _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "--no-index", "-q",
           "-w", dist, source], tmp_path, env)
     (wheel,) = dist.glob("axionml-*.whl")
+    return env, source, wheel
+
+
+@pytest.mark.slow
+def test_installed_wheel_runs_from_an_empty_folder(tmp_path):
+    env, source, wheel = _build_wheel(tmp_path)
 
     venv = tmp_path / "venv"
     _run([sys.executable, "-m", "venv", "--without-pip", venv], tmp_path, env)
@@ -176,14 +183,7 @@ def test_wheel_installs_with_its_dependencies_from_the_index(tmp_path):
 
     Downloads torch and the rest (several GB): minutes to an hour, depending on the network.
     """
-    pytest.importorskip("setuptools")
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH" and not k.startswith("AXIONML_")}
-    env["OMP_NUM_THREADS"] = "1"
-    source = _copy_sources(tmp_path / "source")
-    dist = tmp_path / "dist"
-    _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "--no-index", "-q",
-          "-w", dist, source], tmp_path, env)
-    (wheel,) = dist.glob("axionml-*.whl")
+    env, source, wheel = _build_wheel(tmp_path)
     venv = tmp_path / "venv"
     _run([sys.executable, "-m", "venv", venv], tmp_path, env)
     python = venv / "bin" / "python"

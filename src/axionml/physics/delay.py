@@ -280,12 +280,8 @@ def axion_delay(freqs_hz, m_a_ev, inv_fa_gev, *, rho_gev_cm3=DEFAULT_RHO_GEV_CM3
                                   ref_freq_hz=ref_freq_hz, convention=convention, channel_width_hz=channel_width_hz,
                                   sigma_beta=sigma_beta, beta0=beta0, bandpass=bandpass, rolloff=bandpass_rolloff)
     require_choice("shape", shape, SHAPES)
-    freqs = require_positive_finite("freqs_hz", freqs_hz)
-    m = require_positive_finite("m_a_ev", m_a_ev)
-    inv_fa = require_positive_finite("inv_fa_gev", inv_fa_gev)
-    rho = require_positive_finite("rho_gev_cm3", rho_gev_cm3)
-    dist = require_positive_finite("distance_m", distance_m)
-    ref = require_positive_finite("ref_freq_hz", ref_freq_hz)
+    freqs, m, inv_fa, rho, dist, ref = _checked_arguments(freqs_hz, m_a_ev, inv_fa_gev, rho_gev_cm3, distance_m,
+                                                          ref_freq_hz)
     width = None
     if channel_width_hz is not None:
         width = require_positive_finite("channel_width_hz", channel_width_hz)
@@ -303,18 +299,21 @@ def axion_delay(freqs_hz, m_a_ev, inv_fa_gev, *, rho_gev_cm3=DEFAULT_RHO_GEV_CM3
                                  channel_width_hz=width, prefactor_s_ev2=prefactor)
 
 
+def _checked_arguments(freqs_hz, m_a_ev, inv_fa_gev, rho_gev_cm3, distance_m, ref_freq_hz) -> tuple[np.ndarray, ...]:
+    """The arguments both delay models share, as positive finite arrays (Hz, eV, GeV⁻¹, GeV cm⁻³, m, Hz)."""
+    return (require_positive_finite("freqs_hz", freqs_hz), require_positive_finite("m_a_ev", m_a_ev),
+            require_positive_finite("inv_fa_gev", inv_fa_gev), require_positive_finite("rho_gev_cm3", rho_gev_cm3),
+            require_positive_finite("distance_m", distance_m), require_positive_finite("ref_freq_hz", ref_freq_hz))
+
+
 def _group_axion_delay(freqs_hz, m_a_ev, inv_fa_gev, *, rho_gev_cm3, distance_m, ref_freq_hz, convention,
                        channel_width_hz, sigma_beta, beta0, bandpass, rolloff):
     """``axion_delay(delay="group")``: validation, then :func:`~axionml.physics.group_delay.relative_group_delay_s`."""
     from axionml.physics.group_delay import BANDPASSES, relative_group_delay_s
     from axionml.physics.velocity import DEFAULT_SIGMA_V_KM_S, VelocityModel
 
-    freqs = require_positive_finite("freqs_hz", freqs_hz)
-    m = require_positive_finite("m_a_ev", m_a_ev)
-    inv_fa = require_positive_finite("inv_fa_gev", inv_fa_gev)
-    rho = require_positive_finite("rho_gev_cm3", rho_gev_cm3)
-    dist = require_positive_finite("distance_m", distance_m)
-    ref = require_positive_finite("ref_freq_hz", ref_freq_hz)
+    freqs, m, inv_fa, rho, dist, ref = _checked_arguments(freqs_hz, m_a_ev, inv_fa_gev, rho_gev_cm3, distance_m,
+                                                          ref_freq_hz)
     require_choice("bandpass", bandpass, BANDPASSES)
     rolloff = float(require_positive_finite("bandpass_rolloff", rolloff))
     if rolloff > 1:
