@@ -60,9 +60,12 @@ def combined_limits(results, settings, physics) -> list[dict[str, object]]:
         freqs = group[0].curves.freqs_hz
         for convention in CONVENTIONS:
             phys = replace(physics, convention=convention)
-            masses, templates = bank_templates(phys, freqs, settings.limits.masses_per_channel, first_offset=0.25)
+            masses, _ = bank_templates(phys, freqs, settings.limits.masses_per_channel, first_offset=0.25)
             total = None
-            for r in group:
+            for r in group:   # each pulsar's templates on its own line of sight (the group delay's Doppler shift)
+                own = phys if r.physics is None else replace(r.physics, convention=convention,
+                                                             distance_m=phys.distance_m)
+                templates = bank_templates(own, freqs, settings.limits.masses_per_channel, first_offset=0.25)[1]
                 stacked = stacked_amplitude(settings.nuisance, freqs, templates, r.x_unsubtracted, r.scale_s,
                                             r.curves.mask, distance_factor=r.distance_m / phys.distance_m)
                 total = stacked if total is None else total.combine(stacked)

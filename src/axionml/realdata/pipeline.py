@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
@@ -94,6 +95,8 @@ class PulsarResult:
     x_unsubtracted: np.ndarray | None = None
     #: K-fold scores and thresholds (:mod:`axionml.realdata.crossfit`): what the verdict and per-epoch limits use
     crossfit: CrossFit | None = None
+    #: the :class:`~axionml.physics.PhysicsSettings` of this pulsar's templates (its own line of sight)
+    physics: Any = None
 
 
 def bank_templates(physics, freqs_hz: np.ndarray, offsets_per_channel: int, margin: float = 2.0,
@@ -174,7 +177,7 @@ def analyse(data: TimingData, settings: RealDataSettings, physics, rng: np.rando
     result = PulsarResult(psr=data.psr, flag_value=grid.flag_value, distance_m=distance_m,
                           distance_source=distance_source, curves=curves, noise=noise, x=after.pop("_x"),
                           scale_s=after.pop("_scale"), scores=after.pop("_real"), null_scores=after.pop("_null"),
-                          thresholds=after.pop("_calibrated"))
+                          thresholds=after.pop("_calibrated"), physics=physics)
     for key in ("_x", "_scale", "_real", "_null", "_calibrated"):
         before.pop(key)
     result.x_unsubtracted = noise.whiten(curves, subtract_pattern=False)[0]
