@@ -1,9 +1,9 @@
-"""The bad-input table of issue 11: every command, generated from (field, kind) rows, not written one by one.
+"""The bad-input table: every command, generated from (field, kind) rows, not written one by one.
 
 A :class:`Case` is one command line that must fail safely: exit status 2 (or another non-zero
 status where :attr:`Case.exit_codes` allows it), exactly one line on stderr that names
 :attr:`Case.field`, and no new file anywhere under the test's folders (outputs, data, Hydra run
-folders).  ``klass`` is the class of issue 11 the case probes:
+folders).  ``klass`` is the robustness class the case probes:
 
 1. code execution from a checkpoint (a ``_target_`` read from the file must never be called);
 2. tracebacks (files, paths, the environment: what a library raises deep inside);

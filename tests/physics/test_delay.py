@@ -149,7 +149,7 @@ def test_channel_average_matches_quadrature(shape, convention, offset_channels):
 
 
 def test_signed_average_across_the_resonance_is_the_principal_value():
-    """Closed form of the brief: mean of 1/(4E^2 - m^2) = [F(Eb) - F(Ea)]/(Eb - Ea), F = ln|(2E-m)/(2E+m)|/(4m)."""
+    """Paper-delay channel mean of 1/(4E^2 - m^2) = [F(Eb) - F(Ea)]/(Eb - Ea), F = ln|(2E-m)/(2E+m)|/(4m)."""
     m_a, width = 1e-5, 1e5
     for frac in (0.0, 0.2, -0.35):
         center = resonance_frequency_hz(m_a) + frac * width
