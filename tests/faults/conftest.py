@@ -53,16 +53,8 @@ def _fill(folder) -> None:
 @pytest.fixture
 def full_disk(tmp_path):
     """``<tmp>/full``: a 64 KiB tmpfs filled to the last byte (skipped, with the reason, where mount is refused)."""
-    import subprocess
+    from tmpfs import mounted_tmpfs
 
-    folder = tmp_path / "full"
-    folder.mkdir()
-    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(folder)], capture_output=True,
-                          check=False, text=True)
-    if done.returncode != 0:
-        pytest.skip(f"a tmpfs cannot be mounted here ({done.stderr.strip() or done.returncode}): no full disk to test")
-    try:
+    with mounted_tmpfs(tmp_path / "full") as folder:
         _fill(folder)
         yield str(folder)
-    finally:
-        subprocess.run(["umount", "-l", str(folder)], capture_output=True, check=False)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import subprocess
 
 import numpy as np
 import pytest
@@ -12,18 +11,13 @@ from axionml.exceptions import ConfigError, OutputSpaceError
 from axionml.io.atomic import temp_path_for, write_text_atomic
 from axionml.io.h5write import h5_file_atomic
 from axionml.io.paths import check_output_dir, check_output_file
+from tmpfs import mounted_tmpfs
 
 
 @pytest.fixture
 def tiny_tmpfs(tmp_path):
-    folder = tmp_path / "tiny"
-    folder.mkdir()
-    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(folder)], capture_output=True,
-                          check=False, text=True)
-    if done.returncode != 0:
-        pytest.skip(f"a tmpfs cannot be mounted here ({done.stderr.strip() or done.returncode})")
-    yield folder
-    subprocess.run(["umount", "-l", str(folder)], capture_output=True, check=False)
+    with mounted_tmpfs(tmp_path / "tiny") as folder:
+        yield folder
 
 
 def test_an_hdf5_write_on_a_full_disk_is_one_error_and_leaves_nothing(tiny_tmpfs):
