@@ -36,13 +36,14 @@ from axionml.exceptions import AxionMLError, ConfigError, DataFileError
 from axionml.io.paths import check_output_dir
 from axionml.realdata.backends import analysis_line, backend_table, carried_flags, check_flag_value, check_pair_text
 from axionml.realdata.combine import combined_limits, combined_summary, split_by_whiteness, three_masses
+from axionml.realdata.crossfit import clopper_pearson
 from axionml.realdata.distance import add_distance_limits
 from axionml.realdata.grids import backend_grids
 from axionml.realdata.halo import own_line_of_sight
 from axionml.realdata.jobs import Failed, analyse_job, job_seeds, load_pair, run_all
 from axionml.realdata.noisedict import enterprise_noise_dict
 from axionml.realdata.outputs import output_stem, staged_outputs, write_pulsar
-from axionml.realdata.pipeline import bank_templates, clopper_pearson, pulsar_limits
+from axionml.realdata.pipeline import bank_templates, pulsar_limits
 from axionml.realdata.robust import whiteness_gate
 from axionml.realdata.settings import RealDataSettings
 from axionml.realdata.static import static_limits, static_summary

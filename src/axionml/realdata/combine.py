@@ -20,9 +20,10 @@ from dataclasses import replace
 import numpy as np
 
 from axionml.physics.delay import resonance_frequency_hz
+from axionml.realdata.crossfit import clopper_pearson
 from axionml.realdata.grouping import backend_groups, band_indices
 from axionml.realdata.limits import stacked_amplitude, upper_limit
-from axionml.realdata.pipeline import CONVENTIONS, bank_templates, clopper_pearson
+from axionml.realdata.pipeline import CONVENTIONS, bank_templates
 from axionml.realdata.robust import whiteness_gate
 
 log = logging.getLogger(__name__)

@@ -25,10 +25,11 @@ from axionml.data.curves import SPLIT_TEST, CurveSet
 from axionml.evaluate import report
 from axionml.exceptions import ConfigError
 from axionml.io.atomic import STAGE_PREFIX, STAGE_SUFFIX, clean_orphan_dirs, stage_prefix
+from axionml.realdata.crossfit import clopper_pearson
 from axionml.realdata.figure import draw_curves
 from axionml.realdata.limits_figure import draw_limits
 from axionml.realdata.noisefile import noise_model_dict
-from axionml.realdata.pipeline import PulsarResult, clopper_pearson
+from axionml.realdata.pipeline import PulsarResult
 from axionml.realdata.toas import safe_name
 
 

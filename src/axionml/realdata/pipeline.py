@@ -22,7 +22,7 @@ import numpy as np
 from axionml.data.injection import SignalModel
 from axionml.physics.delay import mass_for_resonance_ev, resonance_frequency_hz
 from axionml.realdata.binning import epoch_curves
-from axionml.realdata.crossfit import CrossFit, cross_fit
+from axionml.realdata.crossfit import CrossFit, clopper_pearson, cross_fit
 from axionml.realdata.detect import ProjectedOptimalDetector, masked_peak_score, peak_score_threshold
 from axionml.realdata.distance import pulsar_distance
 from axionml.realdata.epochs import EpochCurves, select_toas
@@ -37,16 +37,6 @@ log = logging.getLogger(__name__)
 
 #: Conventions every limit is computed in (DESIGN §2).
 CONVENTIONS = ("physical", "paper")
-
-
-def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
-    """Exact binomial interval for ``k`` successes in ``n`` trials."""
-    from scipy.stats import beta
-
-    alpha = 1.0 - level
-    low = float(beta.ppf(alpha / 2, k, n - k + 1)) if k > 0 else 0.0
-    high = float(beta.ppf(1 - alpha / 2, k + 1, n - k)) if k < n else 1.0
-    return low, high
 
 
 def whiteness(x: np.ndarray, mask: np.ndarray) -> dict[str, float]:
