@@ -58,7 +58,8 @@ def test_command_prints_the_backend_table_and_one_line_per_analysis(tmp_path, ca
     p, t = write_pair(tim=tim_text(n_epochs=5, freqs_mhz=tuple(1400.0 + 10.0 * k for k in range(6))))
     status = main(["realdata", f"par={p}", f"tim={t}", f"output={tmp_path / 'out'}", f"paths.data_dir={tmp_path}",
                    "realdata.grid.min_epochs=3", "realdata.n_sim=100", "realdata.limits.per_epoch=false",
-                   "realdata.bank_offsets_per_channel=2", "physics.distance_m=3e19", "realdata.n_workers=1"])
+                   "realdata.bank_offsets_per_channel=2", "physics.distance_m=3e19", "realdata.n_workers=1",
+                   "realdata.likelihood.n_null=8"])
     err = capsys.readouterr().err + caplog.text
     assert status == 0, err
     assert "backend" in err and "J1000+1000   L" in err                  # the table before the analysis

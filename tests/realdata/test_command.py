@@ -55,7 +55,7 @@ def test_tiny_pair_end_to_end_with_a_hostile_pulsar_name(tmp_path, capsys, write
                                "realdata.grid.first_centre_hz=1.4e9", "realdata.grid.channel_width_hz=1e7",
                                "realdata.grid.n_chan=8", "realdata.grid.min_coverage=0.8", "realdata.n_sim=200",
                                "realdata.limits.n_sim=40", "realdata.bank_offsets_per_channel=2",
-                               "physics.distance_m=3e19")
+                               "physics.distance_m=3e19", "realdata.likelihood.n_null=8")
     assert status == 0, cap.err
     files = sorted(f.name for f in out.iterdir() if f.suffix != ".pdf" and not f.name.startswith("static."))
     assert files[0] == "evil_name.noisedict.json"            # the par's noise in enterprise's names (none here)

@@ -19,7 +19,7 @@ L_MHZ = tuple(1400.0 + 10.0 * k for k in range(6))      # backend L: 10 MHz chan
 S_MHZ = tuple(2000.0 + 4.0 * k for k in range(5))       # backend S: 4 MHz channels
 FAST = ["realdata.grid.flag_value=auto", "realdata.n_sim=100", "realdata.limits.n_sim=20",
         "realdata.limits.per_epoch=false", "realdata.bank_offsets_per_channel=2", "realdata.grid.min_epochs=3",
-        "physics.distance_m=3e19"]
+        "physics.distance_m=3e19", "realdata.likelihood.n_null=8"]
 
 
 def two_backend_tim(n_epochs: int, skip: dict | None = None) -> str:
