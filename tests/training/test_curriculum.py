@@ -134,12 +134,13 @@ def test_single_stage_from_init_ckpt(tiny_run, tiny_cfg_factory, tiny_root):
     assert final["axionml"]["stage"] == "low" and (tiny_root / "low_only/checkpoints/0_low/best.ckpt").is_file()
 
 
-def test_same_seed_gives_the_same_weights(tiny_cfg_factory, tiny_root):
-    """Initial weights, data order, dropout and K-Means all come from ``seed``: a rerun is identical."""
-    weights = []
-    for name in ("seeded_a", "seeded_b"):
-        cfg = tiny_cfg_factory("stage=pretrain", "stage.protocol.pretrain.max_epochs=1")
-        weights.append(read_checkpoint(run_curriculum(cfg, run_dir=tiny_root / name).final_ckpt)["state_dict"])
+def test_same_seed_gives_the_same_weights(tiny_run, tiny_cfg_factory, tiny_root):
+    """Initial weights, data order, dropout and K-Means all come from ``seed``: a rerun of the first stage is
+    identical, to the bit, to that stage of the shared full run (an earlier fit in the same process)."""
+    rerun = run_curriculum(tiny_cfg_factory("stage=pretrain"), run_dir=tiny_root / "seeded_rerun")
+    weights = [read_checkpoint(run.run_dir / "checkpoints/0_pretrain/stage_end.ckpt")["state_dict"]
+               for run in (tiny_run, rerun)]
+    assert weights[0].keys() == weights[1].keys()
     assert all(torch.equal(weights[0][k], weights[1][k]) for k in weights[0])
 
 
