@@ -39,16 +39,15 @@ from axionml.realdata.outputs import output_stem
 from axionml.realdata.robust import drop_outlier_epochs
 from axionml.realdata.settings import RealDataSettings
 from axionml.realdata.toas import load_timing_data
-from axionml.training.preflight import check_train_config
-from axionml.training.run import run_curriculum
 
 if TYPE_CHECKING:  # pragma: no cover
     from omegaconf import DictConfig
 
 log = logging.getLogger(__name__)
 
-def fit_noise_model(cfg: DictConfig) -> Path:
-    """Steps 1–2 of the module docstring; the path of the written noise-model file."""
+def check_realdata_inputs(cfg: DictConfig) -> tuple[RealDataSettings, list]:
+    """``realdata.*``, the one par/tim pair's text and its backend, the noise-model folder: checked before
+    any TOA is read and before torch is imported (about a second)."""
     settings = instantiate_checked(cfg.realdata, "realdata", RealDataSettings, _convert_="all")
     pairs = settings.pairs()
     if len(pairs) != 1:
@@ -59,6 +58,13 @@ def fit_noise_model(cfg: DictConfig) -> Path:
 
     check_flag_value(pairs, settings.grid.flag, settings.grid.flag_value)   # on the tim text, before PINT
     check_pair_text(*pairs[0])
+    return settings, pairs
+
+
+def fit_noise_model(cfg: DictConfig) -> Path:
+    """Steps 1–2 of the module docstring; the path of the written noise-model file."""
+    settings, pairs = check_realdata_inputs(cfg)
+    folder = Path(str(cfg.paths.data_dir)) / "real"
     data = load_timing_data(*pairs[0])
     grids, _ = backend_grids([data], settings.grid)
     if len(grids) > 1:          # flag_value=auto with several backends: the one with the most TOAs
@@ -103,7 +109,12 @@ def grid_overrides(path: Path) -> dict[str, object]:
 def run(cfg: DictConfig) -> list[Path]:
     """Fit, write, train (module docstring); returns the noise-model file and the final checkpoint."""
 
+    check_realdata_inputs(cfg)         # realdata.*, the par/tim text, the backend: in about a second
+    from axionml.training.preflight import check_train_config  # deferred: torch + Lightning (seconds)
+    from axionml.training.run import check_run_settings, run_curriculum
+
     check_train_config(cfg)            # trainer, callbacks, logger, data folder: before any work
+    check_run_settings(cfg)            # stages, data, seed, model, datamodule: before the TOAs are read
     path = fit_noise_model(cfg)
     with open_dict(cfg):
         for key, value in grid_overrides(path).items():

@@ -122,9 +122,24 @@ def check_input_channels(cfg: Any, spec) -> None:
                           "writes curves with masked channels", "model.in_channels=2 (the mask as the second input)")
 
 
-def plan_run(cfg: Any, run_dir: str | os.PathLike | None = None) -> RunPlan:
-    """Validate the whole run (stages, checkpoints, data grids) and build the module and data."""
+@dataclass(frozen=True)
+class RunSettings:
+    """The settings of a run that the config alone decides (:func:`check_run_settings`)."""
 
+    protocol: Protocol
+    sets: list[str]
+    seed: int
+    spec: NetworkSpec
+    init_ckpt: str | None
+    resume_ckpt: str | None
+
+
+def check_run_settings(cfg: Any) -> RunSettings:
+    """Every training setting decided by the config alone — stages and their data names, ``data.*``,
+    ``seed``, ``model.*`` (and its input channels against the simulator), ``datamodule.*``, ``init_ckpt`` /
+    ``ckpt_path`` given together — checked without reading a file or building a set (milliseconds), so a
+    command that does expensive work first (``axionml realdata-train`` loads TOAs and fits a noise model)
+    refuses a bad value before it."""
     protocol = load_protocol(cfg)
     sets = _check_stage_data(protocol, cfg)
     init_ckpt, resume_ckpt = _optional_path(cfg, "init_ckpt"), _optional_path(cfg, "ckpt_path")
@@ -132,9 +147,24 @@ def plan_run(cfg: Any, run_dir: str | os.PathLike | None = None) -> RunPlan:
         raise ConfigError("ckpt_path", "given together with init_ckpt", "one of init_ckpt (new run from "
                           "weights) or ckpt_path (resume a run)")
     seed = require_int("seed", cfg.get("seed", 0), ge=0)
-    grid = model_grid_hz(cfg)
     spec = instantiate_checked(cfg.get("model"), "model", NetworkSpec, _convert_="all")
     check_input_channels(cfg, spec)   # before any curve set is built
+    make_datamodule = instantiate(cfg.datamodule, _partial_=True)  # cfg itself must not be instantiated
+    make_datamodule(cfg=cfg, sets=sets, seed=seed, readout_max_curves=protocol.readout_max_curves,
+                    input_channels=spec.in_channels)   # datamodule.*: checked by the constructor, nothing built
+    cap = cfg.trainer.get("max_epochs") if cfg.get("trainer") is not None else None
+    if cap is not None:
+        require_int("trainer.max_epochs", cap, ge=1)
+    return RunSettings(protocol, sets, seed, spec, init_ckpt, resume_ckpt)
+
+
+def plan_run(cfg: Any, run_dir: str | os.PathLike | None = None) -> RunPlan:
+    """Validate the whole run (stages, checkpoints, data grids) and build the module and data."""
+
+    checked = check_run_settings(cfg)
+    protocol, sets, seed, spec = checked.protocol, checked.sets, checked.seed, checked.spec
+    init_ckpt, resume_ckpt = checked.init_ckpt, checked.resume_ckpt
+    grid = model_grid_hz(cfg)
     L.seed_everything(seed, workers=True, verbose=False)  # the network's initial weights come from here
     module = AxionModule(model=spec, freqs_hz=grid, seed=seed, n_clusters=protocol.n_clusters)
     if resume_ckpt:
