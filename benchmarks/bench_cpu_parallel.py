@@ -76,7 +76,8 @@ def child(batch: int, threads: int, steps: int, warmup: int, bf16: bool) -> dict
     torch.manual_seed(0)
     net = AttentionInceptionNet(instantiate(OmegaConf.load(REPO / "conf/model/attention_inception.yaml")), 640)
     flops = training_flops_per_sample(net, 640)
-    model = torch.nn.parallel.DistributedDataParallel(net) if world > 1 else net
+    # the supervised loss leaves the decoder without gradients (as conf/trainer/ddp.yaml: find_unused_parameters)
+    model = torch.nn.parallel.DistributedDataParallel(net, find_unused_parameters=True) if world > 1 else net
     opt = torch.optim.AdamW(model.parameters(), lr=1e-3)
     torch.manual_seed(1 + rank)
     x, y = torch.randn(batch, 1, 640), torch.randint(0, 2, (batch,))
@@ -128,7 +129,7 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def run_variant(name: str, args) -> dict:
+def run_variant(name: str, args) -> dict | None:
     from axionml.launch import ALLOCATOR_TUNABLES
 
     world, threads = VARIANTS[name]
@@ -139,12 +140,16 @@ def run_variant(name: str, args) -> dict:
            "--steps", str(args.steps), "--warmup", str(args.warmup)]
     procs = [subprocess.Popen(cmd, env={**env, "RANK": str(rank)}, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                               text=True) for rank in range(world)]
+    deadline = time.monotonic() + args.timeout
     try:
-        outs = [p.communicate(timeout=args.timeout) for p in procs]
+        outs = [p.communicate(timeout=max(1.0, deadline - time.monotonic())) for p in procs]
+    except subprocess.TimeoutExpired:
+        return None                 # reported as stopped, the other variants still run
     finally:
         for p in procs:
             if p.poll() is None:
                 p.kill()
+                p.wait()
     for p, (_, err) in zip(procs, outs):
         if p.returncode:
             raise RuntimeError(f"{name}: exit {p.returncode}: {err.strip()[-400:]}")
@@ -159,6 +164,8 @@ def main(argv=None) -> int:
     parser.add_argument("--bf16", action="store_true", help="bf16 autocast (trainer=cpu_fast on a CPU with it)")
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--timeout", type=float, default=240.0, help="seconds per variant")
+    parser.add_argument("--only", type=int, nargs="+", metavar="PT",
+                        help="variants by processes*10+threads: 11 (1 x 1), 12 (1 process x 2 threads), 21 (DDP)")
     parser.add_argument("--child", nargs=3, metavar=("BATCH", "THREADS", "BF16"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child:
@@ -171,9 +178,14 @@ def main(argv=None) -> int:
         print(f"paper network (640 ch), global batch {args.batch}, {precision}, allocator tuned; CPU {cpu_model()}, "
               f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}")
     rows = []
-    for name in VARIANTS:
+    for name in [v for v in VARIANTS if not args.only or VARIANTS[v][0] * 10 + VARIANTS[v][1] in args.only]:
         m = run_variant(name, args)
         world, threads = VARIANTS[name]
+        if m is None:
+            print(json.dumps({"section": "cpu_parallel", "name": f"{name}: stopped after {args.timeout:.0f} s",
+                              "value": float("nan"), "unit": "samples/s", "processes": world, "threads": threads})
+                  if args.json else f"{name}: stopped after the {args.timeout:.0f} s limit", flush=True)
+            continue
         row = {"section": "cpu_parallel", "name": f"{name}, batch {args.batch}, {precision}",
                "value": m["samples_per_wall_s"], "unit": "samples/s", "processes": world, "threads": threads,
                "bf16": args.bf16, **m,
@@ -182,7 +194,7 @@ def main(argv=None) -> int:
         rows.append(row)
         print(json.dumps(row) if args.json else f"{row['name']:<58} {m['samples_per_wall_s']:6.1f} samples/s wall  "
               f"{row['note']}", flush=True)
-    if not args.json:
+    if not args.json and len(rows) > 1:
         base = rows[0]["samples_per_wall_s"]
         gains = [f"{r['processes']} process(es) x {r['threads']} thread(s) {r['samples_per_wall_s'] / base:.2f}x"
                  for r in rows[1:]]

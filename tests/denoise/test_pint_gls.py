@@ -70,13 +70,14 @@ def test_residual_after_subtraction_is_white(red_fit, red_block):
     assert chi2_raw > 20 and lag1_raw > 0.5
 
 
-def test_denoise_returns_denoised_block(red_block):
+def test_denoise_returns_denoised_block():
+    block = make_block(12, 8, seed=4)       # the plumbing of denoise(): shapes, sigma, the fixed hyperparameters
     out = PintGlsDenoiser(fit_noise=False, red_noise_log10_amplitude=-12.5,
-                          red_noise_spectral_index=4.0).denoise(red_block, PULSAR)
-    assert out.residual_s.shape == red_block.delay_s.shape
-    np.testing.assert_array_equal(out.sigma_s, red_block.sigma_s)
+                          red_noise_spectral_index=4.0).denoise(block, PULSAR)
+    assert out.residual_s.shape == block.delay_s.shape
+    np.testing.assert_array_equal(out.sigma_s, block.sigma_s)
     assert out.fitted["TNREDAMP"] == -12.5 and not out.fitted["noise_fitted"]
-    assert out.fitted["red_noise_s"].shape == (red_block.n_epochs,)
+    assert out.fitted["red_noise_s"].shape == (block.n_epochs,)
 
 
 def test_narrow_per_channel_bump_survives_the_fit():
