@@ -18,6 +18,7 @@ def _limits_dir(tmp_path):
     return folder
 
 
+@pytest.mark.slow   # the fast suite draws the same figure in both conventions in ..._draws_realdata_overlays
 @pytest.mark.parametrize("convention", ["physical", "paper"])
 def test_sensitivity_figure_is_written(physics_conf, tmp_path, convention, png_ok):
     out = tmp_path / convention
