@@ -125,6 +125,14 @@ def ratios(rows: list[dict]) -> list[tuple[str, float, str]]:
         elif section == "cpu_recipe":
             verdict = ("meets" if row["value"] >= 0.5 else "misses") + " ≥ 0.5"
             out.append((f"paper model training / matmul rate: {row['name']}", row["value"], verdict))
+    par = {(r["processes"], r["threads"], bool(r.get("bf16"))): r["value"] for r in rows
+           if r.get("section") == "cpu_parallel" and r["value"] == r["value"]}   # NaN: a variant past its limit
+    for (world, threads, bf16), value in sorted(par.items()):
+        one = par.get((1, 1, bf16))
+        if one and (world, threads) != (1, 1):
+            what = f"{world} DDP processes" if world > 1 else f"1 process, {threads} threads"
+            out.append((f"paper model {'bf16' if bf16 else 'fp32'}: {what} / 1 process, 1 thread (wall)", value / one,
+                        "no target"))
     train = {(r["model"], r["world"]): r["value"] for r in rows if r.get("section") == "training"}
     for model in sorted({key[0] for key in train}):
         if (model, 1) in train and (model, 2) in train:

@@ -101,9 +101,17 @@ def test_ratios_against_the_same_run_floors(run_all):
             {"section": "generation_floor", "level": "toa", "tree": "compare", "name": "t0", "value": 9.0,
              "unit": "x floor"},
             {"section": "dask", "tree": "this tree", "name": "d", "value": 0.9, "with_fixed": 0.7, "unit": "x local"},
-            {"section": "cpu_recipe", "name": "batch 32, fp32", "value": 0.46, "unit": "x matmul"}]
+            {"section": "cpu_recipe", "name": "batch 32, fp32", "value": 0.46, "unit": "x matmul"},
+            {"section": "cpu_parallel", "name": "1x1", "value": 10.0, "unit": "sample/s", "processes": 1, "threads": 1},
+            {"section": "cpu_parallel", "name": "1x2", "value": 4.0, "unit": "samples/s", "processes": 1, "threads": 2},
+            {"section": "cpu_parallel", "name": "ddp", "value": 18.0, "unit": "sample/s", "processes": 2, "threads": 1},
+            {"section": "cpu_parallel", "name": "bf16 ddp stopped", "value": float("nan"), "unit": "samples/s",
+             "processes": 2, "threads": 1, "bf16": True}]
     got = {what: (ratio, verdict) for what, ratio, verdict in run_all.ratios(rows)}
     assert got["analytic: build-data / numpy+h5py floor"] == (2.5, "meets ≤ 3× its floor")
     assert got["toa: build-data / numpy+h5py floor"] == (4.5, "misses ≤ 4× its floor")   # the compare row is not judged
     assert got["Dask / local, long analytic build (fixed cost apart; with it 0.70)"] == (0.9, "meets ≥ 0.85")
     assert got["paper model training / matmul rate: batch 32, fp32"] == (0.46, "misses ≥ 0.5")
+    assert got["paper model fp32: 2 DDP processes / 1 process, 1 thread (wall)"] == (1.8, "no target")
+    assert got["paper model fp32: 1 process, 2 threads / 1 process, 1 thread (wall)"] == (0.4, "no target")
+    assert not any(what.startswith("paper model bf16") for what in got)     # a stopped variant has no ratio

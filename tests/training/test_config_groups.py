@@ -22,7 +22,7 @@ def test_groups_have_the_documented_options():
     assert {"attention_inception", "tiny"} <= set(_options("model"))
     assert set(_options("stage")) == {"protocol", "curriculum", "mixed", *PAPER_STAGES}
     assert _options("datamodule") == ["default"]
-    assert set(_options("trainer")) == {"cpu", "cpu_fast", "gpu", "ddp", "ddp_cpu"}
+    assert set(_options("trainer")) == {"cpu", "cpu_fast", "cpu_ddp", "gpu", "ddp", "ddp_cpu"}
     assert {"smoke", "paper"} <= set(_options("experiment"))
 
 
@@ -40,18 +40,21 @@ def test_datamodule_group_builds_the_curve_data_module():
     assert cfg.trainer.deterministic is True  # the CPU trainer resumes bit for bit
 
 
-@pytest.mark.parametrize("option", ["cpu", "cpu_fast", "gpu", "ddp", "ddp_cpu"])
+@pytest.mark.parametrize("option", ["cpu", "cpu_fast", "cpu_ddp", "gpu", "ddp", "ddp_cpu"])
 def test_trainer_options_instantiate(option, tmp_path):
     cfg = compose_config([f"trainer={option}"])
     assert cfg.trainer._target_ == "axionml.training.trainer.build_trainer"
-    overrides = {} if option in ("cpu", "cpu_fast", "ddp_cpu") else {"accelerator": "cpu", "devices": 1}  # no GPU here
+    cpu_options = ("cpu", "cpu_fast", "cpu_ddp", "ddp_cpu")
+    overrides = {} if option in cpu_options else {"accelerator": "cpu", "devices": 1}  # no GPU here
     trainer = instantiate(cfg.trainer, max_epochs=1, logger=False, default_root_dir=str(tmp_path), **overrides)
     assert isinstance(trainer, Trainer) and trainer.max_epochs == 1
     if option == "gpu":
         assert cfg.trainer.precision == "bf16-mixed" and cfg.trainer.accelerator == "gpu"
-    if option.startswith("ddp"):
+    if "ddp" in option:
         assert cfg.trainer.strategy._target_ == "lightning.pytorch.strategies.DDPStrategy"
-        assert trainer.num_devices == (2 if option == "ddp_cpu" else 1)
+        assert trainer.num_devices == (2 if option in ("ddp_cpu", "cpu_ddp") else 1)
+    if option == "cpu_ddp":   # two gloo processes with cpu_fast's precision
+        assert cfg.trainer.precision == "auto" and cfg.trainer.torch_threads == 1 and cfg.trainer.accelerator == "cpu"
 
 
 def test_logger_and_callbacks_instantiate(tmp_path):
