@@ -35,8 +35,8 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "src"))
 #: variant -> (processes, torch threads per process)
-VARIANTS = {"1 process, 1 thread": (1, 1), "1 process, 2 threads": (1, 2),
-            "2 DDP processes (gloo), 1 thread each": (2, 1)}
+VARIANTS = {"1 process, 1 thread": (1, 1), "2 DDP processes (gloo), 1 thread each": (2, 1),
+            "1 process, 2 threads": (1, 2)}   # the thread variant last: under load it may run out of time
 
 
 def cpu_model() -> str:
@@ -163,7 +163,7 @@ def main(argv=None) -> int:
     parser.add_argument("--warmup", type=int, default=1)
     parser.add_argument("--bf16", action="store_true", help="bf16 autocast (trainer=cpu_fast on a CPU with it)")
     parser.add_argument("--json", action="store_true")
-    parser.add_argument("--timeout", type=float, default=240.0, help="seconds per variant")
+    parser.add_argument("--timeout", type=float, default=120.0, help="seconds per variant")
     parser.add_argument("--only", type=int, nargs="+", metavar="PT",
                         help="variants by processes*10+threads: 11 (1 x 1), 12 (1 process x 2 threads), 21 (DDP)")
     parser.add_argument("--child", nargs=3, metavar=("BATCH", "THREADS", "BF16"), help=argparse.SUPPRESS)
