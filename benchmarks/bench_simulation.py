@@ -6,9 +6,8 @@ prints one JSON line on stdout (with ``section``/``name``/``value``/``unit``/``n
 
 ``analytic``      the whole ``axionml build-data`` command for one tier (``--analytic-curves``, default
                   20,000), 1 and 2 workers: wall time including start-up, and the start-up alone (the
-                  same command for a 4-curve tier); each run twice, the first composing the config
-                  (``*_cold``), the second with its composition cached (the headline; a repeated
-                  command line).  Target ≥ 20,000 curves/s, start-up ≤ 1 s.
+                  same command for a 4-curve tier); each run twice, the first with cold file caches
+                  (``*_cold``), the second the headline.  Target ≥ 20,000 curves/s, start-up ≤ 1 s.
 ``toa``           ``axionml build-data simulator=toa denoise.fast_path=true`` for a ``--toa-curves``
                   (10,000) tier, end to end (operators included), 2 workers.  Target ≥ 500 curves/s.
 ``waterfall``     simulate + time one 20-tile epoch, steady state (after one warm-up block): epochs per
@@ -41,16 +40,15 @@ REPO = Path(__file__).resolve().parents[1]
 TARGETS = {"analytic": ("curves_per_s", 20_000), "toa": ("curves_per_s", 500), "waterfall": ("epochs_per_cpu_s", 1.5)}
 
 
-def _cli(args: list[str], data_dir: str, cache_dir: str) -> tuple[float, float]:
+def _cli(args: list[str], data_dir: str) -> tuple[float, float]:
     """Run ``python -m axionml.cli`` in a child process; (wall s, child CPU s).
 
     The data folder goes in through ``AXIONML_DATA_DIR`` (not an override), so that a repeated
-    command line is the same composition; ``AXIONML_COMPOSE_CACHE`` is this measurement's own
-    (empty at its start) composition cache.
+    command line is the same composition.
     """
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    env = dict(os.environ, AXIONML_DATA_DIR=data_dir, AXIONML_COMPOSE_CACHE=cache_dir)
+    env = dict(os.environ, AXIONML_DATA_DIR=data_dir)
     proc = subprocess.run([sys.executable, "-m", "axionml.cli", *args], capture_output=True, text=True, env=env)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -61,16 +59,15 @@ def _cli(args: list[str], data_dir: str, cache_dir: str) -> tuple[float, float]:
 
 def measure_analytic(curves: int, workers: int) -> dict:
     """The whole build-data command at the analytic level, and its start-up (the same command for a
-    4-curve tier).  Each is run twice into fresh data folders: the first run composes the config
-    (``cold``), the second finds its composition cached (a repeated command line, the headline)."""
+    4-curve tier).  Each is run twice into fresh data folders: the first run (``cold``) also pays the
+    operating system's cold file caches (imports), the second is the headline."""
     with tempfile.TemporaryDirectory() as tmp:
-        cache = f"{tmp}/compose"
         small = ["build-data", "data.which=high", "data.n_per_tier=4", "data.n_workers=1"]
-        startup_cold, _ = _cli(small, f"{tmp}/s0", cache)
-        startup, _ = _cli(small, f"{tmp}/s1", cache)
+        startup_cold, _ = _cli(small, f"{tmp}/s0")
+        startup, _ = _cli(small, f"{tmp}/s1")
         full = ["build-data", "data.which=high", f"data.n_per_tier={curves}", f"data.n_workers={workers}"]
-        wall_cold, cpu_cold = _cli(full, f"{tmp}/f0", cache)
-        wall, cpu = _cli(full, f"{tmp}/f1", cache)
+        wall_cold, cpu_cold = _cli(full, f"{tmp}/f0")
+        wall, cpu = _cli(full, f"{tmp}/f1")
     return {"level": "analytic", "workers": workers, "n": curves, "wall_s": wall, "cpu_s": cpu,
             "startup_s": startup, "startup_cold_s": startup_cold, "wall_cold_s": wall_cold, "cpu_cold_s": cpu_cold,
             "curves_per_s": curves / wall, "curves_per_cpu_s": curves / cpu, "curves_per_s_cold": curves / wall_cold}
@@ -80,7 +77,7 @@ def measure_toa(curves: int, workers: int) -> dict:
     """``build-data simulator=toa denoise.fast_path=true`` for one tier, end to end, fresh data folder."""
     with tempfile.TemporaryDirectory() as tmp:
         wall, cpu = _cli(["build-data", "simulator=toa", "denoise.fast_path=true", "data.which=high",
-                          f"data.n_per_tier={curves}", f"data.n_workers={workers}"], f"{tmp}/data", f"{tmp}/compose")
+                          f"data.n_per_tier={curves}", f"data.n_workers={workers}"], f"{tmp}/data")
     return {"level": "toa", "workers": workers, "n": curves, "wall_s": wall, "cpu_s": cpu,
             "curves_per_s": curves / wall, "curves_per_cpu_s": curves / cpu}
 
@@ -156,7 +153,7 @@ def _standard_keys(row: dict) -> dict:
     note = (f"{row['n']} in {row['wall_s']:.1f} s wall, {row['cpu_s']:.1f} CPU-s"
             + (f" ({row['curves_per_cpu_s']:,.0f} curves/CPU-s)" if "curves_per_cpu_s" in row else "")
             + (f", start-up {row['startup_s']:.2f} s" if "startup_s" in row else "")
-            + (f" (first run, config composed: {row['startup_cold_s']:.2f} s; whole command "
+            + (f" (first run, cold caches: {row['startup_cold_s']:.2f} s; whole command "
                f"{row['wall_cold_s']:.1f} s)" if "startup_cold_s" in row else "")
             + f", load {row['load_before'][0]:.1f}")
     unit = "curves/s" if key == "curves_per_s" else "epochs/CPU-s"

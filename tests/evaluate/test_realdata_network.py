@@ -30,9 +30,14 @@ def test_network_verdict_on_the_models_grid(tmp_path, capsys, tiny_ckpt, tiny_fr
     assert status == 0, cap.err
     summary = json.loads((out / "J1000+1000_L.summary.json").read_text())
     net = summary["verdict"]["network"]
-    assert net["n_epochs"] == 5 and 0.0 <= net["sim_null_fpr"] <= 0.1
+    # the tiny one-epoch checkpoint has no calibrated operating point: it is scored at the fixed 0.5, which
+    # an untrained network may exceed on every null, so the contract is the bookkeeping, not a small FPR
+    assert net["n_epochs"] == 5 and 0.0 <= net["sim_null_fpr"] <= 1.0
+    assert summary["network"]["threshold_source"].startswith("fixed")
     assert "simulated null" in summary["network"]["null_source"]
-    assert 0 <= net["sim_null_fpr_95ci"][0] <= net["sim_null_fpr"]
+    assert net["sim_null_fpr_95ci"][0] <= net["sim_null_fpr"] <= net["sim_null_fpr_95ci"][1]
+    own = summary["network"]["threshold_set_on_these_nulls"]
+    assert 0.0 <= summary["network"]["positive_fraction_at_that_threshold"] <= 1.0 and 0.0 <= own <= 1.0
     assert "network_score" in (out / "J1000+1000_L.scores.csv").read_text().splitlines()[0]
 
 
