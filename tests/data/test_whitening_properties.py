@@ -15,13 +15,13 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from axionml.data.injection import SignalModel
+from axionml.denoise.epoch_projection import Nuisance
 from axionml.evaluate.baselines import unit_snr_shapes
 from axionml.evaluate.controls import NegativeControlRule, control_curves
 from axionml.exceptions import DataFileError
 from axionml.physics import PhysicsSettings
 from axionml.realdata.epochs import EpochGrid, bin_epochs
 from axionml.realdata.noise import fit_noise
-from axionml.realdata.nuisance import Nuisance
 
 PROPERTY_SETTINGS = settings(max_examples=40, deadline=None, derandomize=True, database=None,
                              suppress_health_check=[HealthCheck.too_slow])

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from realdata_helpers import PAR
 
+from axionml.denoise.epoch_projection import Nuisance
 from axionml.realdata.ecorr import _projected_precision, binned_ecorr_cov, decorrelate
 from axionml.realdata.epochs import EpochCurves, EpochGrid, bin_epochs
-from axionml.realdata.nuisance import Nuisance
 from axionml.realdata.toas import load_timing_data
 
 pytestmark = pytest.mark.filterwarnings("ignore")

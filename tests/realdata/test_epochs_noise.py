@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from axionml.denoise.epoch_projection import Nuisance
 from axionml.exceptions import ConfigError, DataFileError
 from axionml.realdata.detect import ProjectedOptimalDetector, masked_peak_score, peak_score_threshold
 from axionml.realdata.epochs import EpochCurves, EpochGrid, bin_epochs, select_toas
 from axionml.realdata.noise import FittedNoise, NoiseSettings, fit_noise
-from axionml.realdata.nuisance import Nuisance
 
 
 def test_bin_epochs_weighted_means_and_masks():

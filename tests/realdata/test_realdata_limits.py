@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from test_epochs_noise import synthetic_curves
 
+from axionml.denoise.epoch_projection import Nuisance
 from axionml.physics import PhysicsSettings
 from axionml.realdata.limits import Stacked, amplitude_at_efficiency, per_epoch_limit, stacked_amplitude, upper_limit
 from axionml.realdata.noise import FittedNoise, NoiseSettings
-from axionml.realdata.nuisance import Nuisance
 from axionml.realdata.pipeline import bank_templates
 
 

@@ -1,5 +1,6 @@
-"""The real-grid training level: the noise-model file, its simulator and projection, masked curve sets,
-and the mask as the network's second input channel."""
+"""The real-grid training level from the real data's side: the noise-model file ``axionml realdata`` writes,
+masked curve sets built from it, and the mask as the network's second input channel (the simulator and its
+projection: tests/simulate/test_realgrid_simulator.py, tests/denoise/test_realgrid_projection.py)."""
 
 from __future__ import annotations
 
@@ -9,11 +10,12 @@ import numpy as np
 import pytest
 import torch
 
-from axionml.exceptions import ConfigError, DataFileError
+from axionml.denoise.epoch_projection import Nuisance
+from axionml.exceptions import ConfigError
 from axionml.realdata.epochs import EpochCurves
 from axionml.realdata.noise import fit_noise
-from axionml.realdata.noisefile import noise_model_dict, read_noise_model
-from axionml.realdata.nuisance import Nuisance
+from axionml.realdata.noisefile import noise_model_dict
+from axionml.simulate.realgrid import read_noise_model
 
 pytestmark = pytest.mark.filterwarnings("ignore")
 
@@ -45,88 +47,27 @@ def noise_file(tmp_path):
 def test_noise_model_file_round_trip(noise_file):
     path, curves, noise = noise_file
     model = read_noise_model(path)
-    assert np.array_equal(model.curves.mask, curves.mask) and np.allclose(model.curves.sigma_s, curves.sigma_s)
-    assert model.noise.efac == pytest.approx(noise.efac) and model.noise.equad_s == pytest.approx(noise.equad_s)
-    assert model.noise.nuisance.terms == ("offset", "dm") and model.freqs_hz.size == 50
+    assert np.array_equal(model.mask, curves.mask) and np.allclose(model.sigma_s, curves.sigma_s)
+    assert model.efac == pytest.approx(noise.efac) and model.equad_s == pytest.approx(noise.equad_s)
+    assert model.nuisance_terms == ("offset", "dm") and model.freqs_hz.size == 50
     ref = model.reference_sigma_s()
     assert ref.shape == (50,) and np.all(ref > 0)
 
 
-@pytest.mark.parametrize("edit, field", [
-    (lambda d: d.pop("format"), "format"),
-    (lambda d: d.update(efac=float("nan")), "efac"),
-    (lambda d: d.update(efac="1.0"), "efac"),
-    (lambda d: d.update(student_t_dof=1.5), "student_t_dof"),
-    (lambda d: d.update(mask=d["mask"][:-1]), "mask"),
-    (lambda d: d.update(mask=[[2] * 50] * len(d["mask"])), "mask"),
-    (lambda d: d.update(sigma_s=[[0.0] * 50] * len(d["sigma_s"])), "sigma_s"),
-    (lambda d: d.update(freqs_hz=d["freqs_hz"][::-1]), "freqs_hz"),
-    (lambda d: d.update(nuisance_terms=["offset", "builtins.open"]), "nuisance_terms"),
-    (lambda d: d.update(nuisance_terms=["dm"]), "nuisance_terms"),
-])
-def test_bad_noise_model_files_name_the_key(noise_file, edit, field):
-    path = noise_file[0]
-    doc = json.loads(path.read_text())
-    edit(doc)
-    path.write_text(json.dumps(doc))
-    with pytest.raises(DataFileError) as err:
-        read_noise_model(path)
-    assert field in err.value.field
-
-
-def test_missing_and_garbled_files(tmp_path, noise_file):
-    with pytest.raises(DataFileError, match="no such file"):
-        read_noise_model(tmp_path / "nope.json")
-    path = noise_file[0]
-    path.write_text(path.read_text()[:300])
-    with pytest.raises(DataFileError, match="not readable JSON"):
-        read_noise_model(path)
-    with pytest.raises(ConfigError):
-        read_noise_model("")
-
-
-def _simulator(path, freqs_hz=FREQS_HZ):
+def test_the_real_grid_level_simulates_and_whitens_as_the_real_data_analysis_does(noise_file):
+    """The same seed gives the same simulated nulls through simulate/ + denoise/ as through the fitted model."""
     from types import SimpleNamespace
 
-    from axionml.realdata.simulator import RealGridSimulator
+    from axionml.denoise.realgrid import RealGridProjection
+    from axionml.simulate.realgrid import RealGridSimulator
 
-    width = float(freqs_hz[1] - freqs_hz[0])
-    observation = SimpleNamespace(freqs_hz=freqs_hz, epochs_mjd=lambda start, n: start + 14.0 * np.arange(n))
-    return RealGridSimulator(str(path), observation, SimpleNamespace(pepoch_mjd=55000.0)), width
-
-
-def test_simulated_nulls_carry_real_masks_and_are_white_on_them(noise_file):
-    from axionml.realdata.simulator import RealGridProjection
-
-    path, curves, _ = noise_file
-    sim, _ = _simulator(path)
-    fit = RealGridProjection(str(path))
-    rng = np.random.default_rng(1)
-    block = sim.simulate_block(np.zeros((4000, 50)), rng)
-    out = fit.denoise(block, None)
-    real_masks = {row.tobytes() for row in curves.mask}
-    assert all(row.tobytes() in real_masks for row in out.mask)          # every mask is a real epoch's
-    assert np.all(out.white[~out.mask] == 0.0)
-    v = out.white[out.mask]
-    assert abs(v.var() - 1.0) < 0.03 and abs(v.mean()) < 0.02            # unit variance where there is data
-    # a signal: what the per-epoch offset/DM fit absorbs is lost, the rest shows
-    signal = np.zeros((4000, 50))
-    signal[:, 25] = 5.0 * sim.sigma_s[25]
-    with_signal = fit.denoise(sim.simulate_block(signal, np.random.default_rng(1)), None)
-    seen = with_signal.mask[:, 25]
-    assert np.mean(with_signal.white[seen, 25] - out.white[seen, 25]) > 3.0
-
-
-def test_grid_mismatch_and_a_foreign_denoiser_are_refused(noise_file):
-    from types import SimpleNamespace
-
-    from axionml.realdata.simulator import RealGridProjection
-
-    with pytest.raises(ConfigError, match="observation"):
-        _simulator(noise_file[0], FREQS_HZ[:40])
-    block = SimpleNamespace(delay_s=np.zeros((2, 50)), sigma_s=np.ones((2, 50)), truth={})
-    with pytest.raises(ConfigError, match="simulator=realgrid"):
-        RealGridProjection(str(noise_file[0])).denoise(block, None)
+    path, curves, noise = noise_file
+    observation = SimpleNamespace(freqs_hz=FREQS_HZ, epochs_mjd=lambda start, n: start + 14.0 * np.arange(n))
+    sim = RealGridSimulator(str(path), observation, SimpleNamespace(pepoch_mjd=55000.0))
+    level = RealGridProjection(str(path)).denoise(sim.simulate_block(np.zeros((300, 50)), np.random.default_rng(7)),
+                                                  None)
+    direct = noise.simulate(curves, 300, np.random.default_rng(7))
+    assert np.array_equal(level.mask, direct["mask"]) and np.allclose(level.white, direct["x"], rtol=1e-12, atol=1e-12)
 
 
 def test_the_realdata_experiment_builds_masked_sets(noise_file, tmp_path):

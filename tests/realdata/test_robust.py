@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from test_pta import synthetic_pulsar
 
+from axionml.denoise.epoch_projection import Nuisance
 from axionml.exceptions import ConfigError, DataFileError
 from axionml.physics import PhysicsSettings
 from axionml.realdata.epochs import EpochCurves, EpochGrid
-from axionml.realdata.nuisance import Nuisance
 from axionml.realdata.robust import NoiseCheck, drop_outlier_epochs, null_drop_probability, whiteness_gate
 from axionml.realdata.settings import LimitSettings, RealDataSettings
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from axionml.denoise.epoch_projection import Nuisance
 from axionml.exceptions import ConfigError
 from axionml.physics import PhysicsSettings
 from axionml.realdata.halo import HaloProfile, LineOfSight, galactic_unit_vector
@@ -14,7 +15,6 @@ from axionml.realdata.likelihood import (
     pulsar_terms,
     static_template_s,
 )
-from axionml.realdata.nuisance import Nuisance
 from axionml.realdata.static import LikelihoodSettings, band_indices, limit_masses
 
 FREQS = 1.15e9 + 12.5e6 * np.arange(24)

@@ -7,7 +7,7 @@ The one-command form of ``axionml realdata`` + ``axionml train experiment=realda
    ``axionml realdata`` (:mod:`axionml.realdata.robust`), and the noise model is fitted to them
    (:func:`axionml.realdata.noise.fit_noise`; no simulation, no limits);
 2. the noise-model file ``<paths.data_dir>/real/<PSR>_<backend>.noise.json`` is written
-   (:mod:`axionml.realdata.noisefile`);
+   (:mod:`axionml.realdata.noisefile`, read by :mod:`axionml.simulate.realgrid`);
 3. the config (``experiment=realdata`` unless the user names another experiment,
    :data:`axionml.cli.PRESET_OVERRIDES`, then the user's overrides) gets the
    file's channel grid as ``observation.*`` and the file as ``simulator.noise_model``, and the whole
@@ -34,11 +34,12 @@ from axionml.io.paths import check_output_dir
 from axionml.realdata.epochs import select_toas
 from axionml.realdata.grids import backend_grids
 from axionml.realdata.noise import fit_noise
-from axionml.realdata.noisefile import noise_model_dict, read_noise_model
+from axionml.realdata.noisefile import noise_model_dict
 from axionml.realdata.outputs import output_stem
 from axionml.realdata.robust import drop_outlier_epochs
 from axionml.realdata.settings import RealDataSettings
 from axionml.realdata.toas import load_timing_data
+from axionml.simulate.realgrid import read_noise_model
 from axionml.training.preflight import check_train_config
 from axionml.training.run import run_curriculum
 

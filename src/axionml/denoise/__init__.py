@@ -6,6 +6,9 @@
 - :class:`~axionml.denoise.pint_gls.PintGlsDenoiser` (``denoise=pint_gls``): PINT timing model with
   power-law red noise, downhill GLS fit (red-noise hyperparameters free), fitted red noise
   subtracted; ``fast_path`` applies the same fit as a linear operator.
+- :class:`~axionml.denoise.realgrid.RealGridProjection` (``denoise=realgrid``, with ``simulator=realgrid``):
+  the per-epoch offset/DM/FD projection of a real data set's grid
+  (:mod:`axionml.denoise.epoch_projection`), the same one ``axionml realdata`` applies to the real epochs.
 - :class:`~axionml.denoise.theory.TheorySubtraction` (``denoise=theory``): subtract the noise-free
   dispersion delay, no fit.
 
@@ -25,6 +28,7 @@ _EXPORTS = {
     "PintFit": "axionml.denoise.pint_gls",
     "PintGlsDenoiser": "axionml.denoise.pint_gls",
     "PintSite": "axionml.denoise.pint_setup",
+    "RealGridProjection": "axionml.denoise.realgrid",
     "TheorySubtraction": "axionml.denoise.theory",
 }
 

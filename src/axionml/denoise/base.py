@@ -44,7 +44,7 @@ class DenoisedBlock:
     sigma_s: np.ndarray
     fitted: dict = field(default_factory=dict)
     #: (n_epochs, n_chan), optional: the whitened curves themselves, for a fit whose σ differs per epoch
-    #: (the real-grid level, :mod:`axionml.realdata.simulator`); the builder stores them as ``x``.
+    #: (the real-grid level, :mod:`axionml.denoise.realgrid`); the builder stores them as ``x``.
     white: np.ndarray | None = None
     #: (n_epochs, n_chan) bool, optional: True where the channel has data (``white`` is 0 elsewhere).
     mask: np.ndarray | None = None

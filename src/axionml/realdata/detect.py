@@ -20,9 +20,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from axionml.denoise.epoch_projection import Nuisance
 from axionml.evaluate.baselines import log_lr_from_correlations, unit_snr_shapes
 from axionml.exceptions import ConfigError
-from axionml.realdata.nuisance import Nuisance
 
 
 def masked_peak_score(x: np.ndarray, mask: np.ndarray) -> np.ndarray:

@@ -45,9 +45,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.linalg import cho_factor, cho_solve
 
+from axionml.denoise.epoch_projection import Nuisance
 from axionml.exceptions import ConfigError
 from axionml.realdata.halo import LineOfSight
-from axionml.realdata.nuisance import Nuisance
 
 #: Bounds of the fitted pattern prior widths (µs).
 SIGMA_BOUNDS_US = (1e-4, 1e2)

@@ -30,8 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from axionml.denoise.epoch_projection import Nuisance
 from axionml.exceptions import ConfigError
-from axionml.realdata.nuisance import Nuisance
 
 #: One-sided 95% Gaussian quantile.
 Z95 = 1.6448536269514722

@@ -4,7 +4,7 @@ Model of epoch ``e``, channel ``k`` (observed channels only):
 
     r_ek = (M_e β_e)_k + p_k + n_ek,     n_ek = s_ek · t_ek,     s_ek² = (EFAC·σ_ek)² + EQUAD²,
 
-* ``M_e β_e`` — the per-epoch chromatic nuisance terms (:class:`~axionml.realdata.nuisance.Nuisance`),
+* ``M_e β_e`` — the per-epoch chromatic nuisance terms (:class:`~axionml.denoise.epoch_projection.Nuisance`),
   fitted and projected out of every epoch;
 * ``p_k`` (s) — a **persistent per-channel offset pattern**, the same in every epoch (instrumental or
   profile-evolution residue the published timing model does not absorb).  It is fitted by weighted
@@ -36,19 +36,13 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from axionml.denoise.epoch_projection import Nuisance, whiten_epochs
 from axionml.exceptions import ConfigError
 from axionml.realdata.epochs import EpochCurves
-from axionml.realdata.nuisance import Nuisance
+from axionml.simulate.realgrid import unit_t
 
 #: Degrees of freedom used for "Gaussian" (no tails).
 GAUSSIAN_DOF = np.inf
-
-
-def unit_t(dof: float, size: tuple[int, ...], rng: np.random.Generator) -> np.ndarray:
-    """Unit-variance Student-t draws (``dof > 2``; ``inf`` = standard normal)."""
-    if not np.isfinite(dof):
-        return rng.standard_normal(size)
-    return rng.standard_t(dof, size) * np.sqrt((dof - 2.0) / dof)
 
 
 def fit_unit_t_dof(values: np.ndarray, low: float = 2.2, high: float = 200.0) -> float:
@@ -131,23 +125,7 @@ class FittedNoise:
                 ) -> tuple[np.ndarray, np.ndarray]:
         scale = self.scale_s(sigma_s)
         r = np.asarray(resid_s, dtype=np.float64) - (self.pattern_s[None, :] if subtract_pattern else 0.0)
-        y = np.where(mask, r / scale, 0.0)
-        if groups is None:
-            hat = self.nuisance.hat(self.freqs_hz, scale, mask)
-        else:   # rows with equal group share mask and σ: one hat matrix per group
-            first, inverse = np.unique(groups, return_index=True, return_inverse=True)[1:]
-            hat = self.nuisance.hat(self.freqs_hz, scale[first], mask[first])[np.asarray(inverse).ravel()]
-        y_perp, lev = self.nuisance.project(y, hat)
-        lev = lev + (0.0 if extra_leverage is None else extra_leverage)
-        x = np.where(mask, y_perp / np.sqrt(np.clip(1.0 - lev, 1e-6, None)), 0.0)
-        return x, scale
-
-    def whiten_arrays(self, resid_s: np.ndarray, sigma_s: np.ndarray, mask: np.ndarray,
-                      groups: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Whiten simulated epochs (residuals ``resid_s`` and binned σ ``sigma_s`` in s, ``mask``; (n, n_chan))
-        exactly as :meth:`simulate` does: no pattern, nuisance projection, leverage correction.
-        ``groups`` (n,): rows with equal values share mask and σ (one hat matrix per group)."""
-        return self._whiten(resid_s, sigma_s, np.asarray(mask, dtype=bool), subtract_pattern=False, groups=groups)
+        return whiten_epochs(self.nuisance, self.freqs_hz, r, scale, mask, extra_leverage, groups), scale
 
     def pattern_leverage(self, sigma_s: np.ndarray, mask: np.ndarray) -> np.ndarray:
         """``g_ek``: epoch ``e``'s share of the pattern estimate in channel ``k`` (0 without a pattern)."""

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from axionml.data.injection import SignalModel
+from axionml.denoise.epoch_projection import Nuisance
 from axionml.physics.delay import mass_for_resonance_ev, resonance_frequency_hz
 from axionml.realdata.binning import epoch_curves
 from axionml.realdata.crossfit import CrossFit, clopper_pearson, cross_fit
@@ -28,7 +29,6 @@ from axionml.realdata.distance import pulsar_distance
 from axionml.realdata.epochs import EpochCurves, select_toas
 from axionml.realdata.limits import per_epoch_limit, stacked_amplitude, upper_limit
 from axionml.realdata.noise import FittedNoise, NoiseSettings, fit_noise
-from axionml.realdata.nuisance import Nuisance
 from axionml.realdata.robust import drop_outlier_epochs, whiteness_gate
 from axionml.realdata.settings import RealDataSettings
 from axionml.realdata.toas import TimingData

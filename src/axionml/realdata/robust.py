@@ -28,10 +28,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from axionml.denoise.epoch_projection import Nuisance
 from axionml.exceptions import ConfigError, DataFileError
 from axionml.realdata.epochs import EpochCurves
 from axionml.realdata.noise import NoiseSettings, fit_noise
-from axionml.realdata.nuisance import Nuisance
 
 
 @dataclass(frozen=True)

@@ -6,11 +6,11 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+from axionml.denoise.epoch_projection import Nuisance
 from axionml.exceptions import ConfigError, DataFileError
 from axionml.realdata.crossfit import CrossFitSettings
 from axionml.realdata.epochs import EpochGrid
 from axionml.realdata.noise import NoiseSettings
-from axionml.realdata.nuisance import Nuisance
 from axionml.realdata.robust import NoiseCheck
 from axionml.realdata.static import LikelihoodSettings
 from axionml.realdata.toas import example_paths
@@ -104,7 +104,7 @@ class RealDataSettings:
         One par/tim pair (``None``: PINT's bundled B1855+09), or ``tim=None`` and ``par`` a *folder* of
         ``*.par``/``*.tim`` pairs (a pulsar timing array).
     grid, nuisance, noise, limits, check
-        :class:`~axionml.realdata.epochs.EpochGrid`, :class:`~axionml.realdata.nuisance.Nuisance`,
+        :class:`~axionml.realdata.epochs.EpochGrid`, :class:`~axionml.denoise.epoch_projection.Nuisance`,
         :class:`~axionml.realdata.noise.NoiseSettings`, :class:`LimitSettings`,
         :class:`~axionml.realdata.robust.NoiseCheck` (mappings in the config).
     likelihood

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
+from axionml.denoise.epoch_projection import Nuisance
 from axionml.exceptions import ConfigError
 from axionml.physics.delay import mass_for_resonance_ev, resonance_frequency_hz
 from axionml.realdata.epochs import EpochGrid, bin_epochs, select_toas
@@ -34,7 +35,6 @@ from axionml.realdata.likelihood import (
     static_template_s,
 )
 from axionml.realdata.limits import Z95
-from axionml.realdata.nuisance import Nuisance
 
 log = logging.getLogger(__name__)
 

@@ -15,7 +15,7 @@ Residuals are computed offline, as :mod:`axionml.denoise.pint_setup` explains: n
 GPS or BIPM corrections, the ``builtin`` (analytic ERFA) solar-system ephemeris, and the model's
 absolute-phase reference (TZR TOA) dropped.  Those errors are time dependent but *achromatic* — all
 TOAs of one epoch shift together — so the per-epoch offset that every epoch fit removes
-(:mod:`axionml.realdata.nuisance`) removes them too.
+(:mod:`axionml.denoise.epoch_projection`) removes them too.
 
 The pulsar's distance for the axion delay (:func:`pulsar_distance_m`): ``1/PX`` when the par's parallax
 is measured at ≥ 3σ, else a DM-based estimate ``DM/⟨n_e⟩`` with a mean Galactic electron density

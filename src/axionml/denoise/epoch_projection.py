@@ -1,4 +1,10 @@
-"""The chromatic terms a timing fit removes from every epoch, as a weighted linear projection.
+"""The chromatic terms a timing fit removes from every epoch of a real grid, as a weighted linear projection.
+
+The per-epoch counterpart of :mod:`axionml.denoise.nuisance` (which fits a whole block of epochs
+together): each epoch of a real data set has its own channel mask and σ, so its offset, DM and FD
+terms are projected out epoch by epoch (:func:`whiten_epochs`).  ``axionml realdata`` whitens the real
+epochs with it (:mod:`axionml.realdata.noise`) and the real-grid level's denoiser
+(:class:`~axionml.denoise.realgrid.RealGridProjection`) its simulated epochs, so both are the same numbers.
 
 For one epoch with observed channels ``k`` (mask), residual delays ``r_k`` (s) and noise scales
 ``σ_k`` (s), the nuisance model is ``r = M β + n`` with design-matrix columns chosen by ``terms``:
@@ -106,3 +112,38 @@ class Nuisance:
         """``(y⊥, leverage)``: whitened residuals ``y`` (n, n_chan, zero where masked) projected, and ``h_k``."""
         y = np.asarray(y, dtype=np.float64)
         return y - np.matmul(hat, y[..., None])[..., 0], np.diagonal(hat, axis1=1, axis2=2).copy()
+
+
+def whiten_epochs(nuisance: Nuisance, freqs_hz: np.ndarray, resid_s: np.ndarray, scale_s: np.ndarray,
+                  mask: np.ndarray, extra_leverage: np.ndarray | None = None,
+                  groups: np.ndarray | None = None) -> np.ndarray:
+    """Whitened, projected, leverage-corrected epochs ``x`` (n, n_chan), exactly 0 where masked.
+
+    ``y = resid_s / scale_s`` on the observed channels, ``y⊥ = (I − H) y`` (module docstring) and
+    ``x = y⊥ / sqrt(1 − h − extra_leverage)``(``1 − h − extra_leverage`` clipped at 1e-6).
+
+    Parameters
+    ----------
+    freqs_hz
+        (n_chan,) channel centres in Hz.
+    resid_s, scale_s
+        (n, n_chan) residual delays and noise scales in s (any positive scale where masked).
+    mask
+        (n, n_chan) bool, True where the channel has data.
+    extra_leverage
+        (n, n_chan), optional: a further share of each value absorbed by another fit (the real data's
+        persistent pattern, :mod:`axionml.realdata.noise`).
+    groups
+        (n,), optional: rows with equal values share mask and σ (one hat matrix per group).
+    """
+    mask = np.asarray(mask, dtype=bool)
+    scale = np.asarray(scale_s, dtype=np.float64)
+    y = np.where(mask, np.asarray(resid_s, dtype=np.float64) / scale, 0.0)
+    if groups is None:
+        hat = nuisance.hat(freqs_hz, scale, mask)
+    else:
+        first, inverse = np.unique(groups, return_index=True, return_inverse=True)[1:]
+        hat = nuisance.hat(freqs_hz, scale[first], mask[first])[np.asarray(inverse).ravel()]
+    y_perp, lev = nuisance.project(y, hat)
+    lev = lev + (0.0 if extra_leverage is None else extra_leverage)
+    return np.where(mask, y_perp / np.sqrt(np.clip(1.0 - lev, 1e-6, None)), 0.0)
