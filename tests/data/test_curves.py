@@ -165,7 +165,14 @@ def test_mask_round_trip_subset_concat_and_checks(tmp_path):
     assert np.array_equal(back.mask, mask) and back.subset([1]).mask[0, 2] == np.False_
     both = CurveSet.concat([cs, CurveSet(x=x * 0, **fields)])
     assert both.mask.shape == (2 * n, k) and both.mask[n:].all()
-    assert CurveSet.load(CurveSet(x=x, **fields).save(tmp_path / "nomask.h5")).mask is None
+    unmasked = CurveSet(x=x, **fields)
+    assert unmasked.mask.dtype == np.bool_ and unmasked.mask.shape == (n, k) and unmasked.mask.all()
+    path = unmasked.save(tmp_path / "nomask.h5")
+    with h5py.File(path, "r") as h5:
+        assert "mask" not in h5                           # all True: not written, the same bytes as before masks
+    assert CurveSet.load(path).mask.all() and CurveSet.load(path).mask.shape == (n, k)
+    with h5py.File(CurveSet(x=x, mask=np.ones((n, k), bool), **fields).save(tmp_path / "ones.h5"), "r") as h5:
+        assert "mask" not in h5                           # an explicit all-True mask is the same set
     with pytest.raises(DataFileError, match="mask"):
         CurveSet(x=np.ones((n, k), dtype=np.float32), mask=mask, **fields)   # data on a masked channel
     with pytest.raises(DataFileError, match="mask"):

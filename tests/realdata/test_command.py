@@ -66,7 +66,7 @@ def test_tiny_pair_end_to_end_with_a_hostile_pulsar_name(tmp_path, capsys, write
     from axionml.data.curves import CurveSet
 
     curves = CurveSet.load(out / "evil_name_L.h5")
-    assert curves.mask is not None and (~curves.mask).sum() == 2 and np.all(curves.x[~curves.mask] == 0)
+    assert (~curves.mask).sum() == 2 and np.all(curves.x[~curves.mask] == 0)
     summary = json.loads((out / "evil_name_L.summary.json").read_text())
     assert summary["n_epochs"] == 6 and summary["masked_fraction"] == pytest.approx(2 / 48)
     assert {"peak", "optimal"} <= set(summary["verdict"])

@@ -78,7 +78,7 @@ def test_the_realdata_experiment_builds_masked_sets(noise_file, tmp_path):
     cfg = compose_config(["experiment=realdata", f"simulator.noise_model={path}", "data.n_per_tier=64",
                           "data.n_pretrain_pairs=16", "data.n_workers=1", f"paths.data_dir={tmp_path / 'data'}"])
     high = build_curve_set(cfg, "high")
-    assert high.mask is not None and not high.mask.all() and np.all(high.x[~high.mask] == 0)
+    assert not high.mask.all() and np.all(high.x[~high.mask] == 0)
     assert high.attrs["simulator"] == "realgrid" and high.attrs["optimal_likelihood"] == "white-noise approximation"
     assert np.all(high.label[high.block == high.block[0]] == high.label[0])    # persistent: labels per block
     pretrain = build_curve_set(cfg, "pretrain")

@@ -37,9 +37,11 @@ Fields
     Orthonormal rows, in whitened channel space, of the directions the timing fit removes from a signal
     that is the same in every epoch (offset, ν⁻², FD terms): such a signal enters ``x`` as
     ``P_⊥ template``, ``P_⊥ = I − basisᵀ basis``.  ``q = 0`` (or absent) when nothing is fitted.
-``mask`` (n, n_chan) bool, optional
+``mask`` (n, n_chan) bool
     True where the channel has data (real data: a TOA in that epoch); ``x`` is 0 where it is False.
-    Absent = every channel has data.
+    Every set carries one (all True at the synthetic levels: ``mask=None`` builds that).  On disk the
+    dataset is written only when some channel is masked, so a set without masked channels has the
+    same bytes as before masks existed; reading a file without one gives all True.
 """
 
 from __future__ import annotations
@@ -108,7 +110,7 @@ class CurveSet:
     block: np.ndarray | None = None
     snr_block: np.ndarray | None = None
     nuisance_basis: np.ndarray | None = None
-    mask: np.ndarray | None = None
+    mask: np.ndarray | None = None   # None: every channel has data (all True after construction)
 
     def __post_init__(self) -> None:
         self.freqs_hz = np.asarray(self.freqs_hz, dtype=np.float64)
@@ -124,8 +126,7 @@ class CurveSet:
                 setattr(self, name, np.asarray(getattr(self, name), dtype=dtype))
         if self.nuisance_basis is not None:
             self.nuisance_basis = np.asarray(self.nuisance_basis, dtype=np.float64)
-        if self.mask is not None:
-            self.mask = np.asarray(self.mask)
+        self.mask = np.ones(np.shape(self.x), dtype=bool) if self.mask is None else np.asarray(self.mask)
         self.attrs = dict(self.attrs)
         self.attrs.setdefault("version", _package_version())
         self.attrs["tier_names"] = [str(t) for t in self.attrs.get("tier_names", [])]
@@ -216,12 +217,11 @@ class CurveSet:
             if not np.allclose(basis @ basis.T, np.eye(basis.shape[0]), atol=1e-6):
                 raise DataFileError("nuisance_basis", "rows are not orthonormal", "orthonormal rows (q, n_chan)")
 
-        if self.mask is not None:
-            if self.mask.dtype != np.bool_ or self.mask.shape != self.x.shape:
-                raise DataFileError("mask", f"dtype {self.mask.dtype}, shape {self.mask.shape}",
-                                    f"bool {self.x.shape} like x")
-            if np.any(self.x[~self.mask] != 0):
-                raise DataFileError("mask", "x is non-zero on a masked channel", "x = 0 where mask is False")
+        if self.mask.dtype != np.bool_ or self.mask.shape != self.x.shape:
+            raise DataFileError("mask", f"dtype {self.mask.dtype}, shape {self.mask.shape}",
+                                f"bool {self.x.shape} like x")
+        if np.any(self.x[~self.mask] != 0):
+            raise DataFileError("mask", "x is non-zero on a masked channel", "x = 0 where mask is False")
 
     def project(self, white: np.ndarray) -> np.ndarray:
         """``P_⊥ white``: whitened curves ``(..., n_chan)`` without the :attr:`nuisance_basis` directions."""
@@ -245,8 +245,7 @@ class CurveSet:
         template = None if self.template is None else self.template[idx]
         optional = {name: None if getattr(self, name) is None else getattr(self, name)[idx]
                     for name in OPTIONAL_PER_CURVE_DTYPES}
-        mask = None if self.mask is None else self.mask[idx]
-        return replace(self, sigma_s=sigma, template=template, mask=mask, attrs=dict(self.attrs), **optional,
+        return replace(self, sigma_s=sigma, template=template, mask=self.mask[idx], attrs=dict(self.attrs), **optional,
                        **per_curve)
 
     def split_part(self, part: int) -> CurveSet:
@@ -286,9 +285,7 @@ class CurveSet:
                 optional[name] = np.concatenate(parts)
         bases = [s.nuisance_basis for s in sets]
         same_basis = all(b is not None and b.shape == bases[0].shape and np.allclose(b, bases[0]) for b in bases)
-        mask = None
-        if any(s.mask is not None for s in sets):
-            mask = np.concatenate([s.mask if s.mask is not None else np.ones(s.x.shape, dtype=bool) for s in sets])
+        mask = np.concatenate([s.mask for s in sets])
         return cls(freqs_hz=first.freqs_hz, sigma_s=sigma, template=template, mask=mask, attrs=dict(first.attrs),
                    nuisance_basis=bases[0] if same_basis else None, **optional, **per_curve)
 
@@ -303,7 +300,8 @@ class CurveSet:
         from axionml.io.h5write import h5_file_atomic
 
         target = Path(path)
-        written = {"freqs_hz": self.freqs_hz, "sigma_s": self.sigma_s, "template": self.template, "mask": self.mask,
+        mask = None if self.mask.all() else self.mask   # no masked channel: no dataset (module docstring)
+        written = {"freqs_hz": self.freqs_hz, "sigma_s": self.sigma_s, "template": self.template, "mask": mask,
                    **{name: getattr(self, name) for name in (*PER_CURVE_DTYPES, *OPTIONAL_PER_CURVE_DTYPES,
                                                              "nuisance_basis")}}
         # the digests are computed from memory while the file is written (not read back)
@@ -320,8 +318,8 @@ class CurveSet:
                     h5.create_dataset(name, data=arr, **opts)
                 if self.template is not None:
                     h5.create_dataset("template", data=self.template, chunks=True, compression="lzf")
-                if self.mask is not None:
-                    h5.create_dataset("mask", data=self.mask, chunks=True, compression="lzf")
+                if mask is not None:
+                    h5.create_dataset("mask", data=mask, chunks=True, compression="lzf")
                 for name in (*OPTIONAL_PER_CURVE_DTYPES, "nuisance_basis"):
                     if getattr(self, name) is not None:
                         h5.create_dataset(name, data=getattr(self, name))

@@ -18,8 +18,8 @@ must equal the model's (``expected_freqs_hz``), else :class:`ConfigError` before
 
 Batches are ``(x, label)``: ``x`` float32 ``(B, C, n_chan)`` — ``C = 1``: the whitened residual of
 DESIGN §3; ``C = 2`` (``input_channels=2``, a model with ``model.in_channels=2``): the residual and the
-set's channel ``mask`` as 0/1 (all ones for a set without one) — and ``label`` int64 ``(B,)``.  A set
-with a mask needs a two-channel model (``ConfigError`` otherwise).
+set's channel ``mask`` as 0/1 (all ones at the synthetic levels) — and ``label`` int64 ``(B,)``.  A set
+with masked channels needs a two-channel model (``ConfigError`` otherwise).
 """
 
 from __future__ import annotations
@@ -193,12 +193,11 @@ class CurveDataModule(L.LightningDataModule):
         """``(n, input_channels, n_chan)`` float32 network inputs of one set (module docstring)."""
         x = np.ascontiguousarray(curves.x, dtype=np.float32)
         if self.input_channels == 1:
-            if curves.mask is not None and not curves.mask.all():
+            if not curves.mask.all():
                 raise ConfigError("model.in_channels", f"1, but set {name!r} ({self.paths[name]}) has masked channels",
                                   "model.in_channels=2 (the mask as the second input channel)")
             return x[:, None, :]
-        mask = np.ones(x.shape, dtype=np.float32) if curves.mask is None else curves.mask.astype(np.float32)
-        return np.ascontiguousarray(np.stack([x, mask], axis=1))
+        return np.ascontiguousarray(np.stack([x, curves.mask.astype(np.float32)], axis=1))
 
     # ---------------------------------------------------------------- the active set(s)
     def activate(self, data: Sequence[str] | str, label_fraction: float = 1.0) -> None:

@@ -81,15 +81,15 @@ def read_curves_for_scoring(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     return x, freqs
 
 
-def read_mask_for_scoring(path: str | Path, shape: tuple[int, int]) -> np.ndarray | None:
-    """The optional ``mask`` dataset (bool, ``shape`` like ``x``) of a file :func:`read_curves_for_scoring`
-    accepted; ``None`` when the file has none (every channel has data)."""
+def read_mask_for_scoring(path: str | Path, shape: tuple[int, int]) -> np.ndarray:
+    """The ``mask`` dataset (bool, ``shape`` like ``x``) of a file :func:`read_curves_for_scoring`
+    accepted; all True when the file has none (every channel has data, as in :class:`~axionml.data.curves.CurveSet`)."""
     from axionml.io.h5input import has_dataset, open_input_h5, read_dataset
 
     source = Path(path)
     with open_input_h5(source, "input") as h5:
         if not has_dataset(h5, "mask"):
-            return None
+            return np.ones(shape, dtype=bool)
         mask = read_dataset(h5, "mask", source, ndim=2, columns=shape[1])
     if mask.shape != tuple(shape) or not (mask.dtype == np.bool_ or np.isin(mask, (0, 1)).all()):
         raise DataFileError(f"{source}: mask", f"shape {mask.shape}, dtype {mask.dtype}",

@@ -148,16 +148,16 @@ def null_whiteness(x_null: np.ndarray) -> dict[str, float]:
 def network_scores(module, x: np.ndarray, source: str = "x", mask: np.ndarray | None = None) -> np.ndarray:
     """The network's P(signal) (n,) for curves ``x`` (n, n_chan), via ``module.predict_proba``.
 
-    ``mask`` (n, n_chan), optional: True where a channel has data (a set's ``mask``); a two-channel
-    model gets it as its second input, a one-channel model sees the masked channels as 0.
+    ``mask`` (n, n_chan): True where a channel has data (a set's ``mask``; ``None`` for curves drawn
+    without one, every channel has data); a two-channel model gets it as its second input, a
+    one-channel model sees the masked channels as 0.
 
     Non-finite scores are blamed on whichever is at fault: the curves ``source`` when the same
     weights score all-zero curves finitely (inputs far outside the whitened O(1) range), else the
     checkpoint (``ckpt``, e.g. NaN weights).
     """
     x = np.ascontiguousarray(x, dtype=np.float32)
-    scores = np.asarray(module.predict_proba(x) if mask is None else module.predict_proba(x, mask),
-                        dtype=np.float64).ravel()
+    scores = np.asarray(module.predict_proba(x, mask), dtype=np.float64).ravel()
     if scores.shape != (x.shape[0],):
         raise ConfigError("ckpt", f"model returned {scores.shape} scores", f"({x.shape[0]},) probabilities")
     bad = ~np.isfinite(scores)
