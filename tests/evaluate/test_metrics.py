@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 from axionml.evaluate.metrics import (
+    binomial_interval,
+    clopper_pearson,
     confusion,
     detection_metrics,
     roc_auc,
@@ -93,3 +95,11 @@ def test_detector_that_fires_but_is_never_right_has_f1_zero():
     c = confusion(np.array([1, 1, 0, 0]), np.array([0, 0, 1, 0]))
     row = table1_from_confusion(c)
     assert row["precision"] == 0.0 and row["recall"] == 0.0 and row["f1"] == 0.0
+
+
+def test_binomial_interval_is_clopper_pearson():
+    out = binomial_interval(5, 32, 0.05)
+    assert out["clopper_pearson_95"] == clopper_pearson(5, 32) and clopper_pearson(0, 0) == (0.0, 1.0)
+    assert out["clopper_pearson_95"][0] == pytest.approx(0.0528, abs=2e-3)
+    assert out["clopper_pearson_95"][1] == pytest.approx(0.3279, abs=2e-3)
+    assert out["p_value_k_or_more"] == pytest.approx(0.02035, abs=1e-4)      # P(K >= 5), binom(32, 0.05)

@@ -7,7 +7,7 @@ import pytest
 
 from axionml.exceptions import ConfigError
 from axionml.physics import PhysicsSettings
-from axionml.realdata.crossfit import CrossFitSettings, binomial_interval, cross_fit
+from axionml.realdata.crossfit import CrossFitSettings, cross_fit
 from axionml.realdata.detect import ProjectedOptimalDetector
 from axionml.realdata.epochs import EpochCurves
 from axionml.realdata.halo import LineOfSight
@@ -46,13 +46,6 @@ def test_every_epoch_is_scored_at_its_own_folds_threshold():
     assert 0.02 < verdict["sim_null_fpr_at_fold_thresholds"] < 0.09
     margins = fit.simulate_margins(_detector(settings), settings.prior_snr, np.zeros(FREQS.size), 300, rng)
     assert margins.shape == (300,) and 0.0 < np.mean(margins > 0) < 0.15   # nulls: about the target rate
-
-
-def test_binomial_interval_is_clopper_pearson():
-    out = binomial_interval(5, 32, 0.05)
-    assert out["clopper_pearson_95"][0] == pytest.approx(0.0528, abs=2e-3)
-    assert out["clopper_pearson_95"][1] == pytest.approx(0.3279, abs=2e-3)
-    assert out["p_value_k_or_more"] == pytest.approx(0.02035, abs=1e-4)      # P(K >= 5), binom(32, 0.05)
 
 
 def test_fold_count_is_checked():

@@ -31,12 +31,12 @@ from axionml.building import instantiate_checked
 from axionml.commands.common import evaluate_settings
 from axionml.data.curves import check_same_grid
 from axionml.evaluate import report
+from axionml.evaluate.metrics import clopper_pearson
 from axionml.evaluate.scoring import check_grid, network_scores, operating_threshold
 from axionml.exceptions import AxionMLError, ConfigError, DataFileError
 from axionml.io.paths import check_output_dir
 from axionml.realdata.backends import analysis_line, backend_table, carried_flags, check_flag_value, check_pair_text
 from axionml.realdata.combine import combined_limits, combined_summary, split_by_whiteness, three_masses
-from axionml.realdata.crossfit import clopper_pearson
 from axionml.realdata.distance import add_distance_limits
 from axionml.realdata.grids import backend_grids
 from axionml.realdata.halo import own_line_of_sight

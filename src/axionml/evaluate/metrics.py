@@ -8,6 +8,10 @@ Definitions (paper, note of Table 1), with TP, TN, FP, FN the confusion-matrix c
 * F1        = 2 · Precision · Recall / (Precision + Recall)
 * FPR       = FP / (FP + TN)
 
+Rates measured on ``n`` trials come with their exact (Clopper–Pearson) binomial interval
+(:func:`clopper_pearson`, scipy's ``binomtest``; :func:`binomial_interval` adds the one-sided p-value
+against a target rate).
+
 A ratio whose denominator is zero (e.g. the precision of a detector that never fires) is NaN, and so
 is an F1 built from it; the tables print NaN as "n/a" rather than inventing a value.
 """
@@ -166,3 +170,23 @@ def detection_metrics(labels: np.ndarray, scores: np.ndarray, threshold: float) 
         tpr_at_fpr_1=tpr_at_fpr(labels, scores, 0.01),
         threshold=float(threshold),
     )
+
+
+def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
+    """Exact (Clopper–Pearson) binomial interval for ``k`` successes in ``n`` trials (scipy's ``binomtest``)."""
+    from scipy.stats import binomtest
+
+    if n == 0:
+        return 0.0, 1.0
+    ci = binomtest(int(k), int(n)).proportion_ci(confidence_level=level, method="exact")
+    return float(ci.low), float(ci.high)
+
+
+def binomial_interval(k: int, n: int, target: float, level: float = 0.95) -> dict[str, object]:
+    """``k/n`` with its Clopper–Pearson interval and the one-sided p-value of ``k`` or more at rate ``target``."""
+    from scipy.stats import binomtest
+
+    test = binomtest(int(k), int(n), float(target), alternative="greater")
+    return {"positive": int(k), "n": int(n), "fraction": k / n if n else float("nan"),
+            "clopper_pearson_95": clopper_pearson(int(k), int(n), level), "target": float(target),
+            "p_value_k_or_more": float(test.pvalue)}

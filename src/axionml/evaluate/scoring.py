@@ -135,14 +135,32 @@ def optimal_detector(model: SignalModel, snr_definition: str, offsets_per_channe
     return OptimalDetector(build_bank(model, snr_definition, offsets_per_channel), kind=kind)
 
 
+def whiteness(x: np.ndarray, mask: np.ndarray | None = None) -> dict[str, float]:
+    """How far whitened curves ``x`` (n, n_chan) are from unit white noise, on the channels ``mask`` (n, n_chan)
+    says have data (all, for ``None``): variance, lag-1 channel correlation (adjacent channels that
+    both have data, about zero: ``Σ x_k x_{k+1} / N_pairs / mean(x²)``), excess kurtosis, the KS p-value
+    against N(0, 1) and the largest ``|x|``."""
+    from scipy.stats import kstest, kurtosis
+
+    x = np.asarray(x, dtype=np.float64)
+    mask = np.ones(x.shape, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
+    v = x[mask]
+    if v.size == 0:
+        return dict.fromkeys(("var", "lag1_corr", "excess_kurtosis", "ks_pvalue_vs_normal", "max_abs"),
+                             float("nan"))
+    both = mask[:, 1:] & mask[:, :-1]
+    lag1 = float(np.sum((x[:, 1:] * x[:, :-1])[both]) / max(1, both.sum()) / np.mean(v**2))
+    return {"var": float(np.var(v)), "lag1_corr": lag1,
+            "excess_kurtosis": float(kurtosis(v)), "ks_pvalue_vs_normal": float(kstest(v, "norm").pvalue),
+            "max_abs": float(np.max(np.abs(v)))}
+
+
 def null_whiteness(x_null: np.ndarray) -> dict[str, float]:
-    """Check the label-0 curves are unit white noise: mean, variance, lag-1 channel correlation."""
+    """Check the label-0 curves are unit white noise: mean, variance, lag-1 channel correlation (:func:`whiteness`)."""
     x = np.asarray(x_null, dtype=np.float64)
-    if x.size == 0:
-        return {"null_mean": float("nan"), "null_var": float("nan"), "null_lag1_corr": float("nan")}
-    centred = x - x.mean()
-    lag1 = float(np.mean(centred[:, 1:] * centred[:, :-1]) / np.mean(centred**2))
-    return {"null_mean": float(x.mean()), "null_var": float(x.var()), "null_lag1_corr": lag1}
+    stats = whiteness(x)
+    return {"null_mean": float(x.mean()) if x.size else float("nan"), "null_var": stats["var"],
+            "null_lag1_corr": stats["lag1_corr"]}
 
 
 def network_scores(module, x: np.ndarray, source: str = "x", mask: np.ndarray | None = None) -> np.ndarray:

@@ -30,6 +30,8 @@ M_E_KG = 9.1093837139e-31
 ALPHA = 0.0072973525643
 #: Parsec in m (IAU 2015).  astropy: ``pc``.
 PC_M = 3.085677581491367e16
+#: Kiloparsec in m.
+KPC_M = 1e3 * PC_M
 #: Jansky in W m⁻² Hz⁻¹ (definition).  astropy: ``u.Jy``.
 JY_W_M2_HZ = 1e-26
 #: Seconds per day and per Julian year (astropy's ``u.day``, ``u.yr``; PINT's year).

@@ -19,17 +19,15 @@ from dataclasses import replace
 
 import numpy as np
 
+from axionml.evaluate.metrics import clopper_pearson
+from axionml.physics.constants import KPC_M
 from axionml.physics.delay import resonance_frequency_hz
-from axionml.realdata.crossfit import clopper_pearson
 from axionml.realdata.grouping import backend_groups, band_indices
 from axionml.realdata.limits import stacked_amplitude, upper_limit
 from axionml.realdata.pipeline import CONVENTIONS, bank_templates
 from axionml.realdata.robust import whiteness_gate
 
 log = logging.getLogger(__name__)
-
-#: One kiloparsec in metres.
-KPC_M = 3.0856775814913673e19
 
 
 def three_masses(rows: list[dict[str, object]], positions) -> list[dict[str, object]]:
@@ -102,7 +100,7 @@ def pooled_verdict(results, name: str, min_epochs: int, min_positive_fraction: f
 def pooled_cross_fitted(results, target_fpr: float) -> dict[str, object] | None:
     """The cross-fitted verdict (:mod:`axionml.realdata.crossfit`) over every epoch of ``results``: held-out
     positives, Clopper–Pearson interval and the binomial p-value against ``target_fpr``."""
-    from axionml.realdata.crossfit import binomial_interval
+    from axionml.evaluate.metrics import binomial_interval
 
     fits = [r.crossfit for r in results if r.crossfit is not None]
     if not fits:

@@ -86,7 +86,7 @@ def _replay(p: _Pulsar, resid_s: np.ndarray, physics, m_a_ev: float, lik):
     except DataFileError:
         return None, 0.0, False
     noise = fit_noise(curves, s.nuisance, s.noise)
-    from axionml.realdata.pipeline import whiteness
+    from axionml.evaluate.scoring import whiteness
 
     x, _ = noise.whiten(curves)
     gate = whiteness_gate({"after_fitted_noise_model": {"whiteness_real": whiteness(x, curves.mask),
@@ -184,9 +184,10 @@ def per_epoch_selection(result, data, grid, limit_rows, physics, settings, rng: 
                         n_realisations: int = 3, every: int = 1) -> list[PerEpochSelection]:
     """:class:`PerEpochSelection` at the band positions of ``settings.coverage`` (physical convention) for one
     analysis (``limit_rows``: its per-mass limit rows with ``per_epoch_crossfit_efficiency95_inv_fa_gev``)."""
+    from axionml.evaluate.scoring import whiteness
     from axionml.realdata.crossfit import cross_fit
     from axionml.realdata.detect import ProjectedOptimalDetector
-    from axionml.realdata.pipeline import bank_templates, whiteness
+    from axionml.realdata.pipeline import bank_templates
     from axionml.realdata.static import band_indices, toa_widths_hz
 
     key = "per_epoch_crossfit_efficiency95_inv_fa_gev"

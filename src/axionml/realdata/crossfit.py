@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from axionml.evaluate.metrics import binomial_interval
 from axionml.exceptions import ConfigError
 from axionml.realdata.epochs import EpochCurves
 from axionml.realdata.noise import FittedNoise, fit_noise
@@ -38,26 +39,6 @@ class CrossFitSettings:
     def __post_init__(self) -> None:
         if isinstance(self.k, bool) or not isinstance(self.k, int) or not 2 <= self.k <= 20:
             raise ConfigError("realdata.crossfit.k", f"got {self.k!r}", "an integer in [2, 20]")
-
-
-def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
-    """Exact (Clopper–Pearson) binomial interval for ``k`` successes in ``n`` trials (scipy's ``binomtest``)."""
-    from scipy.stats import binomtest
-
-    if n == 0:
-        return 0.0, 1.0
-    ci = binomtest(int(k), int(n)).proportion_ci(confidence_level=level, method="exact")
-    return float(ci.low), float(ci.high)
-
-
-def binomial_interval(k: int, n: int, target: float, level: float = 0.95) -> dict[str, object]:
-    """``k/n`` with its Clopper–Pearson interval and the one-sided p-value of ``k`` or more at rate ``target``."""
-    from scipy.stats import binomtest
-
-    test = binomtest(int(k), int(n), float(target), alternative="greater")
-    return {"positive": int(k), "n": int(n), "fraction": k / n if n else float("nan"),
-            "clopper_pearson_95": clopper_pearson(int(k), int(n), level), "target": float(target),
-            "p_value_k_or_more": float(test.pvalue)}
 
 
 @dataclass

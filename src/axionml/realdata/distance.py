@@ -35,7 +35,8 @@ from functools import lru_cache
 import numpy as np
 
 from axionml.exceptions import ConfigError, DataFileError
-from axionml.realdata.toas import MEAN_NE_CM3, PARSEC_M, PX_DM_MAX_RATIO, PX_MIN_SIGNIFICANCE
+from axionml.physics.constants import KPC_M, PC_M
+from axionml.realdata.toas import MEAN_NE_CM3, PX_DM_MAX_RATIO, PX_MIN_SIGNIFICANCE
 
 #: ``realdata.distance_model`` values.
 DISTANCE_MODELS = ("ne2001", "ne2025", "dm")
@@ -43,7 +44,6 @@ DISTANCE_MODELS = ("ne2001", "ne2025", "dm")
 NE_SIGMA_LN = 0.4
 #: Log-normal width of the DM / ⟨n_e⟩ fallback (a factor 2).
 DM_SIGMA_LN = math.log(2.0)
-KPC_M = 1e3 * PARSEC_M
 
 
 @dataclass(frozen=True)
@@ -71,7 +71,7 @@ class Distance:
         if self.source == "parallax":
             px = self.px_mas + self.px_err_mas * x
             keep = px > 0
-            return 1e3 / px[keep] * PARSEC_M, w[keep] / w[keep].sum()
+            return 1e3 / px[keep] * PC_M, w[keep] / w[keep].sum()
         return self.distance_m * np.exp(self.sigma_ln * x), w
 
     def summary(self) -> dict[str, object]:
@@ -124,14 +124,14 @@ def pulsar_distance(data, model: str = "ne2001") -> Distance:
             except Exception as err:  # the model's own numerical failures
                 note = f"; {model} failed ({type(err).__name__}: {str(err)[:60]})"
     if estimate is None and dm_ok:
-        estimate = Distance(dm / MEAN_NE_CM3 * PARSEC_M, "dm", f"DM {dm:.4g} pc cm^-3 / <n_e> {MEAN_NE_CM3} cm^-3"
+        estimate = Distance(dm / MEAN_NE_CM3 * PC_M, "dm", f"DM {dm:.4g} pc cm^-3 / <n_e> {MEAN_NE_CM3} cm^-3"
                             + note, sigma_ln=DM_SIGMA_LN)
     if math.isfinite(px) and px > 0 and math.isfinite(px_err) and px_err > 0 and px / px_err >= PX_MIN_SIGNIFICANCE:
-        px_m = 1e3 / px * PARSEC_M
+        px_m = 1e3 / px * PC_M
         if estimate is None or 1.0 / PX_DM_MAX_RATIO <= px_m / estimate.distance_m <= PX_DM_MAX_RATIO:
             return Distance(px_m, "parallax", f"parallax {px:.3g} ± {px_err:.2g} mas", px_mas=px, px_err_mas=px_err)
         return Distance(estimate.distance_m, estimate.source, estimate.detail + f" (parallax {px:.3g} ± {px_err:.2g} "
-                        f"mas = {px_m / PARSEC_M:.3g} pc not used: more than x{PX_DM_MAX_RATIO:g} from it)",
+                        f"mas = {px_m / PC_M:.3g} pc not used: more than x{PX_DM_MAX_RATIO:g} from it)",
                         sigma_ln=estimate.sigma_ln)
     if estimate is None:
         raise DataFileError("par", f"neither a significant parallax (PX = {px}) nor a DM > 0", "PX or DM in the par")

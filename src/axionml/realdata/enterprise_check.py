@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from axionml.exceptions import ConfigError
+from axionml.physics.constants import KPC_M
 
 log = logging.getLogger(__name__)
 
@@ -217,7 +218,7 @@ def compare(par: Path, tim: Path, backend: str | None = None, physics=None, sett
                                                       np.ones(1), np.ones(1)))
         out.append({"psr": data.psr, "backend": backend, "m_a_ev": float(row["m_a_ev"]),
                     "resonance_mhz": float(row["resonance_hz"]) / 1e6,
-                    "distance_kpc": result.distance_m / 3.0856775814913673e19,
+                    "distance_kpc": result.distance_m / KPC_M,
                     "distance_source": result.distance_source, "delay": getattr(physics, "delay_model", "paper"),
                     "enterprise_epoch_offsets": bool(epoch_offsets),
                     "n_toa_with_signal": int(np.count_nonzero(template)), "n_epochs_axionml": result.curves.n_epochs,

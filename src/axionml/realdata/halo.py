@@ -32,11 +32,10 @@ from functools import lru_cache
 import numpy as np
 
 from axionml.exceptions import ConfigError
-from axionml.physics.constants import PC_M
+from axionml.physics.constants import KPC_M
 
 #: Halo profiles :class:`HaloProfile` knows.
 PROFILES = ("nfw", "uniform")
-KPC_M = 1e3 * PC_M
 #: astropy's Galactocentric defaults (v4.0): the Sun's distance from the centre and height (kpc)
 R_SUN_KPC = 8.122
 Z_SUN_KPC = 0.0208

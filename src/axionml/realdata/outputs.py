@@ -23,9 +23,9 @@ import numpy as np
 
 from axionml.data.curves import SPLIT_TEST, CurveSet
 from axionml.evaluate import report
+from axionml.evaluate.metrics import clopper_pearson
 from axionml.exceptions import ConfigError
 from axionml.io.atomic import STAGE_PREFIX, STAGE_SUFFIX, clean_orphan_dirs, stage_prefix
-from axionml.realdata.crossfit import clopper_pearson
 from axionml.realdata.figure import draw_curves
 from axionml.realdata.limits_figure import draw_limits
 from axionml.realdata.noisefile import noise_model_dict

@@ -21,9 +21,11 @@ import numpy as np
 
 from axionml.data.injection import SignalModel
 from axionml.denoise.epoch_projection import Nuisance
+from axionml.evaluate.metrics import clopper_pearson
+from axionml.evaluate.scoring import whiteness
 from axionml.physics.delay import mass_for_resonance_ev, resonance_frequency_hz
 from axionml.realdata.binning import epoch_curves
-from axionml.realdata.crossfit import CrossFit, clopper_pearson, cross_fit
+from axionml.realdata.crossfit import CrossFit, cross_fit
 from axionml.realdata.detect import ProjectedOptimalDetector, masked_peak_score, peak_score_threshold
 from axionml.realdata.distance import pulsar_distance
 from axionml.realdata.epochs import EpochCurves, select_toas
@@ -37,18 +39,6 @@ log = logging.getLogger(__name__)
 
 #: Conventions every limit is computed in (DESIGN §2).
 CONVENTIONS = ("physical", "paper")
-
-
-def whiteness(x: np.ndarray, mask: np.ndarray) -> dict[str, float]:
-    """Variance, lag-1 channel correlation, excess kurtosis and KS p-value vs N(0,1) of the observed channels."""
-    from scipy.stats import kstest, kurtosis
-
-    x, mask = np.asarray(x, dtype=np.float64), np.asarray(mask, dtype=bool)
-    v = x[mask]
-    both = mask[:, 1:] & mask[:, :-1]
-    lag1 = float(np.sum((x[:, 1:] * x[:, :-1])[both]) / max(1, both.sum()) / np.mean(v**2))
-    return {"var": float(np.var(v)), "lag1_corr": lag1, "excess_kurtosis": float(kurtosis(v)),
-            "ks_pvalue_vs_normal": float(kstest(v, "norm").pvalue), "max_abs": float(np.max(np.abs(v)))}
 
 
 @dataclass

@@ -34,6 +34,7 @@ import numpy as np
 
 from axionml.exceptions import DataFileError
 from axionml.io.textinput import read_tim_tree, withhold_quotes
+from axionml.physics.constants import PC_M
 from axionml.realdata.timing_sanity import check_timing_sanity
 
 #: The PINT example data set used by default.
@@ -45,8 +46,6 @@ MEAN_NE_CM3 = 0.03
 PX_MIN_SIGNIFICANCE = 3.0
 #: A significant parallax is used only when its distance is within this factor of the DM estimate.
 PX_DM_MAX_RATIO = 5.0
-#: Metres per parsec.
-PARSEC_M = 3.0856775814913673e16
 
 _TIM_COMMANDS = {"FORMAT", "MODE", "C", "INCLUDE", "JUMP", "TIME", "PHASE", "EFAC", "EQUAD", "SKIP", "NOSKIP",
                  "END", "INFO", "TRACK", "EMIN", "EMAX", "FMIN", "FMAX", "SIGMA", "PHA1", "PHA2", "ZAWGT"}
@@ -264,15 +263,15 @@ def pulsar_distance_m(px_mas: float, px_err_mas: float, dm_pc_cm3: float) -> tup
     ~2 kpc from its DM); the DM estimate is used and the reason is given.
     """
     dm_ok = math.isfinite(dm_pc_cm3) and dm_pc_cm3 > 0
-    dm_m = dm_pc_cm3 / MEAN_NE_CM3 * PARSEC_M if dm_ok else float("nan")
+    dm_m = dm_pc_cm3 / MEAN_NE_CM3 * PC_M if dm_ok else float("nan")
     dm_how = f"DM {dm_pc_cm3:.4g} pc cm^-3 / <n_e> {MEAN_NE_CM3} cm^-3"
     note = ""
     if math.isfinite(px_mas) and px_mas > 0 and math.isfinite(px_err_mas) and px_err_mas > 0 \
             and px_mas / px_err_mas >= PX_MIN_SIGNIFICANCE:
-        px_m = 1e3 / px_mas * PARSEC_M
+        px_m = 1e3 / px_mas * PC_M
         if not dm_ok or 1.0 / PX_DM_MAX_RATIO <= px_m / dm_m <= PX_DM_MAX_RATIO:
             return px_m, f"parallax {px_mas:.3g} ± {px_err_mas:.2g} mas"
-        note = (f" (parallax {px_mas:.3g} ± {px_err_mas:.2g} mas = {px_m / PARSEC_M:.3g} pc not used: more than "
+        note = (f" (parallax {px_mas:.3g} ± {px_err_mas:.2g} mas = {px_m / PC_M:.3g} pc not used: more than "
                 f"x{PX_DM_MAX_RATIO:g} from the DM estimate)")
     if dm_ok:
         return dm_m, dm_how + note
