@@ -13,7 +13,7 @@ grid:
   first_centre_hz: 1.1495e+9  # evenly spaced grid: 1149.5 ... 1762.0 MHz (PUPPI's 12.5 MHz channels)
   channel_width_hz: 1.25e+7
   n_chan: 50
-  epoch_gap_days: 0.5         # a gap longer than this starts a new epoch
+  epoch_gap_days: 0.5         # a gap of at least this starts a new epoch (PINT's TOAs.get_clusters rule)
   min_coverage: 0.8           # drop epochs with data in fewer than this share of the channels
   min_epochs: 4               # fewer usable epochs than this: an error
 nuisance:

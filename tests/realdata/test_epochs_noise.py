@@ -8,7 +8,7 @@ import pytest
 from axionml.denoise.epoch_projection import Nuisance
 from axionml.exceptions import ConfigError, DataFileError
 from axionml.realdata.detect import ProjectedOptimalDetector, masked_peak_score, peak_score_threshold
-from axionml.realdata.epochs import EpochCurves, EpochGrid, bin_epochs, select_toas
+from axionml.realdata.epochs import EpochCurves, EpochGrid, bin_epochs, cluster_epochs, select_toas
 from axionml.realdata.noise import FittedNoise, NoiseSettings, fit_noise
 
 
@@ -27,6 +27,44 @@ def test_bin_epochs_weighted_means_and_masks():
     assert c.n_toa[0].tolist() == [1, 2, 1, 1]
     assert c.resid_s[1, 3] == 0.0 and c.sigma_s[1, 3] == pytest.approx(1e-6)   # placeholder: channel median
     assert c.masked_fraction == pytest.approx(1 / 8)
+
+
+def test_epochs_are_pints_clusters_a_gap_of_at_least_epoch_gap_days_in_days():
+    mjd = np.array([300.0, 100.0, 100.25, 100.75, 101.0, 200.0])     # any order; ids chronological
+    assert cluster_epochs(mjd, 0.5).tolist() == [3, 0, 0, 1, 1, 2]   # a gap of exactly 0.5 d starts an epoch
+    assert cluster_epochs(mjd, 0.51).tolist() == [2, 0, 0, 0, 0, 1]
+    assert cluster_epochs(mjd, 2 / 24).tolist() == [5, 0, 1, 2, 3, 4]     # in days: PINT's default 2 h
+    assert cluster_epochs(np.zeros(0), 0.5).size == 0
+
+
+def test_the_b1855_epochs_are_those_of_pints_get_clusters():
+    """On every backend of B1855+09, TOAs.get_clusters (0.5 d) gives the epochs bin_epochs cuts; the old rule
+    (a gap longer than 0.5 d) gives the same ones: no two TOAs of a backend are exactly 0.5 d apart."""
+    import astropy.units as u
+    from astropy.utils import iers
+    from pint.toa import TOAs
+
+    from axionml.realdata.backendkey import backend_keys
+    from axionml.realdata.toas import example_paths
+
+    with iers.conf.set_temp("auto_download", False):
+        toas = TOAs(str(example_paths()[1]))
+    keys = np.asarray(backend_keys([dict(f) for f in toas.table["flags"]], "auto"))
+    mjd = toas.get_mjds().value
+    counts = {}
+    for key in sorted(set(keys.tolist())):
+        sel = keys == key
+        pint_ids = np.asarray(toas[sel].get_clusters(gap_limit=0.5 * u.d))
+        assert np.array_equal(pint_ids, cluster_epochs(mjd[sel], 0.5)), key
+        order = np.sort(mjd[sel])
+        assert np.array_equal(np.sort(pint_ids), np.concatenate([[0], np.cumsum(np.diff(order) > 0.5)])), key
+        counts[key] = int(pint_ids.max()) + 1
+        grid = EpochGrid(flag_value=key, first_centre_hz=float(toas.get_freqs().to_value("Hz")[sel].min()),
+                         channel_width_hz=1e6, n_chan=4000, min_coverage=1e-6, min_epochs=1)
+        binned = bin_epochs(np.zeros(sel.sum()), np.ones(sel.sum()), toas.get_freqs().to_value("Hz")[sel],
+                            mjd[sel], grid)
+        assert np.allclose(binned.mjd, [mjd[sel][pint_ids == c].mean() for c in range(counts[key])])
+    assert counts == {"430_ASP": 54, "430_PUPPI": 22, "L-wide_ASP": 53, "L-wide_PUPPI": 32}
 
 
 def test_grid_errors_no_toa_in_band_and_too_few_epochs():

@@ -133,7 +133,7 @@ def check_flag_value(pairs: Sequence[tuple[Path, Path]], flag: str, flag_value: 
 def backend_table(datasets, grids: Mapping[str, object], skipped: Sequence[Mapping[str, str]], flag: str) -> str:
     """The one-screen overview: per pulsar and backend, TOAs, epochs, the grid's channels and band; then
     every backend without a grid, with the reason."""
-    from axionml.realdata.grids import _epochs
+    from axionml.realdata.epochs import cluster_epochs
 
     lines = [f"{'pulsar':<12} {'backend':<22} {'TOAs':>6} {'epochs':>6} {'chan':>5} {'width MHz':>9} {'band MHz':>15}"]
     for data in datasets:
@@ -141,7 +141,7 @@ def backend_table(datasets, grids: Mapping[str, object], skipped: Sequence[Mappi
         for value in sorted(set(keys.tolist()) - {""}):
             sel = keys == value
             grid = grids.get(value)
-            n_ep = int(_epochs(np.asarray(data.mjd)[sel], getattr(grid, "epoch_gap_days", 0.5)).max()) + 1
+            n_ep = int(cluster_epochs(np.asarray(data.mjd)[sel], getattr(grid, "epoch_gap_days", 0.5)).max()) + 1
             if grid is None:
                 chan = width = band = "-"
             else:

@@ -102,10 +102,10 @@ def toa_templates(psr, grid, templates_s: np.ndarray) -> np.ndarray:
 
 
 def epoch_quantisation(toas_s: np.ndarray, gap_days: float) -> np.ndarray:
-    """(n_toa, n_epochs) 0/1 matrix of axionml's epochs (a gap longer than ``gap_days`` starts a new one)."""
-    from axionml.realdata.grids import _epochs
+    """(n_toa, n_epochs) 0/1 matrix of axionml's epochs (:func:`~axionml.realdata.epochs.cluster_epochs`)."""
+    from axionml.realdata.epochs import cluster_epochs
 
-    epoch = _epochs(np.asarray(toas_s) / 86400.0, gap_days)
+    epoch = cluster_epochs(np.asarray(toas_s) / 86400.0, gap_days)
     return (epoch[:, None] == np.arange(int(epoch.max()) + 1)[None, :]).astype(np.float64)
 
 

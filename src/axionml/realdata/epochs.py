@@ -1,8 +1,10 @@
 """Cut the TOAs of one receiver/backend into epochs and bin them onto an evenly spaced channel grid.
 
-TOAs whose tim flag ``-<flag>`` equals ``flag_value`` are sorted in time; a gap of more than
-``epoch_gap_days`` starts a new epoch.  Each TOA goes to the grid channel whose centre is nearest
-(``first_centre_hz + k·channel_width_hz``, ``k = 0 … n_chan−1``); TOAs outside the grid are dropped.
+TOAs whose tim flag ``-<flag>`` equals ``flag_value`` are sorted in time and clustered into epochs by
+PINT's rule (:func:`cluster_epochs`, the one :meth:`pint.toa.TOAs.get_clusters` applies): a gap of at
+least ``epoch_gap_days`` between consecutive TOAs on the grid starts a new epoch.  Each TOA goes to the
+grid channel whose centre is nearest (``first_centre_hz + k·channel_width_hz``, ``k = 0 … n_chan−1``);
+TOAs outside the grid are dropped.
 Per epoch and channel: the inverse-variance weighted mean residual and ``σ = (Σ σ_i⁻²)^{-1/2}``
 (several sub-integrations of one channel are averaged).  A channel without a TOA is **masked**
 (``mask = False``): it carries no data, is not imputed, and every later step (nuisance fit, noise
@@ -32,7 +34,7 @@ class EpochGrid:
     first_centre_hz, channel_width_hz, n_chan
         The channel grid: centres ``first_centre_hz + k·channel_width_hz`` in Hz.
     epoch_gap_days
-        A gap longer than this (days) between consecutive TOAs starts a new epoch.
+        A gap of at least this (days) between consecutive TOAs starts a new epoch (:func:`cluster_epochs`).
     min_coverage
         Epochs with data in fewer than this share of the channels are dropped.
     min_epochs
@@ -107,6 +109,19 @@ class EpochCurves:
         return float(1.0 - self.mask.mean())
 
 
+def cluster_epochs(mjd: np.ndarray, gap_days: float) -> np.ndarray:
+    """Epoch id of each TOA (MJD ``mjd``, days; any order), numbered chronologically from 0: PINT's clustering.
+
+    :meth:`pint.toa.TOAs.get_clusters` (``gap_limit`` an astropy time, default 2 h) clusters a TOAs
+    object's MJDs with ``pint.toa._cluster_by_gaps``: sorted in time, a gap ``>= gap_limit`` starts a new
+    cluster.  The arrays here are one backend's TOAs on one grid (not a whole TOAs object), so that
+    function is called on them directly, with ``gap_days`` in days as ``realdata.grid.epoch_gap_days``.
+    """
+    from pint.toa import _cluster_by_gaps  # the rule of TOAs.get_clusters
+
+    return np.asarray(_cluster_by_gaps(np.asarray(mjd, dtype=np.float64), float(gap_days)), dtype=np.int64)
+
+
 def select_toas(flag_values: np.ndarray, grid: EpochGrid) -> np.ndarray:
     """Boolean selection of the TOAs with ``-flag flag_value``; ConfigError listing the values found."""
     values = np.asarray(flag_values).astype(str)
@@ -140,7 +155,7 @@ def bin_epochs(resid_s: np.ndarray, sigma_s: np.ndarray, freq_hz: np.ndarray, mj
     resid_s, sigma_s, mjd, chan = resid_s[inside], sigma_s[inside], mjd[inside], chan[inside]
     if has_ecorr:
         ecorr_column, ecorr_s = ecorr_column[inside], ecorr_s[inside]
-    epoch_id = np.concatenate([[0], np.cumsum(np.diff(mjd) > grid.epoch_gap_days)])
+    epoch_id = cluster_epochs(mjd, grid.epoch_gap_days)
     n_epochs = int(epoch_id[-1]) + 1
     wsum = np.zeros((n_epochs, grid.n_chan))
     rsum = np.zeros((n_epochs, grid.n_chan))

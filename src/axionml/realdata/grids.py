@@ -27,7 +27,7 @@ from dataclasses import replace
 import numpy as np
 
 from axionml.exceptions import ConfigError, DataFileError
-from axionml.realdata.epochs import EpochGrid
+from axionml.realdata.epochs import EpochGrid, cluster_epochs
 
 #: ``realdata.grid.flag_value`` that asks for one automatic grid per value of the flag.
 AUTO = "auto"
@@ -35,14 +35,6 @@ AUTO = "auto"
 MIN_OCCUPANCY = 0.5
 #: Frequencies closer than this (Hz) are the same channel when measuring spacings.
 _SAME_CHANNEL_HZ = 1e5
-
-
-def _epochs(mjd: np.ndarray, gap_days: float) -> np.ndarray:
-    """Epoch id of each TOA (a gap longer than ``gap_days`` starts a new epoch), in the TOAs' order."""
-    order = np.argsort(mjd, kind="stable")
-    ids = np.empty(mjd.size, dtype=np.int64)
-    ids[order] = np.concatenate([[0], np.cumsum(np.diff(mjd[order]) > gap_days)])
-    return ids
 
 
 def channel_width_hz(freq_hz: np.ndarray, epoch: np.ndarray) -> float:
@@ -97,7 +89,7 @@ def backend_grids(datasets, grid: EpochGrid) -> tuple[dict[str, EpochGrid], list
     offset = 0
     for data in datasets:
         values = np.asarray(data.flag_values(grid.flag)).astype(str)
-        epoch = _epochs(np.asarray(data.mjd, dtype=np.float64), grid.epoch_gap_days) + offset
+        epoch = cluster_epochs(np.asarray(data.mjd, dtype=np.float64), grid.epoch_gap_days) + offset
         offset = int(epoch.max()) + 1 if epoch.size else offset
         for value in sorted(set(values.tolist()) - {""}):
             sel = values == value
