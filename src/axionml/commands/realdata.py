@@ -43,7 +43,7 @@ from axionml.realdata.halo import own_line_of_sight
 from axionml.realdata.jobs import Failed, analyse_job, job_seeds, load_pair, run_all
 from axionml.realdata.noisedict import enterprise_noise_dict
 from axionml.realdata.outputs import output_stem, staged_outputs, write_pulsar
-from axionml.realdata.pipeline import bank_templates, pulsar_limits
+from axionml.realdata.pipeline import NetworkResult, bank_templates, pulsar_limits
 from axionml.realdata.robust import whiteness_gate
 from axionml.realdata.settings import RealDataSettings
 from axionml.realdata.static import static_limits, static_summary
@@ -68,7 +68,8 @@ def _load_network(cfg: DictConfig):
                             "a checkpoint written by axionml training") from err
 
 
-def _network(module, result, settings: RealDataSettings, fixed: float | None, rng: np.random.Generator):
+def _network(module, result, settings: RealDataSettings, fixed: float | None,
+             rng: np.random.Generator) -> NetworkResult:
     """Network scores of the real epochs at the checkpoint's calibrated operating threshold (it is
     set on the validation noise curves of its training sets; ``evaluate.threshold`` overrides it), the
     fraction of real epochs above it beside the fraction of ``realdata.n_sim`` fresh simulated nulls of
@@ -85,15 +86,15 @@ def _network(module, result, settings: RealDataSettings, fixed: float | None, rn
     k, n = int(np.sum(scores > threshold)), int(scores.size)
     own = float(np.quantile(null_scores, 1.0 - settings.target_fpr))
     channels = int(getattr(module, "in_channels", 1))
-    return {"scores": scores, "threshold": float(threshold), "threshold_source": source,
-            "positive": k, "n_epochs": n, "positive_fraction": k / n, "positive_fraction_95ci": clopper_pearson(k, n),
-            "null_fpr": k_null / n_null, "null_fpr_95ci": clopper_pearson(k_null, n_null), "n_null": n_null,
-            "null_source": f"{n_null} simulated null epochs of the fitted noise model (real masks and sigma)",
-            "threshold_set_on_these_nulls": own, "threshold_set_on_these_nulls_target_fpr": settings.target_fpr,
-            "positive_fraction_at_that_threshold": float(np.mean(scores > own)),
-            "input": ("whitened x and the 0/1 channel mask (two input channels)" if channels == 2 else
-                      "whitened x with masked channels set to 0 (one input channel)"),
-            "_module": module}
+    return NetworkResult(
+        scores=scores, threshold=float(threshold), threshold_source=source, positive=k, n_epochs=n,
+        positive_fraction=k / n, positive_fraction_95ci=clopper_pearson(k, n), null_fpr=k_null / n_null,
+        null_fpr_95ci=clopper_pearson(k_null, n_null), n_null=n_null,
+        null_source=f"{n_null} simulated null epochs of the fitted noise model (real masks and sigma)",
+        threshold_set_on_these_nulls=own, threshold_set_on_these_nulls_target_fpr=settings.target_fpr,
+        positive_fraction_at_that_threshold=float(np.mean(scores > own)),
+        input=("whitened x and the 0/1 channel mask (two input channels)" if channels == 2 else
+               "whitened x with masked channels set to 0 (one input channel)"))
 
 
 #: Working float64 arrays of one simulated or real epoch on the grid (x, mask, residual, sigma, scores, spare).
@@ -244,8 +245,7 @@ def run(cfg: DictConfig) -> list[Path]:
                 result.summary["network"] = f"not scored: {err}"
         score_fn = None
         if network is not None:
-            module = network.pop("_module")
-            score_fn = (lambda sim, m=module: network_scores(m, sim["x"], mask=sim["mask"]), network["threshold"])
+            score_fn = (lambda sim, m=module: network_scores(m, sim["x"], mask=sim["mask"]), network.threshold)
         if limits is None:                  # with a network (scored here) or without limits
             limits = pulsar_limits(result, job, physics, rng, score_fn) if job.limits.enabled else []
         add_distance_limits(limits, result.distance)     # uniform prior, fixed and marginalised distance
@@ -254,12 +254,12 @@ def run(cfg: DictConfig) -> list[Path]:
         analysed.append((result, data, job.grid))
         log.info("%s", analysis_line(result, limits))
         if network is not None:
-            low, high = network["positive_fraction_95ci"]
-            nlow, nhigh = network["null_fpr_95ci"]
+            low, high = network.positive_fraction_95ci
+            nlow, nhigh = network.null_fpr_95ci
             log.info("network at its calibrated threshold %.4g: %d/%d real epochs positive (%.1f%% [%.1f, %.1f]) vs "
-                     "%.1f%% [%.1f, %.1f] of %d simulated nulls", network["threshold"], network["positive"],
-                     network["n_epochs"], 100 * network["positive_fraction"], 100 * low, 100 * high,
-                     100 * network["null_fpr"], 100 * nlow, 100 * nhigh, network["n_null"])
+                     "%.1f%% [%.1f, %.1f] of %d simulated nulls", network.threshold, network.positive,
+                     network.n_epochs, 100 * network.positive_fraction, 100 * low, 100 * high,
+                     100 * network.null_fpr, 100 * nlow, 100 * nhigh, network.n_null)
     if not results:
         reasons = "; ".join(f"{' '.join(str(s[k]) for k in ('psr', 'backend') if k in s) or s.get('par', '')}: "
                             f"{s['reason']}" for s in skipped)

@@ -29,7 +29,7 @@ from axionml.io.atomic import STAGE_PREFIX, STAGE_SUFFIX, clean_orphan_dirs, sta
 from axionml.realdata.figure import draw_curves
 from axionml.realdata.limits_figure import draw_limits
 from axionml.realdata.noisefile import noise_model_dict
-from axionml.realdata.pipeline import PulsarResult
+from axionml.realdata.pipeline import NetworkResult, PulsarResult
 from axionml.realdata.toas import safe_name
 
 
@@ -83,7 +83,7 @@ def curve_set(result: PulsarResult, convention: str):
                     split=np.full(n, SPLIT_TEST, dtype=np.int8), mask=result.curves.mask.copy(), attrs=attrs)
 
 
-def score_rows(result: PulsarResult, network: dict[str, object] | None = None) -> list[dict[str, object]]:
+def score_rows(result: PulsarResult, network: NetworkResult | None = None) -> list[dict[str, object]]:
     """One CSV row per real epoch: MJD, channels, each detector's score and decision at its threshold."""
     rows = []
     for e in range(result.curves.n_epochs):
@@ -97,14 +97,14 @@ def score_rows(result: PulsarResult, network: dict[str, object] | None = None) -
             row["optimal_crossfit_threshold"] = float(result.crossfit.threshold[e])
             row["optimal_crossfit_positive"] = int(result.crossfit.positive[e])
         if network is not None:
-            row["network_score"] = float(network["scores"][e])
-            row["network_positive"] = int(network["scores"][e] > network["threshold"])
+            row["network_score"] = float(network.scores[e])
+            row["network_positive"] = int(network.scores[e] > network.threshold)
         rows.append(row)
     return rows
 
 
 def verdict(result: PulsarResult, min_positive_fraction: float = 0.95, min_epochs: int = 1000,
-            network: dict[str, object] | None = None) -> dict[str, object]:
+            network: NetworkResult | None = None) -> dict[str, object]:
     """Per detector: positive fraction (95% interval) beside the simulated-null FPR, and the ensemble rule
     ("detection" only if more than ``min_positive_fraction`` of at least ``min_epochs`` epochs are positive)
     with the false-alarm probability ``P(K ≥ k | n, FPR)`` of the observed count under the null."""
@@ -115,8 +115,8 @@ def verdict(result: PulsarResult, min_positive_fraction: float = 0.95, min_epoch
                         int(np.sum(result.null_scores[name] > result.thresholds[name])),
                         int(result.null_scores[name].size)) for name in result.scores}
     if network is not None:
-        detectors["network"] = (np.asarray(network["scores"]), float(network["threshold"]),
-                                int(round(network["null_fpr"] * network["n_null"])), int(network["n_null"]))
+        detectors["network"] = (np.asarray(network.scores), float(network.threshold),
+                                int(round(network.null_fpr * network.n_null)), int(network.n_null))
     for name, (scores, threshold, k_null, n_null) in detectors.items():
         null_fpr = k_null / n_null
         k, n = int(np.sum(scores > threshold)), int(scores.size)
@@ -136,7 +136,7 @@ def verdict(result: PulsarResult, min_positive_fraction: float = 0.95, min_epoch
 
 
 def write_pulsar(result: PulsarResult, folder: Path, convention: str, limits: list[dict[str, object]],
-                 template_s: np.ndarray, network: dict[str, object] | None = None,
+                 template_s: np.ndarray, network: NetworkResult | None = None,
                  min_epochs: int = 1000, static_rows: list[dict[str, object]] | None = None) -> list[Path]:
     """Write the curve set, scores CSV, limits CSV, summary JSON, the curves and limits PNGs
     (:mod:`axionml.realdata.limits_figure`; ``static_rows``: the static likelihood of its backend grid) and the
@@ -148,7 +148,7 @@ def write_pulsar(result: PulsarResult, folder: Path, convention: str, limits: li
     summary = dict(result.summary)
     summary["verdict"] = verdict(result, min_epochs=min_epochs, network=network)
     if network is not None:
-        summary["network"] = {k: v for k, v in network.items() if k != "scores"}
+        summary["network"] = network.summary()
     paths = [curves.save(stem.with_suffix(".h5")),
              report.write_csv_atomic(stem.with_name(stem.name + ".scores.csv"), score_rows(result, network))]
     if limits:

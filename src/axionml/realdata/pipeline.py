@@ -14,7 +14,7 @@ Everything it returns is plain arrays and dicts; :mod:`axionml.realdata.outputs`
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
@@ -23,6 +23,7 @@ from axionml.data.injection import SignalModel
 from axionml.denoise.epoch_projection import Nuisance
 from axionml.evaluate.metrics import clopper_pearson
 from axionml.evaluate.scoring import whiteness
+from axionml.physics.constants import KPC_M
 from axionml.physics.delay import mass_for_resonance_ev, resonance_frequency_hz
 from axionml.realdata.binning import epoch_curves
 from axionml.realdata.crossfit import CrossFit, cross_fit
@@ -77,6 +78,50 @@ class PulsarResult:
     crossfit: CrossFit | None = None
     #: the :class:`~axionml.physics.PhysicsSettings` of this pulsar's templates (its own line of sight)
     physics: Any = None
+    #: the pulsar's :class:`~axionml.realdata.distance.Distance` (source, uncertainty)
+    distance: Any = None
+
+
+@dataclass
+class ModelCheck:
+    """A noise model checked on the real epochs (:func:`_model_check`): ``summary`` (what the summary JSON
+    reports: the model, whiteness of real and simulated curves, FPR tables) and the arrays behind it —
+    the whitened real curves ``x`` and their noise scale ``scale_s`` (s), per detector the real ``scores``,
+    the simulated-null ``null_scores`` and the ``thresholds`` set on those nulls for the target FPR."""
+
+    summary: dict[str, object]
+    x: np.ndarray
+    scale_s: np.ndarray
+    scores: dict[str, np.ndarray]
+    null_scores: dict[str, np.ndarray]
+    thresholds: dict[str, float]
+
+
+@dataclass
+class NetworkResult:
+    """The network's verdict on one pulsar/backend (``axionml realdata ckpt=...``): per real epoch its
+    ``scores``, the operating ``threshold`` (and where it came from), the real positive count beside the
+    simulated-null FPR at that threshold (95% Clopper–Pearson intervals), and the threshold set on those nulls
+    for ``realdata.target_fpr``.  :meth:`summary` is the summary JSON's ``network`` entry (all but the scores)."""
+
+    scores: np.ndarray
+    threshold: float
+    threshold_source: str
+    positive: int
+    n_epochs: int
+    positive_fraction: float
+    positive_fraction_95ci: tuple[float, float]
+    null_fpr: float
+    null_fpr_95ci: tuple[float, float]
+    n_null: int
+    null_source: str
+    threshold_set_on_these_nulls: float
+    threshold_set_on_these_nulls_target_fpr: float
+    positive_fraction_at_that_threshold: float
+    input: str
+
+    def summary(self) -> dict[str, object]:
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name != "scores"}
 
 
 def bank_templates(physics, freqs_hz: np.ndarray, offsets_per_channel: int, margin: float = 2.0,
@@ -110,17 +155,17 @@ def fpr_table(real: dict[str, np.ndarray], null: dict[str, np.ndarray], threshol
 
 
 def _model_check(curves: EpochCurves, noise: FittedNoise, detectors: Detectors, n_sim: int,
-                 rng: np.random.Generator, target_fpr: float, white_thresholds: dict[str, float]) -> dict:
+                 rng: np.random.Generator, target_fpr: float, white_thresholds: dict[str, float]) -> ModelCheck:
     x, scale = noise.whiten(curves)
     real = detectors.scores(x, curves.mask, scale)
     sim = noise.simulate(curves, n_sim, rng)
     null = detectors.scores(sim["x"], sim["mask"], sim["scale_s"], sim["epoch"])
     calibrated = {name: float(np.quantile(s, 1.0 - target_fpr)) for name, s in null.items()}
-    return {"noise_model": noise.summary(), "whiteness_real": whiteness(x, curves.mask),
-            "whiteness_sim": whiteness(sim["x"], sim["mask"]),
-            "at_white_noise_thresholds": fpr_table(real, null, white_thresholds),
-            "at_thresholds_set_on_this_models_nulls": fpr_table(real, null, calibrated),
-            "_x": x, "_scale": scale, "_real": real, "_null": null, "_calibrated": calibrated}
+    summary = {"noise_model": noise.summary(), "whiteness_real": whiteness(x, curves.mask),
+               "whiteness_sim": whiteness(sim["x"], sim["mask"]),
+               "at_white_noise_thresholds": fpr_table(real, null, white_thresholds),
+               "at_thresholds_set_on_this_models_nulls": fpr_table(real, null, calibrated)}
+    return ModelCheck(summary=summary, x=x, scale_s=scale, scores=real, null_scores=null, thresholds=calibrated)
 
 
 def analyse(data: TimingData, settings: RealDataSettings, physics, rng: np.random.Generator) -> PulsarResult:
@@ -155,11 +200,9 @@ def analyse(data: TimingData, settings: RealDataSettings, physics, rng: np.rando
                                                     1.0 - settings.target_fpr))}
     after = _model_check(curves, noise, detectors, settings.n_sim, rng, settings.target_fpr, white_thr_after)
     result = PulsarResult(psr=data.psr, flag_value=grid.flag_value, distance_m=distance_m,
-                          distance_source=distance_source, curves=curves, noise=noise, x=after.pop("_x"),
-                          scale_s=after.pop("_scale"), scores=after.pop("_real"), null_scores=after.pop("_null"),
-                          thresholds=after.pop("_calibrated"), physics=physics)
-    for key in ("_x", "_scale", "_real", "_null", "_calibrated"):
-        before.pop(key)
+                          distance_source=distance_source, curves=curves, noise=noise, x=after.x,
+                          scale_s=after.scale_s, scores=after.scores, null_scores=after.null_scores,
+                          thresholds=after.thresholds, physics=physics, distance=distance)
     result.x_unsubtracted = noise.whiten(curves, subtract_pattern=False)[0]
     result.summary = {
         "psr": data.psr, "backend": grid.flag_value, "n_toa_selected": int(select.sum()),
@@ -167,14 +210,13 @@ def analyse(data: TimingData, settings: RealDataSettings, physics, rng: np.rando
         "grid_mhz": [float(curves.freqs_hz[0] / 1e6), float(curves.freqs_hz[-1] / 1e6), grid.channel_width_hz / 1e6],
         "channels_per_epoch": {"min": int(curves.mask.sum(1).min()), "median": float(np.median(curves.mask.sum(1))),
                                "max": int(curves.mask.sum(1).max())},
-        "masked_fraction": curves.masked_fraction, "distance_kpc": distance_m / 3.0856775814913673e19,
+        "masked_fraction": curves.masked_fraction, "distance_kpc": distance_m / KPC_M,
         "distance_source": distance_source, "optimal_prior": f"matched SNR uniform in {list(settings.prior_snr)}, "
         f"{settings.bank_offsets_per_channel} masses per channel, {physics.convention} convention",
-        "before_simulation_assumption": before, "after_fitted_noise_model": after,
+        "before_simulation_assumption": before.summary, "after_fitted_noise_model": after.summary,
     }
     result.summary["ecorr"] = ecorr
     result.summary["distance"] = distance.summary()
-    result.distance = distance
     result.crossfit = cross_fit(curves, settings, detectors.optimal, rng)
     result.summary["cross_fitted_verdict"] = result.crossfit.verdict()
     result.summary["whiteness_gate"] = whiteness_gate(result.summary, settings.check) or "pass"
@@ -205,7 +247,7 @@ def pulsar_limits(result: PulsarResult, settings: RealDataSettings, physics, rng
         for i, (m, t) in enumerate(zip(masses, templates)):
             row = {"psr": result.psr, "backend": result.flag_value, "convention": convention, "m_a_ev": float(m),
                    "resonance_hz": float(resonance_frequency_hz(m, convention)),
-                   "distance_kpc": result.distance_m / 3.0856775814913673e19,
+                   "distance_kpc": result.distance_m / KPC_M,
                    "persistent_a_hat": float(stacked["a_hat"][i]), "persistent_a_sigma": float(stacked["a_sigma"][i]),
                    "persistent_significance": float(stacked["significance"][i]),
                    "persistent_inv_fa_95_gev": float(stacked["inv_fa_95_gev"][i])}
