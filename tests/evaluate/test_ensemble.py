@@ -72,3 +72,10 @@ def test_log10_false_alarm_matches_scipy_and_stays_finite():
     # by hand for K = 3, f = 0.5 (k_crit = 2): P = 3 p^2 (1 - p) + p^3
     p = 0.2
     assert 10 ** log10_false_alarm_probability(3, p, 0.5) == pytest.approx(3 * p**2 * (1 - p) + p**3)
+
+
+def test_the_outcome_line_names_why_there_is_no_detection():
+    rule = EnsembleRule(min_positive_fraction=0.95, min_epochs=20)
+    assert rule.apply(np.ones(20, bool), 0.05).outcome() == "detection"
+    assert rule.apply(np.r_[np.ones(19), 0].astype(bool), 0.05).outcome() == "no detection (95.0% <= 95% positive)"
+    assert rule.apply(np.ones(10, bool), 0.05).outcome() == "no detection (10 epochs < 20 required)"

@@ -144,6 +144,18 @@ def test_masked_peak_score_is_calibrated_for_every_channel_count():
     assert abs(np.mean(s[::2] > thr) - 0.05) < 0.01 and abs(np.mean(s[1::2] > thr) - 0.05) < 0.01
 
 
+def test_the_masked_peak_threshold_is_the_peak_searchs_white_noise_threshold():
+    """A peak at evaluate's white-noise threshold for n observed channels scores exactly realdata's threshold."""
+    from axionml.evaluate.baselines import peak_threshold_white
+
+    for n_obs, fpr in ((50, 0.05), (37, 0.01), (8, 0.2)):
+        x = np.zeros((1, 50))
+        x[0, 3] = peak_threshold_white(n_obs, fpr)
+        mask = np.zeros((1, 50), dtype=bool)
+        mask[0, :n_obs] = True
+        assert masked_peak_score(x, mask)[0] == pytest.approx(peak_score_threshold(fpr), rel=1e-9)
+
+
 def test_projected_optimal_detector_ignores_masked_channels_and_nuisance():
     rng = np.random.default_rng(3)
     freqs = 1.2e9 + 1.25e7 * np.arange(20)

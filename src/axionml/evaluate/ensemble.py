@@ -78,6 +78,14 @@ class EnsembleVerdict:
         """Plain ``dict``."""
         return asdict(self)
 
+    def outcome(self) -> str:
+        """One line: ``"detection"``, or why not (too few epochs, or too small a positive fraction)."""
+        if self.detection:
+            return "detection"
+        if not self.enough_epochs:
+            return f"no detection ({self.n_epochs} epochs < {self.min_epochs} required)"
+        return f"no detection ({self.positive_fraction:.1%} <= {self.min_positive_fraction:.0%} positive)"
+
 
 @dataclass(frozen=True)
 class EnsembleRule:

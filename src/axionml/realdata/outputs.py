@@ -23,6 +23,7 @@ import numpy as np
 
 from axionml.data.curves import SPLIT_TEST, CurveSet
 from axionml.evaluate import report
+from axionml.evaluate.ensemble import EnsembleRule
 from axionml.evaluate.metrics import clopper_pearson
 from axionml.exceptions import ConfigError
 from axionml.io.atomic import STAGE_PREFIX, STAGE_SUFFIX, clean_orphan_dirs, stage_prefix
@@ -120,14 +121,12 @@ def verdict(result: PulsarResult, min_positive_fraction: float = 0.95, min_epoch
     for name, (scores, threshold, k_null, n_null) in detectors.items():
         null_fpr = k_null / n_null
         k, n = int(np.sum(scores > threshold)), int(scores.size)
-        rule = n >= min_epochs and k / n > min_positive_fraction
+        rule = EnsembleRule(min_positive_fraction, min_epochs).apply(scores > threshold, null_fpr)
         out[name] = {"threshold": threshold, "positive": k, "n_epochs": n, "positive_fraction": k / n,
                      "positive_fraction_95ci": clopper_pearson(k, n), "sim_null_fpr": null_fpr,
                      "sim_null_fpr_95ci": clopper_pearson(k_null, n_null), "n_sim_null": n_null,
                      "false_alarm_probability_of_count": float(binom.sf(k - 1, n, null_fpr)),
-                     "ensemble_rule": "detection" if rule else (
-                         f"no detection ({n} epochs < {min_epochs} required)" if n < min_epochs
-                         else f"no detection ({k / n:.1%} <= {min_positive_fraction:.0%} positive)")}
+                     "ensemble_rule": rule.outcome()}
     if result.crossfit is not None:     # the headline: thresholds and noise model fitted without the epoch scored
         out["optimal_cross_fitted"] = result.crossfit.verdict()
         out["headline"] = "optimal_cross_fitted (the other entries are in-sample: model and threshold fitted on the "\
