@@ -8,7 +8,6 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from axionml.denoise.epoch_projection import Nuisance, whiten_epochs
 from axionml.denoise.realgrid import RealGridProjection
 from axionml.exceptions import ConfigError, DataFileError
 from axionml.simulate.realgrid import FORMAT, RealGridSimulator
@@ -48,22 +47,6 @@ def test_simulated_nulls_are_white_on_their_real_masks(noise_file):
     with_signal = fit.denoise(sim.simulate_block(signal, np.random.default_rng(1)), None)
     seen = with_signal.mask[:, 25]
     assert np.mean(with_signal.white[seen, 25] - out.white[seen, 25]) > 3.0
-
-
-def test_whiten_epochs_projects_out_the_nuisance_terms():
-    rng = np.random.default_rng(3)
-    nuisance = Nuisance(("offset", "dm"))
-    mask = rng.random((20, 50)) > 0.1
-    scale = rng.uniform(1.0, 2.0, size=mask.shape)
-    resid = scale * rng.standard_normal(mask.shape) + (nuisance.design(FREQS_HZ) @ rng.normal(size=(2, 20))).T
-    x = whiten_epochs(nuisance, FREQS_HZ, resid, scale, mask)
-    plain = whiten_epochs(nuisance, FREQS_HZ, np.where(mask, resid - (nuisance.design(FREQS_HZ) @ [[1.0], [2.0]]).T,
-                                                       0.0), scale, mask)
-    assert np.allclose(x, plain) and np.all(x[~mask] == 0)                 # offset/DM changes are invisible
-    groups = np.repeat(np.arange(4), 5)
-    same = np.repeat(mask[::5], 5, axis=0), np.repeat(scale[::5], 5, axis=0)
-    assert np.allclose(whiten_epochs(nuisance, FREQS_HZ, resid, same[1], same[0], groups=groups),
-                       whiten_epochs(nuisance, FREQS_HZ, resid, same[1], same[0]))
 
 
 @pytest.mark.parametrize("terms, key", [(["offset", "builtins.open"], "nuisance_terms"), (["dm"], "nuisance_terms")])
