@@ -23,7 +23,7 @@ from __future__ import annotations
 import logging
 from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -43,7 +43,7 @@ from axionml.realdata.halo import own_line_of_sight
 from axionml.realdata.jobs import Failed, analyse_job, job_seeds, load_pair, run_all
 from axionml.realdata.noisedict import enterprise_noise_dict
 from axionml.realdata.outputs import output_stem, staged_outputs, write_pulsar
-from axionml.realdata.pipeline import NetworkResult, bank_templates, pulsar_limits
+from axionml.realdata.pipeline import NetworkResult, PulsarResult, bank_templates, pulsar_limits
 from axionml.realdata.robust import whiteness_gate
 from axionml.realdata.settings import RealDataSettings
 from axionml.realdata.static import static_limits, static_summary
@@ -51,6 +51,9 @@ from axionml.realdata.toas import safe_name
 
 if TYPE_CHECKING:  # pragma: no cover
     from omegaconf import DictConfig
+
+    from axionml.realdata.epochs import EpochGrid
+    from axionml.realdata.toas import TimingData
 
 log = logging.getLogger(__name__)
 
@@ -95,6 +98,22 @@ def _network(module, result, settings: RealDataSettings, fixed: float | None,
         positive_fraction_at_that_threshold=float(np.mean(scores > own)),
         input=("whitened x and the 0/1 channel mask (two input channels)" if channels == 2 else
                "whitened x with masked channels set to 0 (one input channel)"))
+
+
+class Analysed(NamedTuple):
+    """One analysed pulsar/backend as the static likelihood and the coverage study take it."""
+
+    result: PulsarResult
+    data: TimingData
+    grid: EpochGrid
+
+
+class Scored(NamedTuple):
+    """One analysed pulsar/backend with what is written for it: the network's verdict (or None) and its limits."""
+
+    result: PulsarResult
+    network: NetworkResult | None
+    limits: list[dict[str, object]]
 
 
 #: Working float64 arrays of one simulated or real epoch on the grid (x, mask, residual, sigma, scores, spare).
@@ -250,8 +269,8 @@ def run(cfg: DictConfig) -> list[Path]:
             limits = pulsar_limits(result, job, physics, rng, score_fn) if job.limits.enabled else []
         add_distance_limits(limits, result.distance)     # uniform prior, fixed and marginalised distance
         result.summary["limits_at_three_masses"] = three_masses(limits, job.limits.report_positions)
-        results.append((result, network, limits))
-        analysed.append((result, data, job.grid))
+        results.append(Scored(result, network, limits))
+        analysed.append(Analysed(result, data, job.grid))
         log.info("%s", analysis_line(result, limits))
         if network is not None:
             low, high = network.positive_fraction_95ci
