@@ -11,12 +11,17 @@ stream with −v_obs (v_obs = v_⊙, plus the Earth's barycentric velocity for t
 so their mean velocity along k̂ is β0 = v_obs·n̂/c: positive towards the apex of the solar motion
 (Cygnus), where the line moves to higher observed frequency, E = m_a/(2(1 − β0)).
 
-RA/Dec and the Galactic rotation come from astropy (imported on first use).
+Plain RA/Dec (``hh:mm:ss.s`` / ``±dd:mm:ss.s`` strings or degrees) and the Galactic rotation are
+computed here with astropy's own arithmetic (bit for bit: tests/physics compares them), so a build
+or a figure does not import ``astropy.coordinates`` (≈ 0.7 CPU-s); any other RA/Dec spelling and the
+Earth's motion go through astropy (imported on first use).
 """
 
 from __future__ import annotations
 
 import functools
+import math
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,9 +40,67 @@ DEFAULT_DEC = "-62:11:46.876"
 _C_KM_S = SPEED_OF_LIGHT_M_S / 1e3
 
 
+#: Galactic → ICRS Cartesian rotation, astropy's ``Galactic`` → ``ICRS`` transform of the unit vectors
+#: (FK5 J2000 Galactic pole and the FK5 → ICRS frame bias) to the last bit; tests/physics recomputes it.
+GALACTIC_TO_ICRS = (
+    (-0.05487565771259163, 0.4941094371927268, -0.8676661375596576),
+    (-0.8734370519556159, -0.4448297212232952, -0.19807633727300053),
+    (-0.48383507361671546, 0.7469821839866676, 0.4559838136873016),
+)
+_SEXAGESIMAL = re.compile(r"^\s*([+-]?)(\d+):(\d+)(?::(\d+(?:\.\d*)?))?\s*$")
+_RAD_PER_HOUR = math.pi / 12.0    # astropy's hourangle -> rad scale
+_RAD_PER_DEG = math.pi / 180.0    # astropy's deg -> rad scale
+
+
+def _sexagesimal(text: str) -> float | None:
+    """``[±]a:m[:s]`` as a number of hours or degrees, summed as astropy's ``Angle`` does; None if not that form."""
+    match = _SEXAGESIMAL.match(text)
+    if match is None:
+        return None
+    sign, whole, minutes, seconds = match.groups()
+    m, s = float(minutes), float(seconds) if seconds is not None else None
+    if not (0.0 <= m < 60.0) or (s is not None and not 0.0 <= s < 60.0):
+        return None   # astropy's range checks (and warnings) decide
+    a = float(whole) + m / 60.0
+    if s is not None:
+        a += s / 3600.0
+    return -a if sign == "-" else a
+
+
+def _plain_radians(ra: str | float, dec: str | float) -> tuple[float, float] | None:
+    """(lon, lat) in radians of a plain RA/Dec, by astropy's arithmetic; None for anything else."""
+    if isinstance(ra, str) and ":" in ra:
+        hours = _sexagesimal(ra)
+        dec_text = str(dec)
+        degrees = _sexagesimal(dec_text) if ":" in dec_text else None
+        if hours is None or degrees is None or not 0.0 <= hours < 24.0 or ra.strip().startswith("-"):
+            return None   # astropy wraps (and checks) longitudes outside [0, 24) h
+        lon, lat = hours * _RAD_PER_HOUR, degrees * _RAD_PER_DEG
+    elif isinstance(ra, (int, float)) and isinstance(dec, (int, float)) and not isinstance(ra, bool) \
+            and not isinstance(dec, bool):
+        if not 0.0 <= float(ra) < 360.0:
+            return None   # astropy wraps the longitude first
+        lon, lat = float(ra) * _RAD_PER_DEG, float(dec) * _RAD_PER_DEG
+    else:
+        return None
+    if not (math.isfinite(lon) and math.isfinite(lat)) or abs(lat) > math.pi / 2:
+        return None   # astropy's own error
+    return lon, lat
+
+
 @functools.lru_cache(maxsize=256)
 def direction_icrs(ra: str | float, dec: str | float) -> tuple[float, float, float]:
     """Unit vector (ICRS Cartesian) towards RA/Dec: sexagesimal strings (hours, degrees) or degrees."""
+    plain = _plain_radians(ra, dec)
+    if plain is not None:   # ERFA's s2c, as astropy's UnitSphericalRepresentation.to_cartesian calls it
+        lon, lat = plain
+        cos_lat = math.cos(lat)
+        return (math.cos(lon) * cos_lat, math.sin(lon) * cos_lat, math.sin(lat))
+    return direction_icrs_astropy(ra, dec)
+
+
+def direction_icrs_astropy(ra: str | float, dec: str | float) -> tuple[float, float, float]:
+    """:func:`direction_icrs` through astropy's ``SkyCoord`` (any RA/Dec spelling astropy reads)."""
     from astropy import units as u
     from astropy.coordinates import SkyCoord
 
@@ -53,9 +116,13 @@ def direction_icrs(ra: str | float, dec: str | float) -> tuple[float, float, flo
     return tuple(float(v) for v in xyz)
 
 
-@functools.lru_cache(maxsize=1)
 def galactic_to_icrs_matrix() -> np.ndarray:
-    """The 3×3 rotation taking Galactic Cartesian vectors to ICRS Cartesian (astropy's frames)."""
+    """The 3×3 rotation taking Galactic Cartesian vectors to ICRS Cartesian (:data:`GALACTIC_TO_ICRS`)."""
+    return np.array(GALACTIC_TO_ICRS, dtype=float)
+
+
+def galactic_to_icrs_matrix_astropy() -> np.ndarray:
+    """:data:`GALACTIC_TO_ICRS` recomputed by astropy's frames."""
     from astropy import units as u
     from astropy.coordinates import ICRS, CartesianRepresentation, Galactic
 
