@@ -21,10 +21,11 @@ from pathlib import Path
 import numpy as np
 
 from axionml.exceptions import ConfigError, require_choice
-from axionml.figures.style import new_figure, save_figure
+from axionml.figures.decimate import evaluate_where_drawn, pixel_columns
+from axionml.figures.style import DEFAULT_DPI, new_figure, save_figure
 from axionml.physics import CONVENTIONS, PhysicsSettings, hz_to_ev, plasma_delay
-from axionml.physics.sensitivity import ChannelGrid, peak_contrast
-from axionml.physics.units import require_positive_finite
+from axionml.physics.sensitivity import ChannelGrid
+from axionml.physics.units import energy_per_hz_ev_s, require_positive_finite
 
 log = logging.getLogger(__name__)
 
@@ -74,22 +75,32 @@ def plot_peak(physics: PhysicsSettings, settings: PeakFigure, folder: str | Path
     m_a = settings.m_a_ev
     # the group delay is a channel mean over the resolution; the paper's delay samples unless 'average'
     width = settings.resolution_hz if (physics.is_group or physics.channel_response == "average") else None
-    axion = np.abs(physics.delay(freqs, m_a, 1.0, channel_width_hz=width))
+    width_in = 11.0
+    columns = pixel_columns(width_in, DEFAULT_DPI)
+
+    def drawn(evaluate) -> tuple[np.ndarray, np.ndarray]:
+        """(ν2 points, |values|) of the grid that a raster of the figure's width shows (the same picture
+        as the whole grid: :func:`~axionml.figures.decimate.evaluate_where_drawn`)."""
+        keep, values = evaluate_where_drawn(freqs, lambda f: np.abs(evaluate(f)), columns, log_x=True)
+        return freqs[keep], values
+
+    axion_hz, axion = drawn(lambda f: physics.delay(f, m_a, 1.0, channel_width_hz=width))
     paper = None
     if physics.is_group:   # the paper's delay beside it, for comparison
-        paper = np.abs(replace(physics, delay_model="paper").delay(freqs, m_a, 1.0, channel_width_hz=width))
-    electron = np.abs(plasma_delay(freqs, settings.dm_pc_cm3, ref_freq_hz=physics.ref_freq_hz))
+        paper_physics = replace(physics, delay_model="paper")
+        paper_hz, paper = drawn(lambda f: paper_physics.delay(f, m_a, 1.0, channel_width_hz=width))
+    electron_hz, electron = drawn(lambda f: plasma_delay(f, settings.dm_pc_cm3, ref_freq_hz=physics.ref_freq_hz))
     nu_r = physics.resonance_frequency_hz(m_a)
-    contrast = peak_contrast(freqs, m_a, physics)
+    single = 1.0 / np.abs(4 * (freqs * energy_per_hz_ev_s(physics.convention)) ** 2 - m_a**2)
     log.info("peak: m_a' = %.4g eV, resonance %.6g Hz, peak/min %.3g (single-frequency), %.3g (|dt|)",
-             m_a, nu_r, contrast["single_frequency_ratio"], contrast["delay_ratio"])
+             m_a, nu_r, single.max() / single.min(), axion.max() / axion[axion > 0].min())
 
-    fig = new_figure(11.0, 4.2)
+    fig = new_figure(width_in, 4.2)
     left, right = fig.subplots(1, 2)
-    left.loglog(freqs / 1e9, axion / axion.max(), color="tab:red", lw=0.8,
+    left.loglog(axion_hz / 1e9, axion / axion.max(), color="tab:red", lw=0.8,
                 label="group delay (channel mean)" if physics.is_group else "paper's delay")
     if paper is not None:
-        left.loglog(freqs / 1e9, paper / axion.max(), color="grey", lw=0.6, ls="--",
+        left.loglog(paper_hz / 1e9, paper / axion.max(), color="grey", lw=0.6, ls="--",
                     label="paper's delay (same scale)")
     if settings.nu2_min_hz < nu_r < settings.nu2_max_hz:
         left.axvline(nu_r / 1e9, color="grey", ls="--", lw=0.8,
@@ -99,7 +110,7 @@ def plot_peak(physics: PhysicsSettings, settings: PeakFigure, folder: str | Path
     left.set_ylabel(r"normalised $|\Delta t|$")
     left.set_title(f"axion medium, $m'_a$ = {m_a:.3g} eV, "
                    f"{settings.resolution_hz / 1e3:g} kHz resolution", fontsize=9)
-    right.loglog(freqs / 1e9, electron / electron.max(), color="tab:blue", lw=0.8)
+    right.loglog(electron_hz / 1e9, electron / electron.max(), color="tab:blue", lw=0.8)
     right.set_xlabel(r"$\nu_2$ [GHz]")
     right.set_ylabel(r"normalised $|\Delta t|$")
     right.set_title("electron plasma (cold dispersion)", fontsize=9)

@@ -91,6 +91,11 @@ def save_figure(fig: Figure, folder: str | Path, name: str, dpi: int = DEFAULT_D
         raise ConfigError("figure name", f"got {name!r}", "a plain file stem such as 'peak'")
     target = prepare_folder(folder, field) / f"{stem}.png"
     subject = "; ".join(f"{key}: {value}" for key, value in (metadata or {}).items())
+    engine = fig.get_layout_engine()
+    if engine is not None:   # lay out once, at the PNG's dpi, for both files (each savefig would redo it)
+        fig.set_dpi(dpi)
+        engine.execute(fig)
+        fig.set_layout_engine("none")
     try:
         with atomic_path(target) as tmp:   # unique temporary name beside the target (axionml.io.atomic)
             fig.savefig(tmp, format="png", dpi=dpi, metadata={"Software": "axionml", **(metadata or {})})
