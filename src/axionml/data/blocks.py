@@ -96,12 +96,24 @@ def _block_snr(snr_epoch: np.ndarray, n_epochs: int) -> np.ndarray:
     return np.sqrt(float(n_epochs)) * snr_epoch
 
 
+def expand_template(draws: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """The ``(n, n_chan)`` float32 templates of a compact block: row ``r`` is ``draws[index[r]]``, 0 where
+    ``index[r] < 0`` (label 0)."""
+    template = np.zeros((index.size, draws.shape[1]), dtype=np.float32)
+    rows = np.flatnonzero(index >= 0)
+    template[rows] = draws[index[rows]]
+    return template
+
+
 def simulate_rows(ctx: BuildContext, plan_rows: dict[str, np.ndarray], seed_seq: np.random.SeedSequence,
-                  ) -> dict[str, np.ndarray]:
+                  compact_template: bool = False) -> dict[str, np.ndarray]:
     """Simulate, denoise and whiten one block (the plan's rows of it); every per-curve output field.
 
     The signal draws and the simulation use two streams spawned from ``seed_seq``, so the noise of a
     block does not depend on what was injected into it (:func:`leakage` relies on that).
+    ``compact_template``: instead of ``template`` return ``template_draws`` (one float32 row per signal
+    draw: a single row for a persistent block) and ``template_index`` (each curve's draw, -1 for none),
+    which :func:`expand_template` turns into the same ``template`` (what a worker sends back).
     """
     rng, noise_rng = (np.random.default_rng(np.random.SeedSequence(seed_seq.entropy,
                                                                    spawn_key=(*seed_seq.spawn_key, k)))
@@ -115,7 +127,8 @@ def simulate_rows(ctx: BuildContext, plan_rows: dict[str, np.ndarray], seed_seq:
     signal = np.zeros((n, n_chan))
     fine = None    # (n, n_chan, n_fine) fine-frequency delays for a simulator that applies them itself
     sigma = ctx.signal.sigma_s
-    template = np.zeros((n, n_chan), dtype=np.float32)   # s/σ; 0 for label 0
+    template_draws = np.zeros((0, n_chan), dtype=np.float32)   # s/σ of each signal draw
+    template_index = np.full(n, -1, dtype=np.int64)             # each curve's draw; -1: label 0
     out = {"snr_peak": np.zeros(n), "snr_matched": np.zeros(n), "snr_block": np.zeros(n),
            "m_a_ev": np.full(n, np.nan), "inv_fa_gev": np.full(n, np.nan)}
     if sig_rows.size:
@@ -134,7 +147,8 @@ def simulate_rows(ctx: BuildContext, plan_rows: dict[str, np.ndarray], seed_seq:
             fine = np.zeros((n, n_chan, n_fine))
             fine[sig_rows] = (unit * (inj["inv_fa_gev"] ** 2)[:, None, None])[take]
         # one whitened row per draw, then repeated: the same numbers as whitening every row
-        template[sig_rows] = (inj["signal_s"] / sigma[None, :]).astype(np.float32)[take]
+        template_draws = (inj["signal_s"] / sigma[None, :]).astype(np.float32)
+        template_index[sig_rows] = take
         for key in ("snr_peak", "snr_matched", "m_a_ev", "inv_fa_gev"):
             out[key][sig_rows] = inj[key][take]
         epoch_snr = out["snr_peak" if definition == "peak" else "snr_matched"][sig_rows]
@@ -169,7 +183,10 @@ def simulate_rows(ctx: BuildContext, plan_rows: dict[str, np.ndarray], seed_seq:
     if not np.all(np.isfinite(out["x"])):
         raise DataFileError("x", f"the {ctx.simulator.name} simulation + denoise produced NaN/inf",
                             "finite residuals (check the noise and denoise settings)")
-    out["template"] = template
+    if compact_template:
+        out["template_draws"], out["template_index"] = template_draws, template_index
+    else:
+        out["template"] = expand_template(template_draws, template_index)
     if mask is not None:
         out["mask"] = mask
     return out

@@ -25,6 +25,7 @@ when every dataset still has the SHA-256 stored at write time; a damaged or olde
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import logging
@@ -36,9 +37,10 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from axionml.data.blocks import BuildContext, build_context, simulate_rows
+from axionml.data.blocks import BuildContext, build_context, expand_template, simulate_rows
 from axionml.data.curves import CurveSet
 from axionml.data.plan import make_plan, which_key
+from axionml.data.staging import SharedCurves
 from axionml.data.tiers import load_spec
 from axionml.exceptions import ConfigError, require_int
 from axionml.simulate.base import TimingBlock
@@ -121,12 +123,26 @@ def _block_seed(seed: int, which: str, index: int) -> np.random.SeedSequence:
     return np.random.SeedSequence(seed, spawn_key=(which_key(which), 1, index))
 
 
-def _run_blocks(relevant_json: str, which: str, blocks: list[tuple[int, dict[str, np.ndarray]]],
-                operator_dir: str | None = None) -> list[dict[str, np.ndarray]]:
-    """Worker entry point: simulate the given ``(block index, plan rows)`` pairs."""
+def _run_blocks(relevant_json: str, which: str, blocks: list[tuple[int, dict[str, np.ndarray], int]],
+                operator_dir: str | None = None, x_target: tuple[str, int, int] | None = None,
+                ) -> list[dict[str, np.ndarray]]:
+    """Worker entry point: simulate the given ``(block index, plan rows, first row)`` blocks.
+
+    Each result holds the block's per-curve fields with its templates compact
+    (:func:`~axionml.data.blocks.simulate_rows` ``compact_template``); with ``x_target``
+    (:class:`~axionml.data.staging.SharedCurves`) ``x`` is written there in place instead of returned.
+    """
     ctx = _cached_context(relevant_json, operator_dir)
     seed = json.loads(relevant_json)["seed"]
-    return [simulate_rows(ctx, rows, _block_seed(seed, which, index)) for index, rows in blocks]
+    results = []
+    for index, rows, first_row in blocks:
+        res = simulate_rows(ctx, rows, _block_seed(seed, which, index), compact_template=True)
+        if x_target is not None:
+            from axionml.data.staging import write_rows
+
+            write_rows(x_target, first_row, res.pop("x"))
+        results.append(res)
+    return results
 
 
 class _NoProgress:
@@ -234,7 +250,9 @@ def build_curve_set(cfg: DictConfig, which: str, executor: Any = None) -> CurveS
     plan = make_plan(spec, ctx.injection, which, relevant["seed"])
     n = plan.label.size
     blocks = [(index, plan.rows(index)) for index in range(plan.n_blocks)]
-    sizes = {int((~rows["noiseless"]).sum()) for _, rows in blocks}
+    first_rows = np.concatenate([[0], np.cumsum([rows["label"].size for _, rows in blocks])]).tolist()
+    blocks = [(index, rows, first_rows[index]) for index, rows in blocks]
+    sizes = {int((~rows["noiseless"]).sum()) for _, rows, _ in blocks}
     min_epochs = 2 if ctx.denoiser.removes_red_noise else 1
     if min(sizes) < min_epochs:
         raise ConfigError("data.epochs_per_block", f"{spec.epochs_per_block} gives blocks of {min(sizes)} epoch(s) "
@@ -243,26 +261,38 @@ def build_curve_set(cfg: DictConfig, which: str, executor: Any = None) -> CurveS
     _prepare_operators(ctx, sizes)
     results: dict[int, dict[str, np.ndarray]] = {}
     executor = executor if executor is not None else executor_from_config(cfg)
-    with executor, _progress() as progress:
+    n_chan = int(np.size(ctx.signal.freqs_hz))
+    # local workers write x in place into one shared file-backed array; remote ones send it back
+    shared = SharedCurves(n, n_chan) if getattr(executor, "shares_files", False) else contextlib.nullcontext()
+    with shared as staged, executor, _progress() as progress:
         n_workers = max(1, min(executor.workers(), len(blocks)))
         n_tasks = min(len(blocks), 8 * n_workers)   # fewer, larger tasks: per-task cost matters on Dask
         chunks = [blocks[i::n_tasks] for i in range(n_tasks)]   # strided: every task mixes the set
         log.info("building %s curve set %r: %d curves in %d blocks on up to %d %s worker(s)",
                  ctx.simulator.name, which, n, len(blocks), n_workers, executor.name)
         task = progress.add_task(f"{which} ({ctx.simulator.name})", total=n)
-        outputs = executor.map(partial(_run_blocks, relevant_json, which, operator_dir=operator_dir), chunks)
+        x_target = staged.target if staged is not None else None
+        outputs = executor.map(partial(_run_blocks, relevant_json, which, operator_dir=operator_dir,
+                                       x_target=x_target), chunks)
         done, next_log = 0, 0.1
         for position, out in outputs:   # in order of completion (Dask), of submission (local)
             chunk = chunks[position]
-            for (index, rows), res in zip(chunk, out):
+            for (index, rows, _), res in zip(chunk, out):
                 results[index] = res
                 progress.advance(task, rows["label"].size)
                 done += rows["label"].size
             if progress.disable and done / n >= next_log:   # no terminal: log every 10% instead
                 log.info("%s: %d / %d curves", which, done, n)
                 next_log = np.floor(done / n * 10) / 10 + 0.1
-    ordered = [results[i] for i in range(len(blocks))]
-    merged = {key: np.concatenate([res[key] for res in ordered]) for key in ordered[0]}
+        ordered = [results[i] for i in range(len(blocks))]
+        compact = ("x", "template_draws", "template_index")
+        merged = {key: np.concatenate([res[key] for res in ordered]) for key in ordered[0] if key not in compact}
+        # a plain view of the shared map: it outlives the (unlinked) file, no copy
+        merged["x"] = np.asarray(staged.array) if staged is not None else np.concatenate([r["x"] for r in ordered])
+    merged["template"] = template = np.zeros((n, n_chan), dtype=np.float32)
+    for (_, _, first_row), res in zip(blocks, ordered):
+        template[first_row:first_row + res["template_index"].size] = expand_template(res["template_draws"],
+                                                                                     res["template_index"])
     attrs = {
         "config_yaml": OmegaConf.to_yaml(OmegaConf.create(_array_config(relevant))),  # same file on any executor
         "config_hash": config_hash(cfg, which, relevant),

@@ -107,6 +107,8 @@ class LocalExecutor(_Reentrant):
     """
 
     name = "local"
+    #: Workers share this machine's files: the builder's shared ``x`` (:mod:`axionml.data.staging`) reaches them.
+    shares_files = True
 
     def __init__(self, n_workers: int | None = None):
         super().__init__()

@@ -1,0 +1,76 @@
+"""A curve set's ``x`` in one file-backed array that every local worker writes its blocks into.
+
+Results of pool workers used to come back as pickles (the whole float32 ``x`` of every block, copied
+through a pipe and unpickled in the command's process).  :class:`SharedCurves` instead creates one
+``(n_curves, n_chan)`` float32 file in shared memory (``/dev/shm`` where the system has it, the
+system's temporary folder otherwise), each worker maps it (:func:`write_rows`) and writes its blocks
+in place at their row offsets, and only the small per-curve fields come back.  The file is removed
+when the ``with`` block ends, however it ends (an error, ``KeyboardInterrupt``), so a failed build
+leaves nothing behind; the set's HDF5 file is still written only afterwards, atomically
+(:meth:`axionml.data.curves.CurveSet.save`).
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+#: Prefix of the staging files (``<folder>/axionml-x-<pid>-<random>.f32``).
+STAGING_PREFIX = "axionml-x-"
+
+
+def staging_folder() -> Path:
+    """``/dev/shm`` when it is a writable folder (memory, no disk writes), else the temporary folder."""
+    shm = Path("/dev/shm")
+    if shm.is_dir() and os.access(shm, os.W_OK):
+        return shm
+    return Path(tempfile.gettempdir())
+
+
+class SharedCurves:
+    """``with SharedCurves(n, n_chan) as shared:`` a float32 ``(n, n_chan)`` array backed by a file.
+
+    ``shared.target`` is what a worker needs to write into it (:func:`write_rows`); ``shared.array``
+    the parent's view.  The file is unlinked on exit.
+    """
+
+    def __init__(self, n_curves: int, n_chan: int, folder: str | os.PathLike | None = None):
+        self.shape = (int(n_curves), int(n_chan))
+        self.folder = Path(folder) if folder is not None else staging_folder()
+        self.path: Path | None = None
+        self.array: np.ndarray | None = None
+
+    def __enter__(self) -> SharedCurves:
+        fd, name = tempfile.mkstemp(prefix=f"{STAGING_PREFIX}{os.getpid()}-", suffix=".f32", dir=self.folder)
+        self.path = Path(name)
+        try:
+            os.ftruncate(fd, self.shape[0] * self.shape[1] * 4)   # sparse: pages appear as workers write
+        finally:
+            os.close(fd)
+        try:
+            self.array = np.memmap(self.path, dtype=np.float32, mode="r+", shape=self.shape)
+        except BaseException:
+            self.path.unlink(missing_ok=True)
+            raise
+        return self
+
+    @property
+    def target(self) -> tuple[str, int, int]:
+        """``(path, n_curves, n_chan)``: picklable, for the workers."""
+        return str(self.path), *self.shape
+
+    def __exit__(self, *exc) -> None:
+        self.array = None   # the map closes once no view is left
+        if self.path is not None:
+            self.path.unlink(missing_ok=True)
+
+
+def write_rows(target: tuple[str, int, int], offset: int, rows: np.ndarray) -> None:
+    """Worker side: write float32 ``rows`` at row ``offset`` of the shared array ``target``."""
+    path, n_curves, n_chan = target
+    mapped = np.memmap(path, dtype=np.float32, mode="r+", shape=(n_curves, n_chan))
+    mapped[offset:offset + rows.shape[0]] = rows
+    del mapped

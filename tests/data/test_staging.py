@@ -1,0 +1,68 @@
+"""Local workers write x into one shared file-backed array: the same bytes as arrays sent back, no leftovers."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+from axionml.config import compose_config
+from axionml.data.build import build_curve_set
+from axionml.data.executor import LocalExecutor
+from axionml.data.staging import STAGING_PREFIX, SharedCurves, staging_folder, write_rows
+
+SMALL = ["observation.channels_per_tile=8", "data.n_per_tier=40", "data.n_test_per_tier=20",
+         "data.n_pretrain_pairs=25", "data.epochs_per_block=8"]
+
+
+class SendBack(LocalExecutor):
+    """The local executor with its results sent back whole (the path a remote executor takes)."""
+
+    shares_files = False
+
+
+class InterruptedAfterOne(LocalExecutor):
+    """The local executor, interrupted (Ctrl-C) once the first chunk has come back."""
+
+    def map(self, fn, items):
+        for position, out in super().map(fn, items):
+            yield position, out
+            raise KeyboardInterrupt
+
+
+def _leftovers() -> list[str]:
+    return sorted(p.name for p in staging_folder().glob(f"{STAGING_PREFIX}{os.getpid()}-*"))
+
+
+@pytest.mark.parametrize("which", ["high", "pretrain"])
+def test_shared_x_in_one_process_and_in_a_pool_equals_the_arrays_sent_back(tmp_path, which):
+    cfg = compose_config([*SMALL, f"paths.data_dir={tmp_path}"])
+    sent = build_curve_set(cfg, which, SendBack(n_workers=1))
+    for executor in (LocalExecutor(n_workers=1), LocalExecutor(n_workers=2)):
+        shared = build_curve_set(cfg, which, executor)
+        for name in ("x", "template", "label", "snr_matched", "m_a_ev", "inv_fa_gev"):
+            a, b = getattr(sent, name), getattr(shared, name)
+            assert a.dtype == b.dtype and a.shape == b.shape
+            assert a.tobytes() == b.tobytes(), name
+    assert (sent.label == 1).any() and np.any(sent.template != 0)
+    assert _leftovers() == []
+
+
+def test_an_interrupted_build_removes_its_shared_array_and_writes_nothing(tmp_path):
+    cfg = compose_config([*SMALL, f"paths.data_dir={tmp_path}"])
+    with pytest.raises(KeyboardInterrupt):
+        build_curve_set(cfg, "high", InterruptedAfterOne(n_workers=1))
+    assert _leftovers() == []
+    assert not any(tmp_path.rglob("*.h5"))
+
+
+def test_shared_curves_roundtrip_and_removal_on_error(tmp_path):
+    with pytest.raises(RuntimeError):
+        with SharedCurves(6, 3, folder=tmp_path) as shared:
+            write_rows(shared.target, 2, np.arange(6, dtype=np.float32).reshape(2, 3))
+            view = np.asarray(shared.array)
+            raise RuntimeError("a failing worker")
+    assert list(tmp_path.iterdir()) == []
+    np.testing.assert_array_equal(view[2:4], np.arange(6, dtype=np.float32).reshape(2, 3))   # outlives the file
+    np.testing.assert_array_equal(view[[0, 1, 4, 5]], 0)
