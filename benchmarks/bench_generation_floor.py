@@ -10,6 +10,12 @@ to end by the ``axionml build-data`` command (a fresh process: imports, the plan
 denoise, the checked HDF5 write) and timed on the wall clock.  ``--compare SRC`` also times the
 same command with ``PYTHONPATH=SRC`` (e.g. another checkout's ``src``), interleaved with this
 tree's runs, and checks that both wrote byte-identical sets (the SHA-256 of every dataset).
+For ``toa`` the numpy + h5py floor (≈ 0.03 s) says nothing: the set's time is its per-block
+red-noise refits (a maximum-likelihood fit of the red-noise amplitude and index per block, then the
+GLS solve).  Its floor (``refit floor``) is therefore the numpy + h5py floor plus the denoise step of
+every block of the same set, timed alone in this process (warm: context built and one block run
+first; the TOA simulation, the plan, imports, config and the pool are not counted).
+``--workers N`` adds ``data.n_workers=N`` (e.g. 2: the pool path) to every build.
 Bounded: every command has a timeout.
 """
 
@@ -48,14 +54,47 @@ def floor_s(n_curves: int, n_chan: int, folder: Path) -> tuple[float, float]:
     return time.perf_counter() - t0, time.process_time() - c0
 
 
-def build_s(src: Path, level: str, folder: Path, timeout_s: float) -> tuple[float, float, dict[str, str]]:
+def refit_floor_s(level: str, folder: Path) -> tuple[float, float]:
+    """Wall and CPU seconds of the denoise step (red-noise refit + GLS solve) of every block of ``level``'s
+    set, timed alone in this process (this tree's code), warm."""
+    import time as clock
+
+    from axionml.config import compose_config
+    from axionml.data.blocks import build_context, simulate_rows
+    from axionml.data.build import _block_seed, relevant_config
+    from axionml.data.plan import make_plan
+    from axionml.data.tiers import load_spec
+
+    overrides, n = LEVELS[level]
+    cfg = compose_config([*overrides, "data.which=high", f"data.n_per_tier={n}", f"paths.data_dir={folder}"])
+    relevant = relevant_config(cfg)
+    ctx = build_context(relevant)
+    plan = make_plan(load_spec(cfg.data), ctx.injection, "high", relevant["seed"])
+    denoise, spent = ctx.denoiser.denoise, [0.0, 0.0]
+
+    def timed(block, pulsar):
+        t0, c0 = clock.perf_counter(), clock.process_time()
+        out = denoise(block, pulsar)
+        spent[0] += clock.perf_counter() - t0
+        spent[1] += clock.process_time() - c0
+        return out
+
+    simulate_rows(ctx, plan.rows(0), _block_seed(relevant["seed"], "high", 0))   # warm-up, not counted
+    ctx.denoiser.denoise = timed
+    for index in range(plan.n_blocks):
+        simulate_rows(ctx, plan.rows(index), _block_seed(relevant["seed"], "high", index))
+    return spent[0], spent[1]
+
+
+def build_s(src: Path, level: str, folder: Path, timeout_s: float, extra: tuple[str, ...] = (),
+            ) -> tuple[float, float, dict[str, str]]:
     """Wall and CPU (user + system, the command and its workers) seconds of ``axionml build-data`` for
     ``level`` with ``PYTHONPATH=src``; the set's digests."""
     import resource
     overrides, n = LEVELS[level]
     data_dir = folder / f"data-{abs(hash(str(src)))}"
     command = [sys.executable, "-m", "axionml.cli", "build-data", *overrides, "data.which=high",
-               f"data.n_per_tier={n}", f"paths.data_dir={data_dir}"]
+               f"data.n_per_tier={n}", f"paths.data_dir={data_dir}", *extra]
     env = {**os.environ, "PYTHONPATH": str(src)}
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
@@ -79,8 +118,10 @@ def main(argv=None) -> int:
     parser.add_argument("--compare", type=Path, default=None, help="another tree's src/ (timed interleaved)")
     parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument("--timeout", type=float, default=240.0)
+    parser.add_argument("--workers", type=int, default=None, help="data.n_workers for every build")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
+    extra = (f"data.n_workers={args.workers}",) if args.workers else ()
     rows = []
     for level in args.levels:
         overrides, n = LEVELS[level]
@@ -89,6 +130,10 @@ def main(argv=None) -> int:
             folder = Path(tmp)
             floors = [floor_s(n, n_chan, folder) for _ in range(3)]
             floor, floor_cpu = min(f[0] for f in floors), min(f[1] for f in floors)
+            refit = refit_cpu = 0.0
+            if level == "toa":
+                refits = [refit_floor_s(level, folder / "refit") for _ in range(2)]
+                refit, refit_cpu = min(r[0] for r in refits), min(r[1] for r in refits)
             trees = [("this tree", SRC)] + ([("compare", args.compare)] if args.compare else [])
             walls: dict[str, list[float]] = {name: [] for name, _ in trees}
             cpus: dict[str, list[float]] = {name: [] for name, _ in trees}
@@ -97,7 +142,7 @@ def main(argv=None) -> int:
                 for name, src in trees:
                     for old in folder.glob("data-*"):
                         subprocess.run(["rm", "-rf", str(old)], check=True)
-                    wall, cpu, digests[name] = build_s(src, level, folder, args.timeout)
+                    wall, cpu, digests[name] = build_s(src, level, folder, args.timeout, extra)
                     walls[name].append(wall)
                     cpus[name].append(cpu)
         for name, _ in trees:
@@ -108,6 +153,11 @@ def main(argv=None) -> int:
                    "note": f"{n} curves x {n_chan} ch: build-data {best:.2f} s wall / {best_cpu:.2f} CPU-s (best of "
                            f"{len(walls[name])}), floor {floor:.2f} s / {floor_cpu:.2f} CPU-s; CPU ratio "
                            f"{best_cpu / floor_cpu:.2f}x, load {os.getloadavg()[0]:.1f}"}
+            if refit:
+                row["refit_floor"] = best / (floor + refit)
+                row["refit_cpu_ratio"] = best_cpu / (floor_cpu + refit_cpu)
+                row["note"] += (f"; refit floor {floor + refit:.2f} s / {floor_cpu + refit_cpu:.2f} CPU-s: "
+                                f"{row['refit_floor']:.2f}x wall, {row['refit_cpu_ratio']:.2f}x CPU")
             if args.compare:
                 row["identical_to_compare"] = digests[name] == digests["compare"]
             rows.append(row)

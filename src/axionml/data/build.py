@@ -40,7 +40,7 @@ from omegaconf import DictConfig, OmegaConf
 from axionml.data.blocks import BuildContext, build_context, expand_template, simulate_rows
 from axionml.data.curves import CurveSet
 from axionml.data.plan import make_plan, which_key
-from axionml.data.staging import SharedCurves
+from axionml.data.staging import SharedCurves, open_rows
 from axionml.data.tiers import load_spec
 from axionml.exceptions import ConfigError, require_int
 from axionml.simulate.base import TimingBlock
@@ -135,12 +135,12 @@ def _run_blocks(relevant_json: str, which: str, blocks: list[tuple[int, dict[str
     ctx = _cached_context(relevant_json, operator_dir)
     seed = json.loads(relevant_json)["seed"]
     results = []
+    shared_x = None if x_target is None else open_rows(x_target)   # one map per chunk
     for index, rows, first_row in blocks:
         res = simulate_rows(ctx, rows, _block_seed(seed, which, index), compact_template=True)
-        if x_target is not None:
-            from axionml.data.staging import write_rows
-
-            write_rows(x_target, first_row, res.pop("x"))
+        if shared_x is not None:
+            x = res.pop("x")
+            shared_x[first_row:first_row + x.shape[0]] = x
         results.append(res)
     return results
 

@@ -20,6 +20,8 @@ import numpy as np
 
 #: Prefix of the staging files (``<folder>/axionml-x-<pid>-<random>.f32``).
 STAGING_PREFIX = "axionml-x-"
+#: The arrays this process staged itself (path -> map): a chunk run here writes into them directly.
+_OWN: dict[str, np.ndarray] = {}
 
 
 def staging_folder() -> Path:
@@ -55,6 +57,7 @@ class SharedCurves:
         except BaseException:
             self.path.unlink(missing_ok=True)
             raise
+        _OWN[str(self.path)] = self.array
         return self
 
     @property
@@ -65,12 +68,20 @@ class SharedCurves:
     def __exit__(self, *exc) -> None:
         self.array = None   # the map closes once no view is left
         if self.path is not None:
+            _OWN.pop(str(self.path), None)
             self.path.unlink(missing_ok=True)
+
+
+def open_rows(target: tuple[str, int, int]) -> np.ndarray:
+    """Worker side: the shared array ``target`` (this process's own map when it staged it, else a new map;
+    drop it when the chunk is written)."""
+    path, n_curves, n_chan = target
+    own = _OWN.get(path)
+    if own is not None:
+        return own
+    return np.memmap(path, dtype=np.float32, mode="r+", shape=(n_curves, n_chan))
 
 
 def write_rows(target: tuple[str, int, int], offset: int, rows: np.ndarray) -> None:
     """Worker side: write float32 ``rows`` at row ``offset`` of the shared array ``target``."""
-    path, n_curves, n_chan = target
-    mapped = np.memmap(path, dtype=np.float32, mode="r+", shape=(n_curves, n_chan))
-    mapped[offset:offset + rows.shape[0]] = rows
-    del mapped
+    open_rows(target)[offset:offset + rows.shape[0]] = rows
