@@ -51,6 +51,7 @@ def main(argv=None) -> int:
     parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--timeout", type=float, default=300.0)
+    parser.add_argument("--repeats", type=int, default=1, help="interleaved runs per tree; best of them")
     args = parser.parse_args(argv)
     if args.child:
         print(json.dumps(measure(args.curves)))
@@ -59,12 +60,16 @@ def main(argv=None) -> int:
     if args.compare:
         trees.append(("compare", args.compare))
     rows = []
-    for name, src in trees:
-        done = subprocess.run([sys.executable, os.path.abspath(__file__), "--child", "--curves", str(args.curves)],
-                              env={**os.environ, "PYTHONPATH": os.path.abspath(src)}, capture_output=True,
-                              text=True, timeout=args.timeout, check=True)
-        m = json.loads(done.stdout.strip().splitlines()[-1])
-        local, dask = m["local"], m["dask"]
+    runs: dict[str, list[dict]] = {name: [] for name, _ in trees}
+    for _ in range(max(1, args.repeats)):
+        for name, src in trees:
+            done = subprocess.run([sys.executable, os.path.abspath(__file__), "--child", "--curves", str(args.curves)],
+                                  env={**os.environ, "PYTHONPATH": os.path.abspath(src)}, capture_output=True,
+                                  text=True, timeout=args.timeout, check=True)
+            runs[name].append(json.loads(done.stdout.strip().splitlines()[-1]))
+    for name, _ in trees:
+        local = {key: min(r["local"][key] for r in runs[name]) for key in ("fixed_s", "build_s")}
+        dask = {key: min(r["dask"][key] for r in runs[name]) for key in ("fixed_s", "build_s")}
         row = {"section": "dask", "tree": name, "name": f"dask / local, 2 workers ({name})",
                "value": local["build_s"] / dask["build_s"], "unit": "x local",
                "with_fixed": (local["build_s"] + local["fixed_s"]) / (dask["build_s"] + dask["fixed_s"]),

@@ -66,3 +66,19 @@ def test_shared_curves_roundtrip_and_removal_on_error(tmp_path):
     assert list(tmp_path.iterdir()) == []
     np.testing.assert_array_equal(view[2:4], np.arange(6, dtype=np.float32).reshape(2, 3))   # outlives the file
     np.testing.assert_array_equal(view[[0, 1, 4, 5]], 0)
+
+
+def test_a_dask_cluster_built_elsewhere_sends_x_back_with_the_same_bytes(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    from functools import partial
+
+    from axionml.data.executor import DaskExecutor
+
+    cfg = compose_config([*SMALL, f"paths.data_dir={tmp_path}"])
+    remote = DaskExecutor(cluster=partial(distributed.LocalCluster, n_workers=1, threads_per_worker=1,
+                                          processes=False, dashboard_address=None))
+    assert not remote.shares_files and DaskExecutor().shares_files
+    sent = build_curve_set(cfg, "high", remote)
+    local = build_curve_set(cfg, "high", LocalExecutor(n_workers=1))
+    for name in ("x", "template", "snr_block"):
+        assert getattr(sent, name).tobytes() == getattr(local, name).tobytes(), name

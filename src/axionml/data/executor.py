@@ -208,6 +208,12 @@ class DaskExecutor(_Reentrant):
         self.client: Any = None
         self._cluster: Any = None
 
+    @property
+    def shares_files(self) -> bool:
+        """True for a ``LocalCluster`` started here: its workers write the builder's shared ``x`` in place
+        (:mod:`axionml.data.staging`); a scheduler elsewhere or a built cluster gets ``x`` sent back."""
+        return self.address is None and self.cluster_factory is None
+
     # ------------------------------------------------------------------ lifecycle
     def _start(self) -> None:
         try:
