@@ -5,10 +5,11 @@
 One tier set (20 x 8 channels, 256 epochs per block) is built in memory by
 :func:`axionml.data.build.build_curve_set` on ``executor=local`` (``data.n_workers=2``) and on
 ``executor=dask`` (a 2-worker ``LocalCluster``).  The Dask row splits its wall time into the fixed
-cost (cluster start and a warm-up build of two blocks: every worker imports axionml and builds its
-context) and the timed build on the warm cluster; the ratio is local time / Dask time of the timed
-build, and again with the fixed cost included.  ``--compare SRC`` runs the same measurement with
-``PYTHONPATH=SRC`` (another tree) in a child process, interleaved, so both come from the same load.
+cost (cluster start and a warm-up build of 16 blocks in 16 tasks, so that every worker, not just
+one, has imported axionml and built its context) and the timed build on the warm cluster; the ratio
+is local time / Dask time of the timed build, and again with the fixed cost included.
+``--compare SRC`` runs the same measurement with ``PYTHONPATH=SRC`` (another tree) in a child
+process, interleaved (``--repeats N``: best of N each), so both come from the same load.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ def measure(n_curves: int) -> dict:
     from axionml.data.executor import executor_from_config
 
     common = ["simulator=analytic", "observation.channels_per_tile=8", f"data.n_per_tier={n_curves}",
-              "data.epochs_per_block=256", "data.n_pretrain_pairs=256", "data.n_workers=2",
+              "data.epochs_per_block=256", "data.n_pretrain_pairs=2048", "data.n_workers=2",
               f"paths.data_dir={tempfile.gettempdir()}/axionml-bench-dask"]
     out = {}
     for name in ("local", "dask"):
@@ -51,7 +52,7 @@ def main(argv=None) -> int:
     parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--timeout", type=float, default=300.0)
-    parser.add_argument("--repeats", type=int, default=1, help="interleaved runs per tree; best of them")
+    parser.add_argument("--repeats", type=int, default=1, help="interleaved runs per tree (best of them)")
     args = parser.parse_args(argv)
     if args.child:
         print(json.dumps(measure(args.curves)))
