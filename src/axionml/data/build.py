@@ -124,23 +124,27 @@ def _block_seed(seed: int, which: str, index: int) -> np.random.SeedSequence:
 
 
 def _run_blocks(relevant_json: str, which: str, blocks: list[tuple[int, dict[str, np.ndarray], int]],
-                operator_dir: str | None = None, x_target: tuple[str, int, int] | None = None,
+                operator_dir: str | None = None, targets: dict[str, tuple[str, int, int]] | None = None,
                 ) -> list[dict[str, np.ndarray]]:
     """Worker entry point: simulate the given ``(block index, plan rows, first row)`` blocks.
 
     Each result holds the block's per-curve fields with its templates compact
-    (:func:`~axionml.data.blocks.simulate_rows` ``compact_template``); with ``x_target``
-    (:class:`~axionml.data.staging.SharedCurves`) ``x`` is written there in place instead of returned.
+    (:func:`~axionml.data.blocks.simulate_rows` ``compact_template``); with ``targets``
+    (``{"x": ..., "template": ...}`` of :class:`~axionml.data.staging.SharedCurves`) ``x`` and the
+    expanded templates are written there in place instead of returned.
     """
     ctx = _cached_context(relevant_json, operator_dir)
     seed = json.loads(relevant_json)["seed"]
     results = []
-    shared_x = None if x_target is None else open_rows(x_target)   # one map per chunk
+    shared = {key: open_rows(target) for key, target in (targets or {}).items()}   # one map per chunk
     for index, rows, first_row in blocks:
         res = simulate_rows(ctx, rows, _block_seed(seed, which, index), compact_template=True)
-        if shared_x is not None:
+        if shared:
             x = res.pop("x")
-            shared_x[first_row:first_row + x.shape[0]] = x
+            shared["x"][first_row:first_row + x.shape[0]] = x
+            draws, take = res.pop("template_draws"), res.pop("template_index")
+            signal_rows = np.flatnonzero(take >= 0)   # label-0 rows stay 0 (the file starts zeroed)
+            shared["template"][first_row + signal_rows] = draws[take[signal_rows]]
         results.append(res)
     return results
 
@@ -262,18 +266,20 @@ def build_curve_set(cfg: DictConfig, which: str, executor: Any = None) -> CurveS
     results: dict[int, dict[str, np.ndarray]] = {}
     executor = executor if executor is not None else executor_from_config(cfg)
     n_chan = int(np.size(ctx.signal.freqs_hz))
-    # local workers write x in place into one shared file-backed array; remote ones send it back
-    shared = SharedCurves(n, n_chan) if getattr(executor, "shares_files", False) else contextlib.nullcontext()
-    with shared as staged, executor, _progress() as progress:
+    # local workers write x and the templates in place into shared file-backed arrays; remote ones send them back
+    sharing = bool(getattr(executor, "shares_files", False))
+    shared_x = SharedCurves(n, n_chan) if sharing else contextlib.nullcontext()
+    shared_template = SharedCurves(n, n_chan) if sharing else contextlib.nullcontext()
+    with shared_x as staged, shared_template as staged_template, executor, _progress() as progress:
         n_workers = max(1, min(executor.workers(), len(blocks)))
         n_tasks = min(len(blocks), 8 * n_workers)   # fewer, larger tasks: per-task cost matters on Dask
         chunks = [blocks[i::n_tasks] for i in range(n_tasks)]   # strided: every task mixes the set
         log.info("building %s curve set %r: %d curves in %d blocks on up to %d %s worker(s)",
                  ctx.simulator.name, which, n, len(blocks), n_workers, executor.name)
         task = progress.add_task(f"{which} ({ctx.simulator.name})", total=n)
-        x_target = staged.target if staged is not None else None
+        targets = {"x": staged.target, "template": staged_template.target} if sharing else None
         outputs = executor.map(partial(_run_blocks, relevant_json, which, operator_dir=operator_dir,
-                                       x_target=x_target), chunks)
+                                       targets=targets), chunks)
         done, next_log = 0, 0.1
         for position, out in outputs:   # in order of completion (Dask), of submission (local)
             chunk = chunks[position]
@@ -287,12 +293,12 @@ def build_curve_set(cfg: DictConfig, which: str, executor: Any = None) -> CurveS
         ordered = [results[i] for i in range(len(blocks))]
         compact = ("x", "template_draws", "template_index")
         merged = {key: np.concatenate([res[key] for res in ordered]) for key in ordered[0] if key not in compact}
-        # a plain view of the shared map: it outlives the (unlinked) file, no copy
-        merged["x"] = np.asarray(staged.array) if staged is not None else np.concatenate([r["x"] for r in ordered])
-    merged["template"] = template = np.zeros((n, n_chan), dtype=np.float32)
-    for (_, _, first_row), res in zip(blocks, ordered):
-        template[first_row:first_row + res["template_index"].size] = expand_template(res["template_draws"],
-                                                                                     res["template_index"])
+        if sharing:   # plain views of the shared maps: they outlive the (unlinked) files, no copy
+            merged["x"], merged["template"] = np.asarray(staged.array), np.asarray(staged_template.array)
+    if not sharing:
+        merged["x"] = np.concatenate([r["x"] for r in ordered])
+        merged["template"] = np.concatenate([expand_template(r["template_draws"], r["template_index"])
+                                             for r in ordered])
     attrs = {
         "config_yaml": OmegaConf.to_yaml(OmegaConf.create(_array_config(relevant))),  # same file on any executor
         "config_hash": config_hash(cfg, which, relevant),

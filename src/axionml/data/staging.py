@@ -1,10 +1,10 @@
-"""A curve set's ``x`` in one file-backed array that every local worker writes its blocks into.
+"""A curve set's ``x`` (and ``template``) in file-backed arrays that every local worker writes its blocks into.
 
-Results of pool workers used to come back as pickles (the whole float32 ``x`` of every block, copied
-through a pipe and unpickled in the command's process).  :class:`SharedCurves` instead creates one
-``(n_curves, n_chan)`` float32 file in shared memory (``/dev/shm`` where the system has it, the
-system's temporary folder otherwise), each worker maps it (:func:`write_rows`) and writes its blocks
-in place at their row offsets, and only the small per-curve fields come back.  The file is removed
+Results of pool workers used to come back as pickles (the whole float32 ``x`` and ``template`` of
+every block, copied through a pipe and unpickled in the command's process).  :class:`SharedCurves`
+instead creates one ``(n_curves, n_chan)`` float32 file in shared memory (``/dev/shm`` where the
+system has it, the system's temporary folder otherwise), each worker maps it (:func:`open_rows`)
+and writes its blocks in place at their row offsets, and only the small per-curve fields come back.  The file is removed
 when the ``with`` block ends, however it ends (an error, ``KeyboardInterrupt``), so a failed build
 leaves nothing behind; the set's HDF5 file is still written only afterwards, atomically
 (:meth:`axionml.data.curves.CurveSet.save`).
