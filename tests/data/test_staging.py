@@ -82,3 +82,21 @@ def test_a_dask_cluster_built_elsewhere_sends_x_back_with_the_same_bytes(tmp_pat
     local = build_curve_set(cfg, "high", LocalExecutor(n_workers=1))
     for name in ("x", "template", "snr_block"):
         assert getattr(sent, name).tobytes() == getattr(local, name).tobytes(), name
+
+
+def test_a_killed_builds_staging_file_is_removed_by_the_next_build(tmp_path):
+    import subprocess
+    import sys
+
+    from axionml.data.staging import remove_stale
+
+    ended = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True,
+                           check=True).stdout.strip()
+    stale = tmp_path / f"{STAGING_PREFIX}{ended}-abc.f32"
+    alive = tmp_path / f"{STAGING_PREFIX}{os.getppid()}-abc.f32"
+    stale.write_bytes(b"\0" * 64)
+    alive.write_bytes(b"\0" * 64)
+    with SharedCurves(2, 2, folder=tmp_path):
+        pass
+    assert not stale.exists() and alive.exists()
+    assert remove_stale(tmp_path) == []

@@ -6,7 +6,8 @@ instead creates one ``(n_curves, n_chan)`` float32 file in shared memory (``/dev
 system has it, the system's temporary folder otherwise), each worker maps it (:func:`open_rows`)
 and writes its blocks in place at their row offsets, and only the small per-curve fields come back.  The file is removed
 when the ``with`` block ends, however it ends (an error, ``KeyboardInterrupt``), so a failed build
-leaves nothing behind; the set's HDF5 file is still written only afterwards, atomically
+leaves nothing behind (a killed one's file, named by its process id, is removed by the next build:
+:func:`remove_stale`); the set's HDF5 file is still written only afterwards, atomically
 (:meth:`axionml.data.curves.CurveSet.save`).
 """
 
@@ -32,6 +33,23 @@ def staging_folder() -> Path:
     return Path(tempfile.gettempdir())
 
 
+def remove_stale(folder: str | os.PathLike) -> list[Path]:
+    """Remove staging files in ``folder`` whose process has ended (killed builds); return what was removed."""
+    removed = []
+    for path in Path(folder).glob(f"{STAGING_PREFIX}*-*.f32"):
+        pid_text = path.name[len(STAGING_PREFIX):].split("-", 1)[0]
+        if not pid_text.isdigit() or int(pid_text) == os.getpid():
+            continue
+        try:
+            os.kill(int(pid_text), 0)
+        except ProcessLookupError:
+            path.unlink(missing_ok=True)
+            removed.append(path)
+        except (PermissionError, OverflowError):   # alive (another user's) or not a process id
+            continue
+    return removed
+
+
 class SharedCurves:
     """``with SharedCurves(n, n_chan) as shared:`` a float32 ``(n, n_chan)`` array backed by a file.
 
@@ -46,6 +64,7 @@ class SharedCurves:
         self.array: np.ndarray | None = None
 
     def __enter__(self) -> SharedCurves:
+        remove_stale(self.folder)
         fd, name = tempfile.mkstemp(prefix=f"{STAGING_PREFIX}{os.getpid()}-", suffix=".f32", dir=self.folder)
         self.path = Path(name)
         try:
