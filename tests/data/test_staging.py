@@ -100,3 +100,19 @@ def test_a_killed_builds_staging_file_is_removed_by_the_next_build(tmp_path):
         pass
     assert not stale.exists() and alive.exists()
     assert remove_stale(tmp_path) == []
+
+
+def test_a_full_first_folder_falls_back_and_no_room_anywhere_is_one_clear_error(tmp_path):
+    from axionml.exceptions import OutputSpaceError
+    from tmpfs import mounted_tmpfs
+
+    with mounted_tmpfs(tmp_path / "tiny", size="64k") as tiny:
+        with SharedCurves(1000, 160, folder=tiny, fallbacks=(tmp_path,)) as shared:   # 640 kB: not in 64 kB
+            assert shared.path.parent == tmp_path
+            write_rows(shared.target, 999, np.ones((1, 160), dtype=np.float32))
+        with pytest.raises(OutputSpaceError, match="no room"):
+            with SharedCurves(1000, 160, folder=tiny):
+                pass
+        assert list(tiny.iterdir()) == []
+        with SharedCurves(10, 160, folder=tiny) as small:   # 6.4 kB fits
+            assert small.path.parent == tiny

@@ -13,11 +13,14 @@ leaves nothing behind (a killed one's file, named by its process id, is removed 
 
 from __future__ import annotations
 
+import errno
 import os
 import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from axionml.exceptions import OutputSpaceError
 
 #: Prefix of the staging files (``<folder>/axionml-x-<pid>-<random>.f32``).
 STAGING_PREFIX = "axionml-x-"
@@ -25,12 +28,17 @@ STAGING_PREFIX = "axionml-x-"
 _OWN: dict[str, np.ndarray] = {}
 
 
-def staging_folder() -> Path:
-    """``/dev/shm`` when it is a writable folder (memory, no disk writes), else the temporary folder."""
+def staging_folders() -> list[Path]:
+    """Where staging files may go, in order: ``/dev/shm`` when it is a writable folder (memory, no disk
+    writes), then the temporary folder."""
     shm = Path("/dev/shm")
-    if shm.is_dir() and os.access(shm, os.W_OK):
-        return shm
-    return Path(tempfile.gettempdir())
+    folders = [shm] if shm.is_dir() and os.access(shm, os.W_OK) else []
+    return folders + [Path(tempfile.gettempdir())]
+
+
+def staging_folder() -> Path:
+    """The first of :func:`staging_folders`."""
+    return staging_folders()[0]
 
 
 def remove_stale(folder: str | os.PathLike) -> list[Path]:
@@ -57,20 +65,48 @@ class SharedCurves:
     the parent's view.  The file is unlinked on exit.
     """
 
-    def __init__(self, n_curves: int, n_chan: int, folder: str | os.PathLike | None = None):
+    def __init__(self, n_curves: int, n_chan: int, folder: str | os.PathLike | None = None,
+                 fallbacks: tuple[str | os.PathLike, ...] = ()):
         self.shape = (int(n_curves), int(n_chan))
-        self.folder = Path(folder) if folder is not None else staging_folder()
+        # the first folder with room is used (default: staging_folders())
+        self.folders = [Path(f) for f in (folder, *fallbacks)] if folder is not None else staging_folders()
         self.path: Path | None = None
         self.array: np.ndarray | None = None
 
-    def __enter__(self) -> SharedCurves:
-        remove_stale(self.folder)
-        fd, name = tempfile.mkstemp(prefix=f"{STAGING_PREFIX}{os.getpid()}-", suffix=".f32", dir=self.folder)
-        self.path = Path(name)
+    def _reserve(self, folder: Path, n_bytes: int) -> Path | None:
+        """A staging file in ``folder`` with ``n_bytes`` reserved (so that a full ``/dev/shm`` is an error here,
+        not a SIGBUS in a worker); None when the folder has no room."""
+        remove_stale(folder)
+        fd, name = tempfile.mkstemp(prefix=f"{STAGING_PREFIX}{os.getpid()}-", suffix=".f32", dir=folder)
+        path = Path(name)
         try:
-            os.ftruncate(fd, self.shape[0] * self.shape[1] * 4)   # sparse: pages appear as workers write
+            try:
+                if n_bytes:
+                    os.posix_fallocate(fd, 0, n_bytes)
+            except OSError as err:
+                if err.errno in (errno.ENOSPC, errno.EDQUOT):
+                    path.unlink(missing_ok=True)
+                    return None
+                if err.errno not in (errno.EOPNOTSUPP, errno.EINVAL):
+                    raise
+                os.ftruncate(fd, n_bytes)   # a file system without fallocate
+        except BaseException:
+            path.unlink(missing_ok=True)
+            raise
         finally:
             os.close(fd)
+        return path
+
+    def __enter__(self) -> SharedCurves:
+        n_bytes = self.shape[0] * self.shape[1] * 4
+        for folder in self.folders:
+            self.path = self._reserve(folder, n_bytes)
+            if self.path is not None:
+                break
+        else:
+            raise OutputSpaceError(str(self.folders[-1]), f"no room for a {n_bytes / 2**20:.0f} MiB staging array of "
+                                   f"the curve set in {', '.join(map(str, self.folders))}",
+                                   "free space there (or a smaller set)")
         try:
             self.array = np.memmap(self.path, dtype=np.float32, mode="r+", shape=self.shape)
         except BaseException:
