@@ -117,6 +117,10 @@ def ratios(rows: list[dict]) -> list[tuple[str, float, str]]:
         if section == "generation_floor" and row.get("tree", "this tree") == "this tree":
             bound = 3.0 if row["level"] == "analytic" else 4.0
             verdict = ("meets" if row["value"] <= bound else "misses") + f" ≤ {bound:g}× its floor"
+            if "refit_floor" in row:   # toa: judged against its refit floor (the numpy+h5py one is ~0.02 s)
+                verdict, refit = "no target (see the refit floor)", row["refit_floor"]
+                out.append((f"{row['level']}: build-data / refit floor", refit,
+                            ("meets" if refit <= bound else "misses") + f" ≤ {bound:g}× its floor"))
             out.append((f"{row['level']}: build-data / numpy+h5py floor", row["value"], verdict))
         elif section == "dask" and row.get("tree", "this tree") == "this tree":
             verdict = ("meets" if row["value"] >= 0.85 else "misses") + " ≥ 0.85"

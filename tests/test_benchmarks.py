@@ -107,3 +107,11 @@ def test_ratios_against_the_same_run_floors(run_all):
     assert got["toa: build-data / numpy+h5py floor"] == (4.5, "misses ≤ 4× its floor")   # the compare row is not judged
     assert got["Dask / local, long analytic build (fixed cost apart; with it 0.70)"] == (0.9, "meets ≥ 0.85")
     assert got["paper model training / matmul rate: batch 32, fp32"] == (0.46, "misses ≥ 0.5")
+
+
+def test_toa_is_judged_against_its_refit_floor(run_all):
+    rows = [{"section": "generation_floor", "level": "toa", "tree": "this tree", "name": "t", "value": 150.0,
+             "refit_floor": 3.1, "unit": "x floor"}]
+    got = {what: (ratio, verdict) for what, ratio, verdict in run_all.ratios(rows)}
+    assert got["toa: build-data / refit floor"] == (3.1, "meets ≤ 4× its floor")
+    assert got["toa: build-data / numpy+h5py floor"] == (150.0, "no target (see the refit floor)")
