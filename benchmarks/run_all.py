@@ -15,7 +15,7 @@ before and after, the commit.  The table replaces the block between the ``bench:
 (notes from single scripts) is kept.
 
 Ratios against floors measured in the same run: ``bench_generation_floor.py`` (build-data / the
-numpy+h5py floor of the same set: ≤ 3× analytic, ≤ 4× toa), ``bench_dask.py`` (Dask / local on a
+numpy+h5py floor of the same set: ≤ 3× analytic; toa: ≤ 4× its refit floor), ``bench_dask.py`` (Dask / local on a
 long analytic build, fixed cost reported apart: ≥ 0.85) and ``bench_cpu_recipe.py`` (paper-model
 training FLOP/s / the fp32 matmul rate of the same process: ≥ 0.5).  The machine's CPU model heads
 the table: numbers from two different CPUs are never compared.
