@@ -25,6 +25,7 @@ when every dataset still has the SHA-256 stored at write time; a damaged or olde
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import logging
@@ -36,9 +37,10 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from axionml.data.blocks import BuildContext, build_context, simulate_rows
+from axionml.data.blocks import BuildContext, build_context, expand_template, simulate_rows
 from axionml.data.curves import CurveSet
 from axionml.data.plan import make_plan, which_key
+from axionml.data.staging import SharedCurves, open_rows
 from axionml.data.tiers import load_spec
 from axionml.exceptions import ConfigError, require_int
 from axionml.simulate.base import TimingBlock
@@ -121,12 +123,30 @@ def _block_seed(seed: int, which: str, index: int) -> np.random.SeedSequence:
     return np.random.SeedSequence(seed, spawn_key=(which_key(which), 1, index))
 
 
-def _run_blocks(relevant_json: str, which: str, blocks: list[tuple[int, dict[str, np.ndarray]]],
-                operator_dir: str | None = None) -> list[dict[str, np.ndarray]]:
-    """Worker entry point: simulate the given ``(block index, plan rows)`` pairs."""
+def _run_blocks(relevant_json: str, which: str, blocks: list[tuple[int, dict[str, np.ndarray], int]],
+                operator_dir: str | None = None, targets: dict[str, tuple[str, int, int]] | None = None,
+                ) -> list[dict[str, np.ndarray]]:
+    """Worker entry point: simulate the given ``(block index, plan rows, first row)`` blocks.
+
+    Each result holds the block's per-curve fields with its templates compact
+    (:func:`~axionml.data.blocks.simulate_rows` ``compact_template``); with ``targets``
+    (``{"x": ..., "template": ...}`` of :class:`~axionml.data.staging.SharedCurves`) ``x`` and the
+    expanded templates are written there in place instead of returned.
+    """
     ctx = _cached_context(relevant_json, operator_dir)
     seed = json.loads(relevant_json)["seed"]
-    return [simulate_rows(ctx, rows, _block_seed(seed, which, index)) for index, rows in blocks]
+    results = []
+    shared = {key: open_rows(target) for key, target in (targets or {}).items()}   # one map per chunk
+    for index, rows, first_row in blocks:
+        res = simulate_rows(ctx, rows, _block_seed(seed, which, index), compact_template=True)
+        if shared:
+            x = res.pop("x")
+            shared["x"][first_row:first_row + x.shape[0]] = x
+            draws, take = res.pop("template_draws"), res.pop("template_index")
+            signal_rows = np.flatnonzero(take >= 0)   # label-0 rows stay 0 (the file starts zeroed)
+            shared["template"][first_row + signal_rows] = draws[take[signal_rows]]
+        results.append(res)
+    return results
 
 
 class _NoProgress:
@@ -234,7 +254,9 @@ def build_curve_set(cfg: DictConfig, which: str, executor: Any = None) -> CurveS
     plan = make_plan(spec, ctx.injection, which, relevant["seed"])
     n = plan.label.size
     blocks = [(index, plan.rows(index)) for index in range(plan.n_blocks)]
-    sizes = {int((~rows["noiseless"]).sum()) for _, rows in blocks}
+    first_rows = np.concatenate([[0], np.cumsum([rows["label"].size for _, rows in blocks])]).tolist()
+    blocks = [(index, rows, first_rows[index]) for index, rows in blocks]
+    sizes = {int((~rows["noiseless"]).sum()) for _, rows, _ in blocks}
     min_epochs = 2 if ctx.denoiser.removes_red_noise else 1
     if min(sizes) < min_epochs:
         raise ConfigError("data.epochs_per_block", f"{spec.epochs_per_block} gives blocks of {min(sizes)} epoch(s) "
@@ -243,26 +265,40 @@ def build_curve_set(cfg: DictConfig, which: str, executor: Any = None) -> CurveS
     _prepare_operators(ctx, sizes)
     results: dict[int, dict[str, np.ndarray]] = {}
     executor = executor if executor is not None else executor_from_config(cfg)
-    with executor, _progress() as progress:
+    n_chan = int(np.size(ctx.signal.freqs_hz))
+    # local workers write x and the templates in place into shared file-backed arrays; remote ones send them back
+    sharing = bool(getattr(executor, "shares_files", False))
+    shared_x = SharedCurves(n, n_chan) if sharing else contextlib.nullcontext()
+    shared_template = SharedCurves(n, n_chan) if sharing else contextlib.nullcontext()
+    with shared_x as staged, shared_template as staged_template, executor, _progress() as progress:
         n_workers = max(1, min(executor.workers(), len(blocks)))
         n_tasks = min(len(blocks), 8 * n_workers)   # fewer, larger tasks: per-task cost matters on Dask
         chunks = [blocks[i::n_tasks] for i in range(n_tasks)]   # strided: every task mixes the set
         log.info("building %s curve set %r: %d curves in %d blocks on up to %d %s worker(s)",
                  ctx.simulator.name, which, n, len(blocks), n_workers, executor.name)
         task = progress.add_task(f"{which} ({ctx.simulator.name})", total=n)
-        outputs = executor.map(partial(_run_blocks, relevant_json, which, operator_dir=operator_dir), chunks)
+        targets = {"x": staged.target, "template": staged_template.target} if sharing else None
+        outputs = executor.map(partial(_run_blocks, relevant_json, which, operator_dir=operator_dir,
+                                       targets=targets), chunks)
         done, next_log = 0, 0.1
         for position, out in outputs:   # in order of completion (Dask), of submission (local)
             chunk = chunks[position]
-            for (index, rows), res in zip(chunk, out):
+            for (index, rows, _), res in zip(chunk, out):
                 results[index] = res
                 progress.advance(task, rows["label"].size)
                 done += rows["label"].size
             if progress.disable and done / n >= next_log:   # no terminal: log every 10% instead
                 log.info("%s: %d / %d curves", which, done, n)
                 next_log = np.floor(done / n * 10) / 10 + 0.1
-    ordered = [results[i] for i in range(len(blocks))]
-    merged = {key: np.concatenate([res[key] for res in ordered]) for key in ordered[0]}
+        ordered = [results[i] for i in range(len(blocks))]
+        compact = ("x", "template_draws", "template_index")
+        merged = {key: np.concatenate([res[key] for res in ordered]) for key in ordered[0] if key not in compact}
+        if sharing:   # plain views of the shared maps: they outlive the (unlinked) files, no copy
+            merged["x"], merged["template"] = np.asarray(staged.array), np.asarray(staged_template.array)
+    if not sharing:
+        merged["x"] = np.concatenate([r["x"] for r in ordered])
+        merged["template"] = np.concatenate([expand_template(r["template_draws"], r["template_index"])
+                                             for r in ordered])
     attrs = {
         "config_yaml": OmegaConf.to_yaml(OmegaConf.create(_array_config(relevant))),  # same file on any executor
         "config_hash": config_hash(cfg, which, relevant),
