@@ -115,3 +115,11 @@ def test_ratios_against_the_same_run_floors(run_all):
     assert got["paper model fp32: 2 DDP processes / 1 process, 1 thread (wall)"] == (1.8, "no target")
     assert got["paper model fp32: 1 process, 2 threads / 1 process, 1 thread (wall)"] == (0.4, "no target")
     assert not any(what.startswith("paper model bf16") for what in got)     # a stopped variant has no ratio
+
+
+def test_toa_is_judged_against_its_refit_floor(run_all):
+    rows = [{"section": "generation_floor", "level": "toa", "tree": "this tree", "name": "t", "value": 150.0,
+             "refit_floor": 3.1, "unit": "x floor"}]
+    got = {what: (ratio, verdict) for what, ratio, verdict in run_all.ratios(rows)}
+    assert got["toa: build-data / refit floor"] == (3.1, "meets ≤ 4× its floor")
+    assert got["toa: build-data / numpy+h5py floor"] == (150.0, "no target (see the refit floor)")

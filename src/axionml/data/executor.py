@@ -107,6 +107,8 @@ class LocalExecutor(_Reentrant):
     """
 
     name = "local"
+    #: Workers share this machine's files: the builder's shared ``x`` (:mod:`axionml.data.staging`) reaches them.
+    shares_files = True
 
     def __init__(self, n_workers: int | None = None):
         super().__init__()
@@ -205,6 +207,12 @@ class DaskExecutor(_Reentrant):
         self.dashboard_address = dashboard_address
         self.client: Any = None
         self._cluster: Any = None
+
+    @property
+    def shares_files(self) -> bool:
+        """True for a ``LocalCluster`` started here: its workers write the builder's shared ``x`` in place
+        (:mod:`axionml.data.staging`); a scheduler elsewhere or a built cluster gets ``x`` sent back."""
+        return self.address is None and self.cluster_factory is None
 
     # ------------------------------------------------------------------ lifecycle
     def _start(self) -> None:
