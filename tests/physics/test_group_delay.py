@@ -206,3 +206,18 @@ def test_per_toa_delays_broadcast_frequency_width_and_epoch():
     np.testing.assert_allclose(together, np.ravel(one_by_one), rtol=1e-13)
     still = PhysicsSettings(velocity={"ra": "18:57:36.39", "dec": "09:43:17.2"}).delay(freqs, 1.16e-5, 1e-3, widths)
     assert not np.allclose(together, still, rtol=1e-6, atol=0)   # the Earth's motion moves the line
+
+
+@pytest.mark.parametrize("sigma", [5e-324, 2.2e-311, 1e-300, 1e-20])
+def test_a_vanishing_dispersion_gives_the_unsmeared_line_not_nan(sigma):
+    """σ_β → 0 (down to subnormal values, where z = Δ/σ_β overflows): the smeared phase, group delay, channel
+    mean and optical depth are finite and equal the unsmeared ones off the line."""
+    e = np.array([0.4e-5, 0.9e-5, 1.3e-5, 2.0e-4])
+    m, beta0 = 2.0e-5, 1e-3
+    np.testing.assert_allclose(smeared_phase_s_ev(e, m, sigma, beta0), smeared_phase_s_ev(e, m, 0.0, beta0),
+                               rtol=1e-12)
+    np.testing.assert_allclose(smeared_group_delay_s(e, m, sigma, beta0), smeared_group_delay_s(e, m, 0.0, beta0),
+                               rtol=1e-12)
+    mean = channel_mean_delay_s(e, 1.01 * e, m, sigma, beta0)
+    np.testing.assert_allclose(mean, channel_mean_delay_s(e, 1.01 * e, m, 0.0, beta0), rtol=1e-12)
+    assert np.all(optical_depth(e, 1.01 * e, m, sigma, beta0) == 0.0)

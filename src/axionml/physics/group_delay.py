@@ -69,6 +69,17 @@ def group_delay_s(energy_ev, m_a_ev, prefactor_s_ev2=1.0):
         return prefactor_s_ev2 * (4 * e**2 + m**2) / ((2 * e - m) * (2 * e + m)) ** 2
 
 
+#: |z| beyond which the Dawson function is its asymptote 1/(2z) to double precision (next term 1/(4z³)),
+#: so the smeared line equals the unsmeared one there; also what keeps a subnormal σ_β from overflowing z.
+_Z_ASYMPTOTIC = 1e8
+
+
+def _far_from_the_line(z_minus, z_plus):
+    """True where both Dawson arguments are in the asymptotic regime (or σ_β = 0 made them infinite)."""
+    with np.errstate(invalid="ignore"):
+        return ~(np.abs(z_minus) <= _Z_ASYMPTOTIC) & ~(np.abs(z_plus) <= _Z_ASYMPTOTIC)
+
+
 def _z_pair(e, m, sigma_beta, beta0):
     scale = np.sqrt(2.0) * sigma_beta
     half = m / (2 * e)
@@ -95,10 +106,13 @@ def smeared_phase_s_ev(energy_ev, m_a_ev, sigma_beta, beta0=0.0, prefactor_s_ev2
     m = np.asarray(m_a_ev, dtype=float)
     sig = np.asarray(sigma_beta, dtype=float)
     b0 = np.asarray(beta0, dtype=float)
+    unsmeared = phase_s_ev(e * (1 - b0), m, prefactor_s_ev2)
     if np.all(sig == 0):
-        return phase_s_ev(e * (1 - b0), m, prefactor_s_ev2)
-    z_minus, z_plus, _, scale = _z_pair(e, m, sig, b0)
-    return -prefactor_s_ev2 / (8 * e) * (2.0 / scale) * (_dawsn(z_minus) + _dawsn(z_plus))
+        return unsmeared
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        z_minus, z_plus, _, scale = _z_pair(e, m, sig, b0)
+        smeared = -prefactor_s_ev2 / (8 * e) * (2.0 / scale) * (_dawsn(z_minus) + _dawsn(z_plus))
+    return np.where(_far_from_the_line(z_minus, z_plus), unsmeared, smeared)
 
 
 def smeared_group_delay_s(energy_ev, m_a_ev, sigma_beta, beta0=0.0, prefactor_s_ev2=1.0):
@@ -107,14 +121,17 @@ def smeared_group_delay_s(energy_ev, m_a_ev, sigma_beta, beta0=0.0, prefactor_s_
     m = np.asarray(m_a_ev, dtype=float)
     sig = np.asarray(sigma_beta, dtype=float)
     b0 = np.asarray(beta0, dtype=float)
+    unsmeared = (1 - b0) * group_delay_s(e * (1 - b0), m, prefactor_s_ev2)
     if np.all(sig == 0):
-        return (1 - b0) * group_delay_s(e * (1 - b0), m, prefactor_s_ev2)
-    z_minus, z_plus, half, scale = _z_pair(e, m, sig, b0)
-    f_minus, f_plus = _dawsn(z_minus), _dawsn(z_plus)
-    dz = half / (e * scale)                       # dz₋/dE = +dz, dz₊/dE = −dz
-    d_f = (1 - 2 * z_minus * f_minus) * dz - (1 - 2 * z_plus * f_plus) * dz
-    d_inner = d_f / e - (f_minus + f_plus) / e**2     # d/dE of (F₋ + F₊)/E
-    return -prefactor_s_ev2 / 8 * (2.0 / scale) * d_inner
+        return unsmeared
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        z_minus, z_plus, half, scale = _z_pair(e, m, sig, b0)
+        f_minus, f_plus = _dawsn(z_minus), _dawsn(z_plus)
+        dz = half / (e * scale)                       # dz₋/dE = +dz, dz₊/dE = −dz
+        d_f = (1 - 2 * z_minus * f_minus) * dz - (1 - 2 * z_plus * f_plus) * dz
+        d_inner = d_f / e - (f_minus + f_plus) / e**2     # d/dE of (F₋ + F₊)/E
+        smeared = -prefactor_s_ev2 / 8 * (2.0 / scale) * d_inner
+    return np.where(_far_from_the_line(z_minus, z_plus), unsmeared, smeared)
 
 
 def _edge_kernel(rolloff: float):
@@ -164,9 +181,11 @@ def optical_depth(e_lo_ev, e_hi_ev, m_a_ev, sigma_beta, beta0=0.0, prefactor_s_e
     e = np.clip(line, lo, hi)
     if np.all(sig == 0):
         return np.where((lo <= line) & (line <= hi), np.inf, 0.0) + 0 * e
-    z_minus = (1 - m / (2 * e) - b0) / (np.sqrt(2.0) * sig)
-    im = prefactor_s_ev2 / (8 * e) * (np.sqrt(np.pi / 2) / sig) * np.exp(-z_minus**2)   # π × the Gaussian pdf
-    return im / HBAR_EV_S
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        z_minus = (1 - m / (2 * e) - b0) / (np.sqrt(2.0) * sig)
+        im = prefactor_s_ev2 / (8 * e) * (np.sqrt(np.pi / 2) / sig) * np.exp(-z_minus**2)   # π × the Gaussian pdf
+    # exp(−z²) is 0 in double precision beyond |z| ≈ 27; a subnormal σ_β would otherwise give inf × 0 there
+    return np.where(np.abs(z_minus) > 40.0, 0.0, im) / HBAR_EV_S
 
 
 def relative_group_delay_s(freqs_hz, m_a_ev, *, ref_freq_hz, slope_ev_s, channel_width_hz=None, sigma_beta=0.0,
