@@ -42,6 +42,7 @@ likelihood:                   # static signal across the pulsars of each backend
   fd_order: 1
   pulsar_pattern: false       # true: a per-pulsar channel pattern beside the backend's shared one
   pattern_width: profile      # pattern prior width: profile (per mass, amplitude profiled) | null (once, at a = 0)
+  template_ecorr: true        # templates decorrelated for ECORR like the residuals (false: binned only)
   halo:
     profile: nfw              # nfw (rho(R_sun) = physics.rho_gev_cm3) | uniform (the paper's rho*D)
     scale_radius_kpc: 20.0

@@ -281,6 +281,7 @@ def run(cfg: DictConfig) -> list[Path]:
             report.write_csv_atomic(stage / "static.limits.csv", [row for s in static for row in s.rows()])
             report.write_json_atomic(stage / "static.summary.json",
                                      static_summary(static, settings.limits.report_positions))
+            report.write_csv_atomic(stage / "static.information.csv", [r for s in static for r in s.information_rows()])
         if coverage:
             report.write_csv_atomic(stage / "coverage.csv", [p.row() for p in coverage])
         if selection:

@@ -8,7 +8,8 @@ For one backend grid (every pulsar on it), at the masses of the band positions a
    by a random sign (the others: noise realisations that keep each epoch's real noise, jitter and tails
    but not a static pattern) — and adds ``a_inj`` times the pulsar's own per-TOA template
    (:func:`~axionml.realdata.likelihood.static_template_s`, before binning);
-2. bins the TOAs (:func:`~axionml.realdata.epochs.bin_epochs`), applies the outlier-epoch rule
+2. bins the TOAs (:func:`~axionml.realdata.epochs.bin_epochs`; with ``realdata.ecorr`` decorrelated for the
+   par's ECORR, templates alike, as the analysis does), applies the outlier-epoch rule
    (:func:`~axionml.realdata.robust.drop_outlier_epochs`), refits the noise model, applies the whiteness
    gate (:func:`~axionml.realdata.robust.whiteness_gate`) and refits the static likelihood (pattern
    width included) at the injected mass.
@@ -28,6 +29,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from axionml.exceptions import DataFileError
+from axionml.realdata.ecorr import decorrelate
 from axionml.realdata.epochs import bin_epochs, select_toas
 from axionml.realdata.halo import line_of_sight
 from axionml.realdata.likelihood import fit_static, pulsar_terms, static_template_s
@@ -79,7 +81,12 @@ class _Pulsar:
 def _replay(p: _Pulsar, resid_s: np.ndarray, physics, m_a_ev: float, lik):
     """Steps 2 of the module docstring for one pulsar: ``(terms | None, kept share, gate passed)``."""
     s, d = p.settings, p.data
-    curves = bin_epochs(resid_s, d.sigma_s[p.select], d.freq_hz[p.select], d.mjd[p.select], s.grid)
+    column = getattr(d, "ecorr_column", None)                              # ECORR as the analysis applies it
+    extra = (np.asarray(column)[p.select], np.asarray(d.ecorr_s)[p.select]) \
+        if s.ecorr and column is not None and np.any(np.asarray(column)[p.select] >= 0) else ()
+    curves = bin_epochs(resid_s, d.sigma_s[p.select], d.freq_hz[p.select], d.mjd[p.select], s.grid, *extra)
+    if extra:
+        curves, _ = decorrelate(curves, s.nuisance)
     n_binned = curves.n_epochs
     try:
         curves, _ = drop_outlier_epochs(curves, s.nuisance, s.noise, s.check, s.grid.min_epochs)
@@ -94,7 +101,8 @@ def _replay(p: _Pulsar, resid_s: np.ndarray, physics, m_a_ev: float, lik):
     from axionml.realdata.static import binned_templates
 
     usable = curves.mask.sum(axis=1) > lik.nuisance.n_params              # as in static_inputs
-    templates = binned_templates(physics, d, s.grid, curves.mjd[usable], np.array([m_a_ev]), p.los)
+    templates = binned_templates(physics, d, s.grid, curves.mjd[usable], np.array([m_a_ev]), p.los,
+                                 ecorr_nuisance=s.nuisance if extra and lik.template_ecorr else None)
     terms = pulsar_terms(d.psr, p.los, lik.nuisance, curves.freqs_hz, curves.resid_s[usable],
                          noise.scale_s(curves.sigma_s)[usable], curves.mask[usable], templates)
     return terms, curves.n_epochs / n_binned, gate

@@ -27,7 +27,10 @@ a channel vector on the P block and on pulsar ``p``'s Q block) gives, per mass,
     σ_â⁻² = Σ_p q_p − u_θᵀ Ψ⁻¹ u_θ,        â = σ_â² (Σ_p g_p − u_θᵀ Ψ⁻¹ y_θ),
 
 ``u_θ = Σ_p E_p v_p``, ``y_θ = Σ_p E_p w_p``, and ``−2 log L(σ) = Σ rᵀΠr − y_θᵀΨ⁻¹y_θ + log det Λ + log det Ψ``
-(at ``a = 0``).  Without pattern terms: ``â = Σg/Σq``, ``σ_â = (Σq)^{-1/2}``; the ratio of the two σ_â is
+(at ``a = 0``).  This is never formed as one dense ``(1 + n)·K`` block: :mod:`axionml.realdata.marginal`
+marginalises each pulsar's ``Q_p`` in its own eigenbasis and ``P`` in the eigenbasis of the reduced sum, once
+per σ_Q, so trial widths, masses and sign-flip nulls cost O(K) each (the same numbers).
+Without pattern terms: ``â = Σg/Σq``, ``σ_â = (Σq)^{-1/2}``; the ratio of the two σ_â is
 the *inflation* the pattern terms cost.  The 95% limit is the power-constrained
 ``a₉₅ = max(â, 0) + 1.645 σ_â`` (:func:`~axionml.realdata.limits.upper_limit`), ``1/f_a < √a₉₅``.
 
@@ -43,10 +46,10 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.linalg import cho_factor, cho_solve
 
 from axionml.exceptions import ConfigError
 from axionml.realdata.halo import LineOfSight
+from axionml.realdata.marginal import PatternMarginal, Reduced
 from axionml.realdata.nuisance import Nuisance
 
 #: Bounds of the fitted pattern prior widths (µs).
@@ -147,67 +150,30 @@ class StaticFit:
         return self.a_sigma / self.a_sigma_no_pattern
 
 
-def _system(pulsars: list[PulsarTerms], sigma_p: float, sigma_q: float | None):
-    """``(Ψ, place)``: the pattern normal matrix and ``place(vectors_per_pulsar)`` stacking (…, K) arrays on θ."""
-    k = pulsars[0].A.shape[0]
-    n_blocks = 1 + (len(pulsars) if sigma_q is not None else 0)
-    psi = np.zeros((n_blocks * k, n_blocks * k))
-    psi[:k, :k] = np.eye(k) / sigma_p**2 + sum(p.A for p in pulsars)
-    if sigma_q is not None:
-        for i, p in enumerate(pulsars, start=1):
-            blk = slice(i * k, (i + 1) * k)
-            psi[:k, blk] = psi[blk, :k] = p.A
-            psi[blk, blk] = p.A + np.eye(k) / sigma_q**2
-
-    def place(vectors: list[np.ndarray]) -> np.ndarray:
-        lead = vectors[0].shape[:-1]
-        out = np.zeros(lead + (n_blocks * k,))
-        out[..., :k] = sum(vectors)
-        if sigma_q is not None:
-            for i, v in enumerate(vectors, start=1):
-                out[..., i * k:(i + 1) * k] = v
-        return out
-
-    return psi, place, n_blocks * k
+def minus2_log_l(marginal: PatternMarginal, wt: np.ndarray, sigma_p: float, sigma_q: float | None) -> float:
+    """``−2 log L`` at ``a = 0`` with the pattern marginalised (module docstring) for the projected data ``wt``
+    (:meth:`~axionml.realdata.marginal.PatternMarginal.data`)."""
+    return marginal.minus2_log_l(wt, sigma_p, sigma_q)
 
 
-def minus2_log_l(pulsars: list[PulsarTerms], w: list[np.ndarray], rr: float, sigma_p: float,
-                 sigma_q: float | None) -> float:
-    """``−2 log L`` at ``a = 0`` with the pattern marginalised (module docstring), for data vectors ``w`` (K,) per
-    pulsar."""
-    psi, place, n_par = _system(pulsars, sigma_p, sigma_q)
-    k = pulsars[0].A.shape[0]
-    chol = cho_factor(psi)
-    y = place(w)
-    log_det_lambda = 2 * k * np.log(sigma_p) + (2 * (n_par - k) * np.log(sigma_q) if sigma_q is not None else 0.0)
-    return float(rr - y @ cho_solve(chol, y) + log_det_lambda + 2 * np.sum(np.log(np.diag(chol[0]))))
-
-
-def fit_widths(pulsars: list[PulsarTerms], w: list[np.ndarray], rr: float,
-               pulsar_pattern: bool) -> tuple[float, float | None]:
+def fit_widths(marginal: PatternMarginal, wt: np.ndarray, pulsar_pattern: bool) -> tuple[float, float | None]:
     """Type-II maximum-likelihood ``σ_P`` (and ``σ_Q`` with ``pulsar_pattern``) in µs, within
     :data:`SIGMA_BOUNDS_US`."""
     from scipy.optimize import minimize, minimize_scalar
 
     lo, hi = np.log(SIGMA_BOUNDS_US)
     if not pulsar_pattern:
-        best = minimize_scalar(lambda s: minus2_log_l(pulsars, w, rr, np.exp(s), None), bounds=(lo, hi),
+        best = minimize_scalar(lambda s: marginal.minus2_log_l(wt, np.exp(s), None), bounds=(lo, hi),
                                method="bounded", options={"xatol": 1e-3})
         return float(np.exp(best.x)), None
-    best = minimize(lambda s: minus2_log_l(pulsars, w, rr, *np.exp(np.clip(s, lo, hi))), x0=np.log([0.1, 0.1]),
+    best = minimize(lambda s: marginal.minus2_log_l(wt, *np.exp(np.clip(s, lo, hi))), x0=np.log([0.1, 0.1]),
                     method="Nelder-Mead", options={"xatol": 1e-3, "fatol": 1e-4, "maxiter": 300})
     s = np.exp(np.clip(best.x, lo, hi))
     return float(s[0]), float(s[1])
 
 
-def _estimate(pulsars, w, g, sigma_p, sigma_q) -> tuple[np.ndarray, np.ndarray]:
-    psi, place, _ = _system(pulsars, sigma_p, sigma_q)
-    chol = cho_factor(psi)
-    u = place([p.V for p in pulsars])                     # (M, n_par)
-    y = place(w)
-    psi_u = cho_solve(chol, u.T)                           # (n_par, M)
-    fisher = sum(p.q for p in pulsars) - np.einsum("mp,pm->m", u, psi_u)
-    proj = g - psi_u.T @ y
+def _estimate(reduced: Reduced, sigma_p: float) -> tuple[np.ndarray, np.ndarray]:
+    fisher, proj = reduced.estimate(sigma_p)
     if np.any(fisher <= 0):
         raise ConfigError("templates_s", "a template the nuisance and pattern terms absorb completely",
                           "templates with power outside the nuisance terms")
@@ -221,47 +187,51 @@ WIDTH_FITS = ("profile", "null")
 PROFILE_GRID_US = np.exp(np.linspace(np.log(SIGMA_BOUNDS_US[0]), np.log(SIGMA_BOUNDS_US[1]), 97))
 
 
-def _profiled(pulsars, w, g, rr, sigma_q) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per mass the σ_P of :data:`PROFILE_GRID_US` maximising ``L(σ_P, â(σ_P))`` and ``(â, σ_â)`` there."""
-    best = None
-    for sigma_p in PROFILE_GRID_US:
-        a_hat, a_sigma = _estimate(pulsars, w, g, sigma_p, sigma_q)
-        cost = minus2_log_l(pulsars, w, rr, sigma_p, sigma_q) - (a_hat / a_sigma) ** 2
-        if best is None:
-            best = [cost, a_hat, a_sigma, np.full(a_hat.shape, sigma_p)]
-            continue
-        better = cost < best[0]
-        for i, value in enumerate((cost, a_hat, a_sigma, np.full(a_hat.shape, sigma_p))):
-            best[i] = np.where(better, value, best[i])
-    return best[1], best[2], best[3]
+def _profiled(reduced: Reduced) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per mass the σ_P of :data:`PROFILE_GRID_US` maximising ``L(σ_P, â(σ_P))`` and ``(â, σ_â)`` there (the first
+    grid point wins ties)."""
+    d = PROFILE_GRID_US[:, None] ** 2 / (1.0 + PROFILE_GRID_US[:, None] ** 2 * reduced.lam[None, :])   # (S, K)
+    fisher = reduced.q[None, :] - d @ (reduced.u**2).T                                                   # (S, M)
+    proj = reduced.g[None, :] - (d * reduced.y[None, :]) @ reduced.u.T
+    if np.any(fisher <= 0):
+        raise ConfigError("templates_s", "a template the nuisance and pattern terms absorb completely",
+                          "templates with power outside the nuisance terms")
+    m2ll = (reduced.rr - d @ reduced.y**2 + np.log1p(PROFILE_GRID_US[:, None] ** 2 * reduced.lam[None, :]).sum(1)
+            + reduced.log_det_q)
+    cost = m2ll[:, None] - proj**2 / fisher
+    best = np.argmin(cost, axis=0)
+    cols = np.arange(best.size)
+    fisher, proj = fisher[best, cols], proj[best, cols]
+    return proj / fisher, fisher**-0.5, PROFILE_GRID_US[best]
 
 
 def fit_static(pulsars: list[PulsarTerms], pulsar_pattern: bool = False, signs: list[np.ndarray] | None = None,
-               widths: tuple[float, float | None] | None = None, width_fit: str = "profile") -> StaticFit:
+               widths: tuple[float, float | None] | None = None, width_fit: str = "profile",
+               marginal: PatternMarginal | None = None) -> StaticFit:
     """The fit of the module docstring over ``pulsars`` (one backend grid, the same M masses).
 
     ``signs`` (one (E_p,) ±1 array per pulsar) flips epochs (a null realisation); ``widths`` fixes
     ``(σ_P, σ_Q)`` instead of fitting them; ``width_fit`` (:data:`WIDTH_FITS`) how σ_P is fitted
-    (``σ_Q``, with ``pulsar_pattern``, is always fitted at ``a = 0``).
+    (``σ_Q``, with ``pulsar_pattern``, is always fitted at ``a = 0``); ``marginal`` — the pulsars'
+    :class:`~axionml.realdata.marginal.PatternMarginal` when it is already computed (nulls reuse it).
     """
     if not pulsars:
         raise ConfigError("pulsars", "no pulsar on this grid", "at least one pulsar")
     if width_fit not in WIDTH_FITS:
         raise ConfigError("realdata.likelihood.pattern_width", f"got {width_fit!r}", " | ".join(WIDTH_FITS))
-    signs = signs or [np.ones(p.n_epochs) for p in pulsars]
-    w = [s @ p.Z for s, p in zip(signs, pulsars)]
-    g = sum(s @ p.G for s, p in zip(signs, pulsars))
-    rr = float(sum(p.rr.sum() for p in pulsars))
-    sigma_p, sigma_q = widths if widths is not None else fit_widths(pulsars, w, rr, pulsar_pattern)
+    marginal = marginal if marginal is not None else PatternMarginal(pulsars)
+    wt, g = marginal.data(signs)
+    sigma_p, sigma_q = widths if widths is not None else fit_widths(marginal, wt, pulsar_pattern)
+    reduced = marginal.reduce(wt, g, sigma_q)
     per_mass = None
     if width_fit == "profile" and widths is None:
-        a_hat, a_sigma, per_mass = _profiled(pulsars, w, g, rr, sigma_q)
+        a_hat, a_sigma, per_mass = _profiled(reduced)
     else:
-        a_hat, a_sigma = _estimate(pulsars, w, g, sigma_p, sigma_q)
-    q = sum(p.q for p in pulsars)
+        a_hat, a_sigma = _estimate(reduced, sigma_p)
+    q = marginal.q
     return StaticFit(a_hat=a_hat, a_sigma=a_sigma, a_hat_no_pattern=g / q, a_sigma_no_pattern=q**-0.5,
                      sigma_pattern_us=sigma_p, sigma_pulsar_pattern_us=sigma_q,
-                     minus2_log_l=minus2_log_l(pulsars, w, rr, sigma_p, sigma_q), sigma_pattern_per_mass_us=per_mass)
+                     minus2_log_l=reduced.minus2_log_l(sigma_p), sigma_pattern_per_mass_us=per_mass)
 
 
 @dataclass
@@ -293,9 +263,10 @@ def flip_null(pulsars: list[PulsarTerms], n: int, rng: np.random.Generator, puls
     """``n`` null realisations: every epoch of every pulsar multiplied by an independent random sign, the
     pattern widths refitted on each, the static fit repeated (module docstring)."""
     scatter, scatter0, peak, z = [], [], [], []
+    marginal = PatternMarginal(pulsars)
     for _ in range(int(n)):
         signs = [rng.choice([-1.0, 1.0], size=p.n_epochs) for p in pulsars]
-        fit = fit_static(pulsars, pulsar_pattern, signs, width_fit=width_fit)
+        fit = fit_static(pulsars, pulsar_pattern, signs, width_fit=width_fit, marginal=marginal)
         scatter.append(float(np.std(fit.significance)))
         scatter0.append(float(np.std(fit.significance_no_pattern)))
         peak.append(float(np.max(np.abs(fit.significance))))

@@ -20,6 +20,7 @@ import numpy as np
 
 from axionml.exceptions import ConfigError
 from axionml.physics.delay import mass_for_resonance_ev, resonance_frequency_hz
+from axionml.realdata.ecorr import decorrelate
 from axionml.realdata.epochs import EpochGrid, bin_epochs, select_toas
 from axionml.realdata.grouping import backend_groups, band_indices
 from axionml.realdata.halo import HaloProfile, LineOfSight, line_of_sight
@@ -34,6 +35,7 @@ from axionml.realdata.likelihood import (
     static_template_s,
 )
 from axionml.realdata.limits import Z95
+from axionml.realdata.marginal import PatternMarginal
 from axionml.realdata.nuisance import Nuisance
 
 log = logging.getLogger(__name__)
@@ -48,7 +50,8 @@ class LikelihoodSettings:
     ``terms``/``fd_order`` — per-epoch terms projected (offset, dm, fd, nu4); ``pulsar_pattern`` — add a
     per-pulsar pattern beside the backend's; ``halo`` — :class:`~axionml.realdata.halo.HaloProfile`;
     ``n_null`` — sign-flip null realisations (scatter and global p-value; 0: none); ``pattern_width`` —
-    ``profile`` (σ_P per mass with the amplitude profiled) or ``null`` (σ_P once at a = 0).
+    ``profile`` (σ_P per mass with the amplitude profiled) or ``null`` (σ_P once at a = 0);
+    ``template_ecorr`` — the templates decorrelated for ECORR as the residuals are (false: binned only, as before).
     """
 
     enabled: bool = True
@@ -58,9 +61,10 @@ class LikelihoodSettings:
     halo: HaloProfile = field(default_factory=HaloProfile)
     n_null: int = 200
     pattern_width: str = "profile"
+    template_ecorr: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("enabled", "pulsar_pattern"):
+        for name in ("enabled", "pulsar_pattern", "template_ecorr"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"realdata.likelihood.{name}", f"got {getattr(self, name)!r}", "true | false")
         object.__setattr__(self, "terms", tuple(self.terms))
@@ -115,15 +119,24 @@ def toa_widths_hz(data, select: np.ndarray, grid: EpochGrid) -> np.ndarray:
 
 
 def binned_templates(physics, data, grid: EpochGrid, curves_mjd: np.ndarray, masses_ev: np.ndarray,
-                     los: LineOfSight, resid_s: np.ndarray | None = None) -> np.ndarray:
+                     los: LineOfSight, resid_s: np.ndarray | None = None, ecorr_nuisance=None) -> np.ndarray:
     """(E, M, K) templates (s) of the static delay per TOA, binned like the residuals, on the epochs ``curves_mjd``
-    (the epochs the analysis kept).  ``resid_s``: the TOA residuals the curves were binned from (default the data's)."""
+    (the epochs the analysis kept).  ``resid_s``: the TOA residuals the curves were binned from (default the data's).
+    ``ecorr_nuisance``: the residuals' per-epoch :class:`~axionml.realdata.nuisance.Nuisance` when they were
+    decorrelated for the par's ECORR (:func:`~axionml.realdata.ecorr.decorrelate`): the templates are mapped by
+    the same per-epoch transform, so signal and residuals are whitened alike (None: binned only)."""
     select = select_toas(data.flag_values(grid.flag), grid)
     freq, sigma, mjd = data.freq_hz[select], data.sigma_s[select], data.mjd[select]
     per_toa = static_template_s(physics, freq, toa_widths_hz(data, select, grid), masses_ev, los, mjd)
+    column = getattr(data, "ecorr_column", None)
+    extra = ()
+    if ecorr_nuisance is not None and column is not None and np.any(np.asarray(column)[select] >= 0):
+        extra = (np.asarray(column)[select], np.asarray(data.ecorr_s)[select])
     out = []
     for t in per_toa:
-        binned = bin_epochs(t, sigma, freq, mjd, grid)
+        binned = bin_epochs(t, sigma, freq, mjd, grid, *extra)
+        if extra:
+            binned, _ = decorrelate(binned, ecorr_nuisance)
         index = {float(m): i for i, m in enumerate(binned.mjd)}
         try:
             rows = [index[float(m)] for m in curves_mjd]
@@ -145,10 +158,12 @@ def static_inputs(result, data, grid: EpochGrid, physics, settings: LikelihoodSe
         raise ConfigError("realdata.likelihood.terms", f"{data.psr} {grid.flag_value}: no epoch has more than "
                           f"{settings.nuisance.n_params} channels", "fewer per-epoch terms")
     scale = result.noise.scale_s(curves.sigma_s)[usable]
+    applied = bool((result.summary or {}).get("ecorr", {}).get("applied", False))
+    ecorr = result.noise.nuisance if settings.template_ecorr and applied else None   # as the residuals were
     out = {}
     for convention, m in masses.items():
         phys = replace(physics, convention=convention)
-        templates = binned_templates(phys, data, grid, curves.mjd[usable], m, los)
+        templates = binned_templates(phys, data, grid, curves.mjd[usable], m, los, ecorr_nuisance=ecorr)
         out[convention] = pulsar_terms(data.psr, los, settings.nuisance, curves.freqs_hz, curves.resid_s[usable],
                                        scale, curves.mask[usable], templates)
     return out
@@ -165,6 +180,9 @@ class StaticResult:
     null: NullSummary | None
     pulsars: list[LineOfSight]
     n_epochs: int
+    #: (n_pulsars, M) each pulsar's share of the information on ``a`` (:func:`information_shares`)
+    share_no_pattern: np.ndarray | None = None
+    share_leave_one_out: np.ndarray | None = None
 
     def rows(self) -> list[dict[str, object]]:
         """One CSV row per mass."""
@@ -182,6 +200,17 @@ class StaticResult:
                  "no_pattern_inv_fa_95_gev": float(np.sqrt(a95_0[i])), "sigma_inflation": float(f.inflation[i]),
                  "null_sigma_factor": float(factor[i]), "static_calibrated_inv_fa_95_gev": float(np.sqrt(a95_cal[i]))}
                 for i, m in enumerate(self.masses_ev)]
+
+    def information_rows(self) -> list[dict[str, object]]:
+        """``static.information.csv``: one row per mass and pulsar, its share of the information on ``a``."""
+        if self.share_leave_one_out is None:
+            return []
+        return [{"backend": self.backend, "convention": self.convention, "m_a_ev": float(m),
+                 "resonance_hz": float(resonance_frequency_hz(m, self.convention)), "psr": p.psr,
+                 "distance_source": p.distance_source,
+                 "info_share_leave_one_out": float(self.share_leave_one_out[i, j]),
+                 "info_share_no_pattern": float(self.share_no_pattern[i, j])}
+                for j, m in enumerate(self.masses_ev) for i, p in enumerate(self.pulsars)]
 
     def summary(self) -> dict[str, object]:
         """Scatter of the significance across masses (real, nulls), the global p-value, σ_P, the pulsars."""
@@ -201,6 +230,10 @@ class StaticResult:
                "sigma_inflation_median": float(np.median(f.inflation)),
                "sigma_inflation_range": [float(f.inflation.min()), float(f.inflation.max())],
                "pulsars": [p.summary() for p in self.pulsars]}
+        if self.share_leave_one_out is not None:
+            out["information_share_median_over_masses"] = {
+                p.psr: {"leave_one_out": float(np.median(self.share_leave_one_out[i])),
+                        "no_pattern": float(np.median(self.share_no_pattern[i]))} for i, p in enumerate(self.pulsars)}
         if self.null is not None:
             out["sign_flip_nulls"] = {"n": self.null.n, "significance_scatter_mean": self.null.scatter_mean,
                                       "significance_scatter_std": self.null.scatter_std,
@@ -210,6 +243,35 @@ class StaticResult:
                                       "null_sigma_factor_max": float(np.max(self.null.sigma_factor))}
             out["global_p_value_of_max_abs_significance"] = self.null.global_p_value(observed)
         return out
+
+
+def information_shares(pulsars: list[PulsarTerms], fit: StaticFit,
+                       pulsar_pattern: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Each pulsar's share of the information ``1/σ_â²`` on ``a``, (n_pulsars, M) each: ``no_pattern`` —
+    ``q_p / Σ q`` (additive without pattern terms); ``leave_one_out`` — ``1 − F₋ₚ/F`` with ``F`` the
+    information with the pattern marginalised at the fit's widths (``σ_P`` per mass where profiled) and
+    ``F₋ₚ`` the same without pulsar ``p`` (with a shared pattern the shares need not sum to 1)."""
+    q = np.stack([p.q for p in pulsars])
+    no_pattern = q / q.sum(0)
+    if len(pulsars) == 1:
+        return no_pattern, np.ones_like(no_pattern)
+    sigma_q = fit.sigma_pulsar_pattern_us if pulsar_pattern else None
+    per_mass = fit.sigma_pattern_per_mass_us
+
+    def information(group: list[PulsarTerms]) -> np.ndarray:
+        marginal = PatternMarginal(group)
+        reduced = marginal.reduce(*marginal.data(), sigma_q)
+        if per_mass is None:
+            return reduced.estimate(fit.sigma_pattern_us)[0]
+        widths = np.unique(per_mass)
+        out = np.empty(per_mass.shape)
+        for width in widths:
+            out[per_mass == width] = reduced.estimate(width)[0][per_mass == width]
+        return out
+
+    total = information(pulsars)
+    loo = np.stack([1.0 - information(pulsars[:i] + pulsars[i + 1:]) / total for i in range(len(pulsars))])
+    return no_pattern, loo
 
 
 def static_limits(analyses, physics, settings: LikelihoodSettings, masses_per_channel: int,
@@ -228,9 +290,11 @@ def static_limits(analyses, physics, settings: LikelihoodSettings, masses_per_ch
             fit = fit_static(pulsars, settings.pulsar_pattern, width_fit=settings.pattern_width)
             null = flip_null(pulsars, settings.n_null, rng, settings.pulsar_pattern,
                              settings.pattern_width) if settings.n_null else None
+            share0, share = information_shares(pulsars, fit, settings.pulsar_pattern)
             out.append(StaticResult(backend=backend, convention=convention, masses_ev=masses[convention], fit=fit,
                                     null=null, pulsars=[p.los for p in pulsars],
-                                    n_epochs=int(sum(p.n_epochs for p in pulsars))))
+                                    n_epochs=int(sum(p.n_epochs for p in pulsars)), share_no_pattern=share0,
+                                    share_leave_one_out=share))
             log.info("%s (%s): static fit over %d pulsars, sigma_P %.3g us, median inflation %.2f", backend, convention,
                      len(pulsars), fit.sigma_pattern_us, float(np.median(fit.inflation)))
     return out
@@ -249,9 +313,19 @@ def static_summary(results: list[StaticResult], positions) -> dict[str, object]:
         rows = r.rows()
         idx = band_indices(limit_masses_hz(r), positions)
         entry = r.summary()
-        entry["at_band_positions"] = [{"band_position": p, **rows[i]} for p, i in zip(positions, idx)]
+        entry["at_band_positions"] = [{"band_position": p, **rows[i], **_shares_at(r, i)}
+                                      for p, i in zip(positions, idx)]
         out["grids"].setdefault(r.backend, {})[r.convention] = entry
     return out
+
+
+def _shares_at(result: StaticResult, i: int) -> dict[str, object]:
+    if result.share_leave_one_out is None:
+        return {}
+    return {"information_share_leave_one_out": {p.psr: float(result.share_leave_one_out[j, i])
+                                                for j, p in enumerate(result.pulsars)},
+            "information_share_no_pattern": {p.psr: float(result.share_no_pattern[j, i])
+                                             for j, p in enumerate(result.pulsars)}}
 
 
 def limit_masses_hz(result: StaticResult) -> np.ndarray:
