@@ -105,3 +105,23 @@ def test_fitted_widths_and_profiled_fit_match_the_dense_objective(pulsar_pattern
         _, a_hat, a_sigma = _dense(pulsars, signs, PROFILE_GRID_US[i], widths[1])
         assert fit.a_hat[m] == pytest.approx(a_hat[m], rel=1e-8, abs=1e-10 * np.max(np.abs(a_hat)))
         assert fit.a_sigma[m] == pytest.approx(a_sigma[m], rel=1e-8)
+
+
+def test_information_shares_follow_each_pulsars_fisher_information():
+    from dataclasses import replace
+
+    from axionml.realdata.static import information_shares
+
+    rng = np.random.default_rng(3)
+    a, b = _terms(rng, "A", 12), _terms(rng, "B", 12)
+    louder = replace(b, V=2 * b.V, q=4 * b.q, G=2 * b.G)                  # B's template doubled: 4× its information
+    for pulsar_pattern in (False, True):
+        fit = fit_static([a, louder], pulsar_pattern)
+        no_pattern, loo = information_shares([a, louder], fit, pulsar_pattern)
+        np.testing.assert_allclose(no_pattern.sum(0), 1.0)
+        np.testing.assert_allclose(no_pattern[1] / no_pattern[0], 4 * b.q / a.q)
+        assert np.all((loo >= 0) & (loo <= 1 + 1e-12))
+        assert np.median(loo[1]) > np.median(loo[0])
+    single, single_loo = information_shares([a], fit_static([a]), False)
+    np.testing.assert_allclose(single, 1.0)
+    np.testing.assert_allclose(single_loo, 1.0)
