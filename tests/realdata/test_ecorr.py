@@ -103,3 +103,41 @@ def test_b1855_par_noise_in_enterprise_names():
     assert noise["B1855+09_red_noise_log10_A"] == pytest.approx(-14.2275, abs=1e-3)
     assert noise["B1855+09_red_noise_gamma"] == pytest.approx(4.91353)
     assert len([k for k in noise if k.endswith("_efac")]) == 4
+
+
+def test_static_templates_are_decorrelated_exactly_as_the_residuals(write_pair):
+    from dataclasses import replace
+
+    from axionml.physics import PhysicsSettings
+    from axionml.realdata.binning import epoch_curves
+    from axionml.realdata.halo import LineOfSight
+    from axionml.realdata.likelihood import static_template_s
+    from axionml.realdata.static import binned_templates, limit_masses, toa_widths_hz
+
+    lines = ["FORMAT 1"]
+    for e in range(4):
+        for sub in range(2):                          # sub-int 0 covers channels 0-5, sub-int 1 only 0-2
+            mjd = 55000.0 + 10 * e + sub * 100 / 86400
+            for k in range(6 if sub == 0 else 3):
+                lines.append(f"t{e}{sub}{k} {1400 + 10 * k:.3f} {mjd:.15f}   {1.0 + 0.3 * k:.3f}  ao  -f L")
+    par, tim = write_pair(par=PAR + "ECORR -f L 2.0\nEFAC -f L 1.0\n", tim="\n".join(lines) + "\n")
+    data = load_timing_data(par, tim)
+    grid = EpochGrid(flag_value="L", first_centre_hz=1.4e9, channel_width_hz=1e7, n_chan=6, min_epochs=2)
+    nuisance = Nuisance(("offset", "dm"))
+    select = data.flag_values(grid.flag) == "L"
+    los = LineOfSight(psr=data.psr, distance_m=3e19, distance_source="test", ra_deg=0.0, dec_deg=0.0, l_deg=0.0,
+                      b_deg=0.0, column_ratio=1.0, beta0=0.0, profile="uniform")
+    physics = PhysicsSettings()
+    mass = limit_masses(grid.freqs_hz)["physical"][:1]
+    per_toa = static_template_s(physics, data.freq_hz[select], toa_widths_hz(data, select, grid), mass, los)[0]
+    amp = 0.3e-6 / np.max(np.abs(per_toa))
+    base, _ = epoch_curves(data, select, grid, nuisance)
+    signal = np.zeros(data.resid_s.size)
+    signal[select] = amp * per_toa
+    injected, report = epoch_curves(replace(data, resid_s=data.resid_s + signal), select, grid, nuisance)
+    assert report["applied"] and report["epochs_with_ecorr"] == 4
+    exact = binned_templates(physics, data, grid, base.mjd, mass, los, ecorr_nuisance=nuisance)[:, 0]
+    plain = binned_templates(physics, data, grid, base.mjd, mass, los)[:, 0]
+    seen = (injected.resid_s - base.resid_s)[base.mask]                  # what the injected signal became
+    np.testing.assert_allclose(seen, amp * exact[base.mask], rtol=1e-9, atol=1e-12 * np.max(np.abs(seen)))
+    assert np.max(np.abs(seen - amp * plain[base.mask])) > 1e-3 * np.max(np.abs(seen))   # binned only: not so
