@@ -219,6 +219,7 @@ class StaticResult:
         out = {"backend": self.backend, "convention": self.convention, "n_masses": int(self.masses_ev.size),
                "n_pulsars": len(self.pulsars), "n_epochs": self.n_epochs,
                "pattern_prior_sigma_us": f.sigma_pattern_us, "pulsar_pattern_prior_sigma_us": f.sigma_pulsar_pattern_us,
+               "minus2_log_marginal_likelihood_at_a0": f.minus2_log_l,
                "pattern_width_fit": "per mass, amplitude profiled" if f.sigma_pattern_per_mass_us is not None
                else "once, at a = 0",
                "pattern_prior_sigma_per_mass_us_median": None if f.sigma_pattern_per_mass_us is None
