@@ -40,7 +40,7 @@ likelihood:                   # static signal across the pulsars of each backend
   enabled: true
   terms: [offset, dm, fd]     # per-epoch terms projected: offset, dm, fd (log-nu powers), nu4
   fd_order: 1
-  pulsar_pattern: false       # true: a per-pulsar channel pattern beside the backend's shared one
+  pulsar_pattern: true        # a per-pulsar channel pattern beside the backend's shared one (false: shared only)
   pattern_width: profile      # pattern prior width: profile (per mass, amplitude profiled) | null (once, at a = 0)
   template_ecorr: true        # templates decorrelated for ECORR like the residuals (false: binned only)
   halo:

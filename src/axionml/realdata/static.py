@@ -57,7 +57,7 @@ class LikelihoodSettings:
     enabled: bool = True
     terms: tuple[str, ...] = ("offset", "dm", "fd")
     fd_order: int = 1
-    pulsar_pattern: bool = False
+    pulsar_pattern: bool = True
     halo: HaloProfile = field(default_factory=HaloProfile)
     n_null: int = 200
     pattern_width: str = "profile"
