@@ -33,7 +33,10 @@ import numpy as np
 import scipy.optimize  # noqa: F401 - imported before the clock starts (both trees import it on first use)
 from axionml.realdata.halo import LineOfSight
 from axionml.realdata.likelihood import fit_static, flip_null, pulsar_terms
-from axionml.realdata.nuisance import Nuisance
+try:
+    from axionml.denoise.epoch_projection import Nuisance
+except ImportError:                     # a tree from before the projection moved into the core
+    from axionml.realdata.nuisance import Nuisance
 
 n_psr, n_epochs, n_chan, n_masses, pulsar_pattern, n_null = json.loads(sys.argv[1])
 rng = np.random.default_rng(0)
@@ -66,9 +69,12 @@ def measure(src: str, args, pulsar_pattern: bool, n_null: int) -> dict:
     env = {**os.environ, "PYTHONPATH": src, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
            "MKL_NUM_THREADS": "1"}
     spec = json.dumps([args.n_pulsars, args.n_epochs, args.n_chan, args.n_masses, pulsar_pattern, n_null])
-    row = {"section": "realdata", "name": "static_fit", "src": src, "pulsar_pattern": pulsar_pattern,
+    model = "pulsar_pattern" if pulsar_pattern else "shared"
+    row = {"section": "realdata", "name": f"static_fit_{model}", "src": src, "pulsar_pattern": pulsar_pattern,
            "n_pulsars": args.n_pulsars, "n_epochs": args.n_epochs, "n_chan": args.n_chan, "n_masses": args.n_masses,
-           "n_null": n_null, "unit": "s"}
+           "n_null": n_null, "unit": "s",
+           "note": f"one grid's static fit, {args.n_pulsars} pulsars x {args.n_chan} channels, pulsar_pattern="
+                   f"{str(pulsar_pattern).lower()}, {'this tree' if src == str(HERE) else src}"}
     start = time.perf_counter()
     try:
         out = subprocess.run([sys.executable, "-c", CHILD, spec], env=env, capture_output=True, text=True,

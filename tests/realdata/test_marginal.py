@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from scipy.linalg import cho_factor, cho_solve
 
+from axionml.denoise.epoch_projection import Nuisance
 from axionml.realdata.halo import LineOfSight
 from axionml.realdata.likelihood import fit_static, fit_widths, pulsar_terms
 from axionml.realdata.marginal import PatternMarginal
-from axionml.realdata.nuisance import Nuisance
 
 FREQS = 1.2e9 + 25e6 * np.arange(10)
 

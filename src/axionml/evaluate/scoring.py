@@ -135,29 +135,47 @@ def optimal_detector(model: SignalModel, snr_definition: str, offsets_per_channe
     return OptimalDetector(build_bank(model, snr_definition, offsets_per_channel), kind=kind)
 
 
+def whiteness(x: np.ndarray, mask: np.ndarray | None = None) -> dict[str, float]:
+    """How far whitened curves ``x`` (n, n_chan) are from unit white noise, on the channels ``mask`` (n, n_chan)
+    says have data (all, for ``None``): variance, lag-1 channel correlation (adjacent channels that
+    both have data, about zero: ``Σ x_k x_{k+1} / N_pairs / mean(x²)``), excess kurtosis, the KS p-value
+    against N(0, 1) and the largest ``|x|``."""
+    from scipy.stats import kstest, kurtosis
+
+    x = np.asarray(x, dtype=np.float64)
+    mask = np.ones(x.shape, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
+    v = x[mask]
+    if v.size == 0:
+        return dict.fromkeys(("var", "lag1_corr", "excess_kurtosis", "ks_pvalue_vs_normal", "max_abs"),
+                             float("nan"))
+    both = mask[:, 1:] & mask[:, :-1]
+    lag1 = float(np.sum((x[:, 1:] * x[:, :-1])[both]) / max(1, both.sum()) / np.mean(v**2))
+    return {"var": float(np.var(v)), "lag1_corr": lag1,
+            "excess_kurtosis": float(kurtosis(v)), "ks_pvalue_vs_normal": float(kstest(v, "norm").pvalue),
+            "max_abs": float(np.max(np.abs(v)))}
+
+
 def null_whiteness(x_null: np.ndarray) -> dict[str, float]:
-    """Check the label-0 curves are unit white noise: mean, variance, lag-1 channel correlation."""
+    """Check the label-0 curves are unit white noise: mean, variance, lag-1 channel correlation (:func:`whiteness`)."""
     x = np.asarray(x_null, dtype=np.float64)
-    if x.size == 0:
-        return {"null_mean": float("nan"), "null_var": float("nan"), "null_lag1_corr": float("nan")}
-    centred = x - x.mean()
-    lag1 = float(np.mean(centred[:, 1:] * centred[:, :-1]) / np.mean(centred**2))
-    return {"null_mean": float(x.mean()), "null_var": float(x.var()), "null_lag1_corr": lag1}
+    stats = whiteness(x)
+    return {"null_mean": float(x.mean()) if x.size else float("nan"), "null_var": stats["var"],
+            "null_lag1_corr": stats["lag1_corr"]}
 
 
 def network_scores(module, x: np.ndarray, source: str = "x", mask: np.ndarray | None = None) -> np.ndarray:
     """The network's P(signal) (n,) for curves ``x`` (n, n_chan), via ``module.predict_proba``.
 
-    ``mask`` (n, n_chan), optional: True where a channel has data (a set's ``mask``); a two-channel
-    model gets it as its second input, a one-channel model sees the masked channels as 0.
+    ``mask`` (n, n_chan): True where a channel has data (a set's ``mask``; ``None`` for curves drawn
+    without one, every channel has data); a two-channel model gets it as its second input, a
+    one-channel model sees the masked channels as 0.
 
     Non-finite scores are blamed on whichever is at fault: the curves ``source`` when the same
     weights score all-zero curves finitely (inputs far outside the whitened O(1) range), else the
     checkpoint (``ckpt``, e.g. NaN weights).
     """
     x = np.ascontiguousarray(x, dtype=np.float32)
-    scores = np.asarray(module.predict_proba(x) if mask is None else module.predict_proba(x, mask),
-                        dtype=np.float64).ravel()
+    scores = np.asarray(module.predict_proba(x, mask), dtype=np.float64).ravel()
     if scores.shape != (x.shape[0],):
         raise ConfigError("ckpt", f"model returned {scores.shape} scores", f"({x.shape[0]},) probabilities")
     bad = ~np.isfinite(scores)

@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from axionml.exceptions import ConfigError
+from axionml.physics.constants import KPC_M
 
 log = logging.getLogger(__name__)
 
@@ -101,10 +102,10 @@ def toa_templates(psr, grid, templates_s: np.ndarray) -> np.ndarray:
 
 
 def epoch_quantisation(toas_s: np.ndarray, gap_days: float) -> np.ndarray:
-    """(n_toa, n_epochs) 0/1 matrix of axionml's epochs (a gap longer than ``gap_days`` starts a new one)."""
-    from axionml.realdata.grids import _epochs
+    """(n_toa, n_epochs) 0/1 matrix of axionml's epochs (:func:`~axionml.realdata.epochs.cluster_epochs`)."""
+    from axionml.realdata.epochs import cluster_epochs
 
-    epoch = _epochs(np.asarray(toas_s) / 86400.0, gap_days)
+    epoch = cluster_epochs(np.asarray(toas_s) / 86400.0, gap_days)
     return (epoch[:, None] == np.arange(int(epoch.max()) + 1)[None, :]).astype(np.float64)
 
 
@@ -217,7 +218,7 @@ def compare(par: Path, tim: Path, backend: str | None = None, physics=None, sett
                                                       np.ones(1), np.ones(1)))
         out.append({"psr": data.psr, "backend": backend, "m_a_ev": float(row["m_a_ev"]),
                     "resonance_mhz": float(row["resonance_hz"]) / 1e6,
-                    "distance_kpc": result.distance_m / 3.0856775814913673e19,
+                    "distance_kpc": result.distance_m / KPC_M,
                     "distance_source": result.distance_source, "delay": getattr(physics, "delay_model", "paper"),
                     "enterprise_epoch_offsets": bool(epoch_offsets),
                     "n_toa_with_signal": int(np.count_nonzero(template)), "n_epochs_axionml": result.curves.n_epochs,

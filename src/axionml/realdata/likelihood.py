@@ -47,10 +47,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from axionml.denoise.epoch_projection import Nuisance
 from axionml.exceptions import ConfigError
 from axionml.realdata.halo import LineOfSight
 from axionml.realdata.marginal import PatternMarginal, Reduced
-from axionml.realdata.nuisance import Nuisance
 
 #: Bounds of the fitted pattern prior widths (µs).
 SIGMA_BOUNDS_US = (1e-4, 1e2)

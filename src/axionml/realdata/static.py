@@ -18,6 +18,7 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
+from axionml.denoise.epoch_projection import Nuisance
 from axionml.exceptions import ConfigError
 from axionml.physics.delay import mass_for_resonance_ev, resonance_frequency_hz
 from axionml.realdata.ecorr import decorrelate
@@ -36,7 +37,6 @@ from axionml.realdata.likelihood import (
 )
 from axionml.realdata.limits import Z95
 from axionml.realdata.marginal import PatternMarginal
-from axionml.realdata.nuisance import Nuisance
 
 log = logging.getLogger(__name__)
 
@@ -122,7 +122,7 @@ def binned_templates(physics, data, grid: EpochGrid, curves_mjd: np.ndarray, mas
                      los: LineOfSight, resid_s: np.ndarray | None = None, ecorr_nuisance=None) -> np.ndarray:
     """(E, M, K) templates (s) of the static delay per TOA, binned like the residuals, on the epochs ``curves_mjd``
     (the epochs the analysis kept).  ``resid_s``: the TOA residuals the curves were binned from (default the data's).
-    ``ecorr_nuisance``: the residuals' per-epoch :class:`~axionml.realdata.nuisance.Nuisance` when they were
+    ``ecorr_nuisance``: the residuals' per-epoch :class:`~axionml.denoise.epoch_projection.Nuisance` when they were
     decorrelated for the par's ECORR (:func:`~axionml.realdata.ecorr.decorrelate`): the templates are mapped by
     the same per-epoch transform, so signal and residuals are whitened alike (None: binned only)."""
     select = select_toas(data.flag_values(grid.flag), grid)
