@@ -85,6 +85,7 @@ class PatternMarginal:
         self.rr = float(sum(p.rr.sum() for p in pulsars))
         self.sum_a = sum(p.A for p in pulsars)
         self._lam0, self._u0_basis = np.linalg.eigh(0.5 * (self.sum_a + self.sum_a.T))
+        self._u0 = sum(p.V for p in pulsars) @ self._u0_basis                # Σ_p v_p in that basis (M, K)
 
     def data(self, signs: list[np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``(wt, g)``: per pulsar ``W_pᵀ Σ_e s_e Π_e r_e`` (n, K) and ``Σ_p Σ_e s_e t_eᵀΠ_e r_e`` (M,)."""
@@ -98,8 +99,7 @@ class PatternMarginal:
         if sigma_q is None:
             lam, basis = self._lam0, self._u0_basis
             y = basis.T @ (self.w_all @ wt.ravel())
-            u = (self.vt_all @ self.w_all.T) @ basis
-            return Reduced(lam=np.clip(lam, 0.0, None), y=y, u=u, rr=self.rr, q=self.q, g=g, log_det_q=0.0)
+            return Reduced(lam=np.clip(lam, 0.0, None), y=y, u=self._u0, rr=self.rr, q=self.q, g=g, log_det_q=0.0)
         s2 = float(sigma_q) ** 2
         h = 1.0 / (1.0 + s2 * self.mu)                                      # (n, K)
         c = s2 * h                                                          # eigenvalues of C_p
