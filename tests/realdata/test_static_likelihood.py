@@ -71,6 +71,10 @@ def test_sign_flip_nulls_have_unit_scatter():
     null = flip_null(pulsars, 40, np.random.default_rng(4))
     assert 0.7 < null.scatter_mean < 1.3
     assert null.global_p_value(0.0) == 1.0 and null.global_p_value(1e9) == pytest.approx(1 / 41)
+    # one-sided: the largest positive excess; under nulls it is below the largest |significance|
+    assert np.all(null.max_significance <= null.max_abs_significance)
+    assert null.global_p_value_positive(-1e9) == 1.0 and null.global_p_value_positive(1e9) == pytest.approx(1 / 41)
+    assert null.global_p_value_positive(np.median(null.max_significance)) == pytest.approx(0.5, abs=0.1)
 
 
 def test_halo_column_and_doppler():

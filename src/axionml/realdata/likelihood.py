@@ -253,16 +253,23 @@ class NullSummary:
         """Per mass ``max(1, std of the null significance)``: the factor the calibrated σ_â carries."""
         return np.maximum(1.0, self.significance_std_per_mass)
 
+    #: (n,) the nulls' ``max_m â/σ_â`` (signed: a = (1/f_a)² ≥ 0, so only a positive excess is axion-like)
+    max_significance: np.ndarray | None = None
+
     def global_p_value(self, observed_max_abs: float) -> float:
         """``(1 + #{null max ≥ observed}) / (1 + n)``."""
         return float((1 + np.sum(self.max_abs_significance >= observed_max_abs)) / (1 + self.n))
+
+    def global_p_value_positive(self, observed_max: float) -> float:
+        """One-sided: ``(1 + #{null max_m â/σ_â ≥ observed}) / (1 + n)`` for the largest positive excess."""
+        return float((1 + np.sum(self.max_significance >= observed_max)) / (1 + self.n))
 
 
 def flip_null(pulsars: list[PulsarTerms], n: int, rng: np.random.Generator, pulsar_pattern: bool = False,
               width_fit: str = "profile") -> NullSummary:
     """``n`` null realisations: every epoch of every pulsar multiplied by an independent random sign, the
     pattern widths refitted on each, the static fit repeated (module docstring)."""
-    scatter, scatter0, peak, z = [], [], [], []
+    scatter, scatter0, peak, peak_signed, z = [], [], [], [], []
     marginal = PatternMarginal(pulsars)
     for _ in range(int(n)):
         signs = [rng.choice([-1.0, 1.0], size=p.n_epochs) for p in pulsars]
@@ -270,7 +277,9 @@ def flip_null(pulsars: list[PulsarTerms], n: int, rng: np.random.Generator, puls
         scatter.append(float(np.std(fit.significance)))
         scatter0.append(float(np.std(fit.significance_no_pattern)))
         peak.append(float(np.max(np.abs(fit.significance))))
+        peak_signed.append(float(np.max(fit.significance)))
         z.append(fit.significance)
     return NullSummary(n=int(n), scatter_mean=float(np.mean(scatter)), scatter_std=float(np.std(scatter)),
                        scatter_no_pattern_mean=float(np.mean(scatter0)), max_abs_significance=np.array(peak),
+                       max_significance=np.array(peak_signed),
                        significance_std_per_mass=np.std(np.array(z), axis=0))

@@ -243,6 +243,9 @@ class StaticResult:
                                       "null_sigma_factor_median": float(np.median(self.null.sigma_factor)),
                                       "null_sigma_factor_max": float(np.max(self.null.sigma_factor))}
             out["global_p_value_of_max_abs_significance"] = self.null.global_p_value(observed)
+            out["max_significance"] = float(np.max(f.significance))
+            out["global_p_value_of_max_positive_significance"] = self.null.global_p_value_positive(
+                float(np.max(f.significance)))
         return out
 
 
