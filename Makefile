@@ -36,9 +36,11 @@ demo: $(STAMP)
 	@echo "figures: outputs/figures  checkpoints: $(SMOKE_DIR)/checkpoints  evaluation: outputs/evaluate"
 	@echo "TensorBoard: $(BIN)/tensorboard --logdir $(SMOKE_DIR)/tensorboard"
 
-# Fast suite (no `slow` tests); CI runs this.
+# Fast suite (no `slow` tests); CI runs this.  TEST_WORKERS pytest-xdist processes, by test file
+# (module fixtures built once); TEST_WORKERS=0 runs it in this process.
+TEST_WORKERS ?= 2
 test: $(STAMP)
-	$(BIN)/python -m pytest -m "not slow" -q
+	$(BIN)/python -m pytest -m "not slow" -q -n $(TEST_WORKERS) --dist loadfile
 
 # ruff (pycodestyle, pyflakes, import order, bugbear, pyupgrade; pyproject.toml [tool.ruff]); CI runs it first.
 lint: $(STAMP)
