@@ -14,10 +14,10 @@ from axionml.evaluate.metrics import (
     detection_metrics,
     roc_auc,
     table1_from_confusion,
+    threshold_at_fpr,
     tpr_at_fpr,
 )
 from axionml.exceptions import ConfigError
-from axionml.training.operating_point import threshold_at_fpr
 
 
 def test_confusion_and_table1_by_hand():

@@ -31,7 +31,7 @@ from axionml.building import instantiate_checked
 from axionml.commands.common import evaluate_settings
 from axionml.data.curves import check_same_grid
 from axionml.evaluate import report
-from axionml.evaluate.metrics import clopper_pearson
+from axionml.evaluate.metrics import clopper_pearson, threshold_at_fpr
 from axionml.evaluate.scoring import check_grid, network_scores, operating_threshold
 from axionml.exceptions import AxionMLError, ConfigError, DataFileError
 from axionml.io.paths import check_output_dir
@@ -87,7 +87,7 @@ def _network(module, result, settings: RealDataSettings, fixed: float | None,
                             mask=result.curves.mask)
     k_null, n_null = int(np.sum(null_scores > threshold)), int(null_scores.size)
     k, n = int(np.sum(scores > threshold)), int(scores.size)
-    own = float(np.quantile(null_scores, 1.0 - settings.target_fpr))
+    own = threshold_at_fpr(null_scores, settings.target_fpr)
     channels = int(getattr(module, "in_channels", 1))
     return NetworkResult(
         scores=scores, threshold=float(threshold), threshold_source=source, positive=k, n_epochs=n,

@@ -190,3 +190,15 @@ def binomial_interval(k: int, n: int, target: float, level: float = 0.95) -> dic
     return {"positive": int(k), "n": int(n), "fraction": k / n if n else float("nan"),
             "clopper_pearson_95": clopper_pearson(int(k), int(n), level), "target": float(target),
             "p_value_k_or_more": float(test.pvalue)}
+
+
+def threshold_at_fpr(null_scores: np.ndarray, target_fpr: float) -> float:
+    """Smallest threshold ``t`` with empirical FPR ``mean(null_scores > t) <= target_fpr``: the one threshold rule
+    of the network's operating point and of every real-data detector (an order statistic of the nulls)."""
+    if not 0.0 < float(target_fpr) < 1.0:
+        raise ConfigError("target_fpr", f"got {target_fpr!r}", "a number in (0, 1)")
+    null_scores = np.sort(np.asarray(null_scores, dtype=np.float64).ravel())
+    if null_scores.size == 0:
+        raise ConfigError("null_scores", "empty", "at least one label-0 score")
+    n_allowed = int(np.floor(target_fpr * null_scores.size + 1e-9))
+    return float(null_scores[null_scores.size - 1 - n_allowed])

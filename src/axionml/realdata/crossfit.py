@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from axionml.evaluate.metrics import binomial_interval
+from axionml.evaluate.metrics import binomial_interval, threshold_at_fpr
 from axionml.exceptions import ConfigError
 from axionml.realdata.epochs import EpochCurves
 from axionml.realdata.noise import FittedNoise, fit_noise
@@ -99,7 +99,7 @@ def cross_fit(curves: EpochCurves, settings, detector, rng: np.random.Generator)
         x, scale = model.whiten(test)
         sim = model.simulate(test, max(100, settings.n_sim // k), rng)
         null = detector.score(sim["x"], sim["mask"], sim["scale_s"], *settings.prior_snr, groups=sim["epoch"])
-        thr = float(np.quantile(null, 1.0 - settings.target_fpr))
+        thr = threshold_at_fpr(null, settings.target_fpr)
         score[test_idx] = detector.score(x, test.mask, scale, *settings.prior_snr)
         threshold[test_idx] = thr
         k_null += int(np.sum(null > thr))

@@ -21,7 +21,7 @@ import numpy as np
 
 from axionml.data.injection import SignalModel
 from axionml.denoise.epoch_projection import Nuisance
-from axionml.evaluate.metrics import clopper_pearson
+from axionml.evaluate.metrics import clopper_pearson, threshold_at_fpr
 from axionml.evaluate.scoring import whiteness
 from axionml.physics.constants import KPC_M
 from axionml.physics.delay import mass_for_resonance_ev, resonance_frequency_hz
@@ -160,7 +160,7 @@ def _model_check(curves: EpochCurves, noise: FittedNoise, detectors: Detectors, 
     real = detectors.scores(x, curves.mask, scale)
     sim = noise.simulate(curves, n_sim, rng)
     null = detectors.scores(sim["x"], sim["mask"], sim["scale_s"], sim["epoch"])
-    calibrated = {name: float(np.quantile(s, 1.0 - target_fpr)) for name, s in null.items()}
+    calibrated = {name: threshold_at_fpr(s, target_fpr) for name, s in null.items()}
     summary = {"noise_model": noise.summary(), "whiteness_real": whiteness(x, curves.mask),
                "whiteness_sim": whiteness(sim["x"], sim["mask"]),
                "at_white_noise_thresholds": fpr_table(real, null, white_thresholds),
@@ -186,18 +186,16 @@ def analyse(data: TimingData, settings: RealDataSettings, physics, rng: np.rando
     naive_det = replace(detectors, optimal=ProjectedOptimalDetector(naive.nuisance, curves.freqs_hz, templates))
     white = naive.simulate(curves, settings.n_sim, rng)
     white_thr = {"peak": detectors.peak_threshold,
-                 "optimal": float(np.quantile(naive_det.scores(white["x"], white["mask"], white["scale_s"],
-                                                               white["epoch"])["optimal"],
-                                              1.0 - settings.target_fpr))}
+                 "optimal": threshold_at_fpr(naive_det.scores(white["x"], white["mask"], white["scale_s"],
+                                                              white["epoch"])["optimal"], settings.target_fpr)}
     before = _model_check(curves, naive, naive_det, settings.n_sim, rng, settings.target_fpr, white_thr)
     noise = fit_noise(curves, settings.nuisance, settings.noise)
     white = FittedNoise(settings.nuisance, curves.freqs_hz, np.zeros(grid.n_chan),
                         settings=NoiseSettings(pattern=False, floor=False, tails=False)
                         ).simulate(curves, settings.n_sim, rng)
     white_thr_after = {"peak": detectors.peak_threshold,
-                       "optimal": float(np.quantile(detectors.scores(white["x"], white["mask"], white["scale_s"],
-                                                                     white["epoch"])["optimal"],
-                                                    1.0 - settings.target_fpr))}
+                       "optimal": threshold_at_fpr(detectors.scores(white["x"], white["mask"], white["scale_s"],
+                                                                    white["epoch"])["optimal"], settings.target_fpr)}
     after = _model_check(curves, noise, detectors, settings.n_sim, rng, settings.target_fpr, white_thr_after)
     result = PulsarResult(psr=data.psr, flag_value=grid.flag_value, distance_m=distance_m,
                           distance_source=distance_source, curves=curves, noise=noise, x=after.x,

@@ -15,18 +15,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from axionml.evaluate.metrics import threshold_at_fpr
 from axionml.exceptions import ConfigError, DataFileError
-
-
-def threshold_at_fpr(null_scores: np.ndarray, target_fpr: float) -> float:
-    """Smallest threshold ``t`` with empirical FPR ``mean(null_scores > t) <= target_fpr``."""
-    if not 0.0 < float(target_fpr) < 1.0:
-        raise ConfigError("target_fpr", f"got {target_fpr!r}", "a number in (0, 1)")
-    null_scores = np.sort(np.asarray(null_scores, dtype=np.float64).ravel())
-    if null_scores.size == 0:
-        raise ConfigError("null_scores", "empty", "at least one label-0 score")
-    n_allowed = int(np.floor(target_fpr * null_scores.size + 1e-9))
-    return float(null_scores[null_scores.size - 1 - n_allowed])
 
 
 @dataclass(frozen=True)
