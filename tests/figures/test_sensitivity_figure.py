@@ -3,6 +3,7 @@
 import pytest
 
 from axionml.cli import main
+from axionml.exceptions import DataFileError
 
 FAST = ["sensitivity.n_masses=25", "sensitivity.scenarios.future.resolution_hz=1e8",
         "sensitivity.scenarios.current.resolution_hz=1e7"]
@@ -90,6 +91,23 @@ def test_realdata_limits_are_read_in_the_figures_convention(tmp_path):
     assert limits[0].label == "B1855+09 L-wide_PUPPI"
     assert list(limits[0].m_a_ev) == [1.1e-5, 1.3e-5] and list(limits[0].inv_fa_95_gev) == [3.6, 6.0]
     assert y_range_with(limits, 1e-18, 1e-4) == (1e-18, pytest.approx(260.0))
+
+
+def test_a_static_limits_csv_draws_its_calibrated_limit_per_backend_grid(tmp_path):
+    from axionml.figures.realdata_overlay import read_realdata_limits
+
+    header = ("backend,convention,m_a_ev,resonance_hz,n_pulsars,n_epochs,static_inv_fa_95_gev,"
+              "static_calibrated_inv_fa_95_gev")
+    path = tmp_path / "static.limits.csv"
+    path.write_text(f"{header}\nA,physical,1.2e-5,1.4e9,3,40,0.04,0.05\nA,physical,1.1e-5,1.3e9,3,40,0.02,0.03\n"
+                    f"B,physical,7e-6,8e8,2,20,0.01,0.01\nA,paper,2e-6,1.4e9,3,40,0.005,0.006\n")
+    limits = read_realdata_limits(path, "physical")
+    assert [(lim.backend, lim.kind) for lim in limits] == [("A", "static (calibrated)"), ("B", "static (calibrated)")]
+    assert list(limits[0].inv_fa_95_gev) == [0.03, 0.05] and limits[0].label == "static likelihood, 2 backend grids"
+    bad = tmp_path / "bad.limits.csv"
+    bad.write_text("backend,convention,m_a_ev,static_inv_fa_95_gev\nA,physical,1e-5,0.1\n")
+    with pytest.raises(DataFileError, match="static_calibrated_inv_fa_95_gev"):
+        read_realdata_limits(bad, "physical")
 
 
 def test_a_combined_limits_csv_is_labelled_by_its_pulsars_and_grids(tmp_path):

@@ -102,7 +102,9 @@ def plot_sensitivity(physics: PhysicsSettings, study: SensitivityStudy, curves: 
         Output folder (created if missing).
     real_limits
         Real-data 95% limits (:func:`~axionml.figures.realdata_overlay.read_overlays` of
-        ``study.overlays``; read here when not given), drawn on top; the 1/f_a axis widens to show them.
+        ``study.overlays``; read here when not given), drawn on top of the panel of ``physics.delay`` (the
+        delay they were computed with: give the figure the realdata run's ``physics.delay``); the 1/f_a axis
+        widens to show them.
 
     Returns
     -------
@@ -122,7 +124,8 @@ def plot_sensitivity(physics: PhysicsSettings, study: SensitivityStudy, curves: 
     for ax, panel, results in zip(axes, panels, runs):
         _draw_bounds(ax, study, curves, drawn)
         notes = _draw_reach(ax, results, y_high)
-        draw_realdata_limits(ax, list(real_limits))
+        if panel.delay_model == physics.delay_model:    # real-data limits were computed with physics.delay
+            draw_realdata_limits(ax, list(real_limits))
         if notes:
             ax.text(0.02, 0.02, "\n".join(notes), transform=ax.transAxes, fontsize=7, va="bottom", zorder=4,
                     bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})
