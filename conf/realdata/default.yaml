@@ -48,6 +48,7 @@ likelihood:                   # static signal across the pulsars of each backend
     scale_radius_kpc: 20.0
     n_steps: 2001
   n_null: 200                 # sign-flip null realisations: scatter of the significance, global p-value
+  distance_draws: 400         # draws of every pulsar's distance for the distance-marginalised limit (0: off)
 crossfit:                     # each epoch scored with a noise model and threshold fitted without it
   k: 4                        # folds over epochs (epoch e in fold e mod k); the verdict uses these scores
 coverage:                     # static signals injected into the real TOAs, the whole pipeline rerun (costly)

@@ -74,6 +74,19 @@ class Distance:
             return 1e3 / px[keep] * PC_M, w[keep] / w[keep].sum()
         return self.distance_m * np.exp(self.sigma_ln * x), w
 
+    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` random distances (m) from the distance's distribution: Gaussian in PX truncated to PX > 0 for a
+        parallax, log-normal otherwise (all equal to ``distance_m`` without an error)."""
+        if self.source == "parallax":
+            if not self.px_err_mas > 0:
+                return np.full(int(n), self.distance_m)
+            from scipy.stats import truncnorm
+
+            px = truncnorm.rvs(-self.px_mas / self.px_err_mas, np.inf, loc=self.px_mas, scale=self.px_err_mas,
+                               size=int(n), random_state=rng)
+            return 1e3 / px * PC_M
+        return self.distance_m * np.exp(self.sigma_ln * rng.standard_normal(int(n)))
+
     def summary(self) -> dict[str, object]:
         return {"distance_kpc": self.distance_m / KPC_M, "distance_source": self.source, "detail": self.detail,
                 "fractional_error": self.fractional_error}

@@ -49,6 +49,8 @@ class Reduced:
     q: np.ndarray
     g: np.ndarray
     log_det_q: float
+    #: (K, K) the eigenbasis (columns) ``y`` and ``u`` are expressed in
+    basis: np.ndarray | None = None
 
     def _shrink(self, sigma_p: float) -> np.ndarray:
         s2 = float(sigma_p) ** 2
@@ -81,7 +83,8 @@ class PatternMarginal:
         self.vt_all = self.vt.transpose(1, 0, 2).reshape(self.vt.shape[1], n * k)   # (M, nK)
         self.zt = [p.Z @ w for p, w in zip(pulsars, self.vecs)]             # per pulsar (E_p, K)
         self.G = [p.G for p in pulsars]
-        self.q = sum(p.q for p in pulsars)
+        self._q_per_pulsar = [p.q for p in pulsars]
+        self.q = sum(self._q_per_pulsar)
         self.rr = float(sum(p.rr.sum() for p in pulsars))
         self.sum_a = sum(p.A for p in pulsars)
         self._lam0, self._u0_basis = np.linalg.eigh(0.5 * (self.sum_a + self.sum_a.T))
@@ -99,7 +102,8 @@ class PatternMarginal:
         if sigma_q is None:
             lam, basis = self._lam0, self._u0_basis
             y = basis.T @ (self.w_all @ wt.ravel())
-            return Reduced(lam=np.clip(lam, 0.0, None), y=y, u=self._u0, rr=self.rr, q=self.q, g=g, log_det_q=0.0)
+            return Reduced(lam=np.clip(lam, 0.0, None), y=y, u=self._u0, rr=self.rr, q=self.q, g=g, log_det_q=0.0,
+                           basis=basis)
         s2 = float(sigma_q) ** 2
         h = 1.0 / (1.0 + s2 * self.mu)                                      # (n, K)
         c = s2 * h                                                          # eigenvalues of C_p
@@ -109,7 +113,25 @@ class PatternMarginal:
         u = ((self.vt_all * h.ravel()) @ self.w_all.T) @ basis
         return Reduced(lam=np.clip(lam, 0.0, None), y=y, u=u, rr=self.rr - float(np.sum(c * wt**2)),
                        q=self.q - np.einsum("pmj,pj->m", self.vt**2, c),
-                       g=g - np.einsum("pmj,pj->m", self.vt, c * wt), log_det_q=float(np.sum(np.log1p(s2 * self.mu))))
+                       g=g - np.einsum("pmj,pj->m", self.vt, c * wt), log_det_q=float(np.sum(np.log1p(s2 * self.mu))),
+                       basis=basis)
+
+    def per_pulsar(self, wt: np.ndarray, reduced: Reduced,
+                   sigma_q: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(u, q, g)``: each pulsar's part of :meth:`reduce`'s template terms, (n, M, K), (n, M), (n, M), so that
+        ``Reduced.u = Σ_p u_p``, ``q = Σ_p q_p``, ``g = Σ_p g_p`` (unsigned data): a template scaled by ``c_p``
+        scales pulsar ``p``'s ``u_p`` and ``g_p`` by ``c_p`` and ``q_p`` by ``c_p²``."""
+        n, k = self.mu.shape
+        if sigma_q is None:
+            h, c = np.ones((n, k)), np.zeros((n, k))
+        else:
+            s2 = float(sigma_q) ** 2
+            h = 1.0 / (1.0 + s2 * self.mu)
+            c = s2 * h
+        u = np.einsum("pmj,pkj,ki->pmi", self.vt * h[:, None, :], self.vecs, reduced.basis)
+        q = np.stack([p_q for p_q in self._q_per_pulsar]) - np.einsum("pmj,pj->pm", self.vt**2, c)
+        g = np.stack([gp.sum(0) for gp in self.G]) - np.einsum("pmj,pj->pm", self.vt, c * wt)
+        return u, q, g
 
     def minus2_log_l(self, wt: np.ndarray, sigma_p: float, sigma_q: float | None) -> float:
         """``−2 log L`` at ``a = 0`` for the width fit: no template terms, one K×K Cholesky factor."""

@@ -14,6 +14,7 @@ fits every backend grid (:mod:`axionml.realdata.likelihood`), runs the sign-flip
 from __future__ import annotations
 
 import logging
+import time
 from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
@@ -21,6 +22,7 @@ import numpy as np
 from axionml.denoise.epoch_projection import Nuisance
 from axionml.exceptions import ConfigError
 from axionml.physics.delay import mass_for_resonance_ev, resonance_frequency_hz
+from axionml.realdata.distance_limit import DistanceLimits, column_factors, distance_limits, distance_terms
 from axionml.realdata.ecorr import decorrelate
 from axionml.realdata.epochs import EpochGrid, bin_epochs, select_toas
 from axionml.realdata.grouping import backend_groups, band_indices
@@ -51,7 +53,9 @@ class LikelihoodSettings:
     per-pulsar pattern beside the backend's; ``halo`` — :class:`~axionml.realdata.halo.HaloProfile`;
     ``n_null`` — sign-flip null realisations (scatter and global p-value; 0: none); ``pattern_width`` —
     ``profile`` (σ_P per mass with the amplitude profiled) or ``null`` (σ_P once at a = 0);
-    ``template_ecorr`` — the templates decorrelated for ECORR as the residuals are (false: binned only, as before).
+    ``template_ecorr`` — the templates decorrelated for ECORR as the residuals are (false: binned only, as before);
+    ``distance_draws`` — draws of every pulsar's distance for the limit marginalised over them
+    (:mod:`axionml.realdata.distance_limit`; Gauss–Hermite nodes, at most 64, for a one-pulsar grid; 0: off).
     """
 
     enabled: bool = True
@@ -62,6 +66,7 @@ class LikelihoodSettings:
     n_null: int = 200
     pattern_width: str = "profile"
     template_ecorr: bool = True
+    distance_draws: int = 400
 
     def __post_init__(self) -> None:
         for name in ("enabled", "pulsar_pattern", "template_ecorr"):
@@ -82,6 +87,9 @@ class LikelihoodSettings:
                               " | ".join(WIDTH_FITS))
         if isinstance(self.n_null, bool) or not isinstance(self.n_null, int) or self.n_null < 0:
             raise ConfigError("realdata.likelihood.n_null", f"got {self.n_null!r}", "an integer >= 0")
+        draws = self.distance_draws
+        if isinstance(draws, bool) or not isinstance(draws, int) or draws < 0:
+            raise ConfigError("realdata.likelihood.distance_draws", f"got {draws!r}", "an integer >= 0 (0: off)")
 
     @property
     def nuisance(self) -> Nuisance:
@@ -183,6 +191,8 @@ class StaticResult:
     #: (n_pulsars, M) each pulsar's share of the information on ``a`` (:func:`information_shares`)
     share_no_pattern: np.ndarray | None = None
     share_leave_one_out: np.ndarray | None = None
+    #: the uniform-prior limits at the point distances and marginalised over them (None: not computed)
+    distance_limits: DistanceLimits | None = None
 
     def rows(self) -> list[dict[str, object]]:
         """One CSV row per mass."""
@@ -198,7 +208,8 @@ class StaticResult:
                  "no_pattern_a_hat": float(f.a_hat_no_pattern[i]), "no_pattern_a_sigma": float(f.a_sigma_no_pattern[i]),
                  "no_pattern_significance": float(f.significance_no_pattern[i]),
                  "no_pattern_inv_fa_95_gev": float(np.sqrt(a95_0[i])), "sigma_inflation": float(f.inflation[i]),
-                 "null_sigma_factor": float(factor[i]), "static_calibrated_inv_fa_95_gev": float(np.sqrt(a95_cal[i]))}
+                 "null_sigma_factor": float(factor[i]), "static_calibrated_inv_fa_95_gev": float(np.sqrt(a95_cal[i])),
+                 **(self.distance_limits.row(i) if self.distance_limits is not None else {})}
                 for i, m in enumerate(self.masses_ev)]
 
     def information_rows(self) -> list[dict[str, object]]:
@@ -231,6 +242,8 @@ class StaticResult:
                "sigma_inflation_median": float(np.median(f.inflation)),
                "sigma_inflation_range": [float(f.inflation.min()), float(f.inflation.max())],
                "pulsars": [p.summary() for p in self.pulsars]}
+        if self.distance_limits is not None:
+            out["distance_marginalisation"] = self.distance_limits.summary()
         if self.share_leave_one_out is not None:
             out["information_share_median_over_masses"] = {
                 p.psr: {"leave_one_out": float(np.median(self.share_leave_one_out[i])),
@@ -289,19 +302,45 @@ def static_limits(analyses, physics, settings: LikelihoodSettings, masses_per_ch
         freqs = group[0].curves.freqs_hz
         masses = limit_masses(freqs, masses_per_channel)
         terms = [static_inputs(r, by_id[id(r)][1], by_id[id(r)][2], physics, settings, masses) for r in group]
+        draws = _distance_draws(group, [t[CONVENTIONS[0]].los for t in terms], settings, rng)
         for convention in CONVENTIONS:
             pulsars = [t[convention] for t in terms]
             fit = fit_static(pulsars, settings.pulsar_pattern, width_fit=settings.pattern_width)
             null = flip_null(pulsars, settings.n_null, rng, settings.pulsar_pattern,
                              settings.pattern_width) if settings.n_null else None
             share0, share = information_shares(pulsars, fit, settings.pulsar_pattern)
+            marginalised = None
+            if draws is not None:
+                start = time.perf_counter()
+                marginalised = distance_limits(distance_terms(pulsars, fit, settings.pulsar_pattern), draws[0],
+                                               draws[1], draws[2], null.sigma_factor if null is not None else None)
+                marginalised.seconds = draws[3] + time.perf_counter() - start
+                log.info("%s (%s): distance-marginalised limit from %d %s draws in %.2f s", backend, convention,
+                         marginalised.n_draws, marginalised.method, marginalised.seconds)
             out.append(StaticResult(backend=backend, convention=convention, masses_ev=masses[convention], fit=fit,
                                     null=null, pulsars=[p.los for p in pulsars],
                                     n_epochs=int(sum(p.n_epochs for p in pulsars)), share_no_pattern=share0,
-                                    share_leave_one_out=share))
+                                    share_leave_one_out=share, distance_limits=marginalised))
             log.info("%s (%s): static fit over %d pulsars, sigma_P %.3g us, median inflation %.2f", backend, convention,
                      len(pulsars), fit.sigma_pattern_us, float(np.median(fit.inflation)))
     return out
+
+
+def _distance_draws(group, lines_of_sight, settings: LikelihoodSettings, rng: np.random.Generator):
+    """``(factors, weights, method, seconds)`` of :func:`~axionml.realdata.distance_limit.column_factors` for one
+    backend grid (the same draws for both conventions), or None when ``distance_draws`` is 0 or a pulsar has no
+    :class:`~axionml.realdata.distance.Distance`.  The draws come from a child of ``rng`` (spawning does not move
+    ``rng``, so the sign-flip nulls are those without them)."""
+    if not settings.distance_draws:
+        return None
+    distances = [getattr(r, "distance", None) for r in group]
+    if any(d is None for d in distances):
+        log.warning("distance-marginalised limit skipped: a pulsar of the grid has no distance uncertainty")
+        return None
+    start = time.perf_counter()
+    factors, weights, method = column_factors(distances, lines_of_sight, settings.halo, settings.distance_draws,
+                                              rng.spawn(1)[0])
+    return factors, weights, method, time.perf_counter() - start
 
 
 def static_summary(results: list[StaticResult], positions) -> dict[str, object]:
