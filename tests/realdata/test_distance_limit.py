@@ -57,6 +57,7 @@ def test_without_distance_errors_the_marginalised_limit_is_the_point_distance_on
     pulsars, fit = _problem(3)
     limits = _marginalised(pulsars, fit, [_log_normal(0.0, k) for k in (0.5, 1.0, 2.0)])
     np.testing.assert_allclose(limits.marginalised, limits.fixed, rtol=1e-9)
+    np.testing.assert_allclose(limits.marginalised_error, 0.0, atol=1e-9 * limits.fixed.max())
     np.testing.assert_allclose(limits.calibrated_marginalised, limits.calibrated_fixed, rtol=1e-9)
     scipy_limits = [marginalised_upper_limit(a, s, np.ones(1), np.ones(1)) for a, s in zip(fit.a_hat, fit.a_sigma)]
     np.testing.assert_allclose(limits.fixed, np.sqrt(scipy_limits), rtol=1e-9)
@@ -85,6 +86,7 @@ def test_a_larger_distance_error_gives_a_weaker_limit():
     assert np.all(large.marginalised > small.marginalised)
     assert np.all(large.calibrated_marginalised > small.calibrated_marginalised)
     assert np.median(large.marginalised / large.fixed) > 1.05
+    assert np.all(large.marginalised_error > 0) and np.all(large.marginalised_error < 0.05 * large.marginalised)
 
 
 def test_nfw_column_factors_follow_the_halos_column():

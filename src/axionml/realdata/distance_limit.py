@@ -41,6 +41,8 @@ from axionml.realdata.marginal import PatternMarginal
 
 #: Most Gauss–Hermite nodes used for a one-pulsar grid.
 MAX_NODES = 64
+#: Batches of the Monte-Carlo draws whose scatter estimates the Monte-Carlo error of the marginalised limit.
+N_BATCHES = 8
 
 
 def column_factors(distances, lines_of_sight, halo, n_draws: int,
@@ -152,11 +154,16 @@ class DistanceLimits:
     method: str
     n_draws: int
     seconds: float
+    #: (M,) Monte-Carlo error of ``marginalised`` (GeV⁻¹): the scatter of :data:`N_BATCHES` batch limits over
+    #: √N_BATCHES (None for quadrature)
+    marginalised_error: np.ndarray | None = None
 
     def row(self, i: int) -> dict[str, float]:
         nan = float("nan")
         return {"static_inv_fa_95_gev_fixed_distance": float(self.fixed[i]),
                 "static_inv_fa_95_gev_distance_marginalised": float(self.marginalised[i]),
+                "static_inv_fa_95_gev_distance_marginalised_mc_error":
+                    nan if self.marginalised_error is None else float(self.marginalised_error[i]),
                 "static_calibrated_inv_fa_95_gev_fixed_distance":
                     nan if self.calibrated_fixed is None else float(self.calibrated_fixed[i]),
                 "static_calibrated_inv_fa_95_gev_distance_marginalised":
@@ -166,7 +173,9 @@ class DistanceLimits:
         return {"method": self.method, "n_draws": self.n_draws, "seconds": self.seconds,
                 "pattern_widths": "kept at the point-distance fit",
                 "prior": "uniform in a = (1/f_a)^2 >= 0; distances independent per pulsar",
-                "median_ratio_marginalised_over_fixed": float(np.median(self.marginalised / self.fixed))}
+                "median_ratio_marginalised_over_fixed": float(np.median(self.marginalised / self.fixed)),
+                "median_relative_mc_error": None if self.marginalised_error is None
+                else float(np.median(self.marginalised_error / self.marginalised))}
 
 
 def distance_limits(terms: DistanceTerms, factors: np.ndarray, weights: np.ndarray, method: str,
@@ -187,5 +196,10 @@ def distance_limits(terms: DistanceTerms, factors: np.ndarray, weights: np.ndarr
     if sigma_factor is not None:
         widen = np.asarray(sigma_factor, dtype=np.float64)
         cal_fixed, cal_marg = limit(*point, widen), limit(factors, weights, widen)
+    error = None
+    if method == "monte_carlo" and factors.shape[0] >= 2 * N_BATCHES:
+        batches = np.array_split(np.arange(factors.shape[0]), N_BATCHES)
+        error = np.std([limit(factors[b], weights[b], one) for b in batches], axis=0, ddof=1) / np.sqrt(N_BATCHES)
     return DistanceLimits(fixed=fixed, marginalised=marg, calibrated_fixed=cal_fixed, calibrated_marginalised=cal_marg,
-                          method=method, n_draws=int(factors.shape[0]), seconds=float(seconds))
+                          method=method, n_draws=int(factors.shape[0]), seconds=float(seconds),
+                          marginalised_error=error)

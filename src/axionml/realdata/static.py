@@ -301,14 +301,19 @@ def static_limits(analyses, physics, settings: LikelihoodSettings, masses_per_ch
     for backend, group in backend_groups([r for r, _, _ in analyses]).items():
         freqs = group[0].curves.freqs_hz
         masses = limit_masses(freqs, masses_per_channel)
+        start = time.perf_counter()
         terms = [static_inputs(r, by_id[id(r)][1], by_id[id(r)][2], physics, settings, masses) for r in group]
+        log.info("%s: templates and sufficient statistics of %d pulsars in %.2f s", backend, len(group),
+                 time.perf_counter() - start)
         draws = _distance_draws(group, [t[CONVENTIONS[0]].los for t in terms], settings, rng)
         for convention in CONVENTIONS:
             pulsars = [t[convention] for t in terms]
+            start = time.perf_counter()
             fit = fit_static(pulsars, settings.pulsar_pattern, width_fit=settings.pattern_width)
             null = flip_null(pulsars, settings.n_null, rng, settings.pulsar_pattern,
                              settings.pattern_width) if settings.n_null else None
             share0, share = information_shares(pulsars, fit, settings.pulsar_pattern)
+            fit_seconds = time.perf_counter() - start
             marginalised = None
             if draws is not None:
                 start = time.perf_counter()
@@ -321,8 +326,9 @@ def static_limits(analyses, physics, settings: LikelihoodSettings, masses_per_ch
                                     null=null, pulsars=[p.los for p in pulsars],
                                     n_epochs=int(sum(p.n_epochs for p in pulsars)), share_no_pattern=share0,
                                     share_leave_one_out=share, distance_limits=marginalised))
-            log.info("%s (%s): static fit over %d pulsars, sigma_P %.3g us, median inflation %.2f", backend, convention,
-                     len(pulsars), fit.sigma_pattern_us, float(np.median(fit.inflation)))
+            log.info("%s (%s): static fit over %d pulsars, sigma_P %.3g us, median inflation %.2f (fit, nulls, "
+                     "shares %.2f s)", backend, convention, len(pulsars), fit.sigma_pattern_us,
+                     float(np.median(fit.inflation)), fit_seconds)
     return out
 
 
