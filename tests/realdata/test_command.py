@@ -63,6 +63,8 @@ def test_tiny_pair_end_to_end_with_a_hostile_pulsar_name(tmp_path, capsys, write
     static = json.loads((out / "static.summary.json").read_text())      # the static likelihood of the backend grid
     assert static["headline_convention"] == "physical" and set(static["grids"]["L"]) == {"physical", "paper"}
     assert static["grids"]["L"]["physical"]["sign_flip_nulls"]["n"] > 0
+    at_band = static["grids"]["L"]["physical"]["at_band_positions"][0]      # a DM distance: limit weaker marginalised
+    assert at_band["static_inv_fa_95_gev_distance_marginalised"] > at_band["static_inv_fa_95_gev_fixed_distance"] > 0
     from axionml.data.curves import CurveSet
 
     curves = CurveSet.load(out / "evil_name_L.h5")
