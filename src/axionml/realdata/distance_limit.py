@@ -21,8 +21,8 @@ term does).  The marginal likelihood is the weighted mean of the ``L_k`` over th
 
     P(a < A) = Σ_k w_k e^{−ℓ_k/2} σ_k [Φ((A − â_k)/σ_k) − Φ(−â_k/σ_k)] / Σ_k w_k e^{−ℓ_k/2} σ_k Φ(â_k/σ_k),
 
-solved for ``P = 0.95`` per mass (bisection, in logs: exact far in the tails).  Draws: one pulsar — Gauss–Hermite
-nodes of its distance (:meth:`~axionml.realdata.distance.Distance.nodes`, as
+solved for ``P = 0.95`` per mass (Brent's method, the masses in logs: exact far in the tails).  Draws: one
+pulsar — Gauss–Hermite nodes of its distance (:meth:`~axionml.realdata.distance.Distance.nodes`, as
 :func:`~axionml.realdata.distance.marginalised_upper_limit`); several — independent Monte-Carlo draws of every
 pulsar's distance (:meth:`~axionml.realdata.distance.Distance.sample`), equal weights.  The *calibrated* variant
 widens every ``σ_k`` by the sign-flip null factor of the mass
@@ -34,6 +34,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import brentq
 from scipy.special import log_ndtr
 
 from axionml.realdata.halo import galactic_unit_vector
@@ -61,13 +62,18 @@ def column_factors(distances, lines_of_sight, halo, n_draws: int,
     factors = np.empty(drawn.shape)
     for j, (dist, los) in enumerate(zip(distances, lines_of_sight)):
         d_m = los.distance_m * drawn[:, j] / dist.distance_m
-        if halo.profile == "uniform":
-            ratio = np.ones_like(d_m)
-        else:
-            direction = galactic_unit_vector(los.l_deg, los.b_deg)
-            ratio = np.array([halo.column_ratio(direction, float(x)) for x in d_m])
+        ratio = _column_ratios(halo, galactic_unit_vector(los.l_deg, los.b_deg), d_m)
         factors[:, j] = d_m * ratio / (los.distance_m * los.column_ratio)
     return factors, np.asarray(w, dtype=np.float64), method
+
+
+def _column_ratios(halo, direction: np.ndarray, distances_m: np.ndarray) -> np.ndarray:
+    """``halo.column_ratio`` at every distance (no interpolation: towards the Galactic centre the NFW cusp makes
+    the column kink in D)."""
+    d = np.asarray(distances_m, dtype=np.float64)
+    if halo.profile == "uniform":
+        return np.ones_like(d)
+    return np.array([halo.column_ratio(direction, float(x)) for x in d])
 
 
 @dataclass
@@ -126,20 +132,16 @@ def uniform_prior_limit(a_hat: np.ndarray, a_sigma: np.ndarray, weights: np.ndar
     log_total = log_w + log_ndtr(-z0)                                    # Φ(â/σ): the mass on a ≥ 0
     shift = log_total.max(0)
     total = np.exp(log_total - shift).sum(0)
-
-    def excess(limit):
-        part = np.exp(log_w + _log_gauss_mass(z0, (limit[None, :] - a_hat) / a_sigma) - shift).sum(0)
-        return part / total - level
-
-    low = np.zeros(a_hat.shape[1])
     high = np.max(np.maximum(a_hat, 0.0) + 10.0 * a_sigma, axis=0)   # beyond every component's 95% point
-    for _ in range(200):
-        mid = 0.5 * (low + high)
-        above = excess(mid) >= 0
-        high, low = np.where(above, mid, high), np.where(above, low, mid)
-        if np.all(high - low <= 1e-14 * high):
-            break
-    return 0.5 * (low + high)
+    out = np.empty(a_hat.shape[1])
+    for m in range(a_hat.shape[1]):
+        lw, z, mu, sd = log_w[:, m] - shift[m], z0[:, m], a_hat[:, m], a_sigma[:, m]
+
+        def excess(limit, lw=lw, z=z, mu=mu, sd=sd, m=m):
+            return float(np.exp(lw + _log_gauss_mass(z, (limit - mu) / sd)).sum() / total[m]) - level
+
+        out[m] = brentq(excess, 0.0, high[m], xtol=1e-15 * high[m], rtol=4 * np.finfo(float).eps)
+    return out
 
 
 @dataclass
