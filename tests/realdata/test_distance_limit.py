@@ -115,3 +115,19 @@ def test_uniform_prior_limit_is_exact_far_in_the_tails():
 def test_distance_draws_must_be_a_non_negative_integer(value):
     with pytest.raises(ConfigError, match="realdata.likelihood.distance_draws"):
         LikelihoodSettings(distance_draws=value)
+
+
+def test_distance_draws_zero_or_a_missing_distance_turn_the_marginalisation_off():
+    from types import SimpleNamespace
+
+    from axionml.realdata.static import _distance_draws
+
+    group = [SimpleNamespace(distance=_log_normal(0.4)), SimpleNamespace(distance=_log_normal(0.4, 2.0))]
+    los = [_los("P0", KPC_M), _los("P1", 2 * KPC_M)]
+    rng = np.random.default_rng(0)
+    assert _distance_draws(group, los, LikelihoodSettings(distance_draws=0), rng) is None
+    assert _distance_draws(group[:1] + [SimpleNamespace(distance=None)], los, LikelihoodSettings(), rng) is None
+    factors, weights, method, _ = _distance_draws(group, los, LikelihoodSettings(distance_draws=30, halo=UNIFORM), rng)
+    assert factors.shape == (30, 2) and method == "monte_carlo" and weights.sum() == pytest.approx(1.0)
+    before = np.random.default_rng(0).random(3)
+    assert np.array_equal(rng.random(3), before)          # the draws come from a child: the stream is unmoved
