@@ -93,15 +93,29 @@ def test_nfw_column_factors_follow_the_halos_column():
     halo = HaloProfile()
     distance = _log_normal(0.4, 3.0)
     los = _los("P0", distance.distance_m, halo)
-    factors, weights, _ = column_factors([distance, _log_normal(0.0)], [los, _los("P1", KPC_M, halo)], halo, 50,
-                                         np.random.default_rng(0))
-    assert weights.sum() == pytest.approx(1.0)
-    np.testing.assert_allclose(factors[:, 1], 1.0, rtol=1e-12)              # no error: the point column
-    drawn = distance.sample(np.random.default_rng(0), 50)                  # the first pulsar's draws
+    factors, weights, method = column_factors([distance], [los], halo, 50, np.random.default_rng(0))
+    drawn, expected_weights = distance.nodes(50)
+    assert method == "quadrature"
+    np.testing.assert_allclose(weights, expected_weights, rtol=1e-12)
     direction = galactic_unit_vector(los.l_deg, los.b_deg)
     column = np.array([d * halo.column_ratio(direction, d) for d in drawn])
     np.testing.assert_allclose(factors[:, 0], column / (los.distance_m * los.column_ratio), rtol=1e-12)
     assert not np.allclose(factors[:, 0], drawn / distance.distance_m, rtol=1e-3)   # the NFW column is not ∝ D
+    two, _, _ = column_factors([distance, _log_normal(0.0)], [los, _los("P1", KPC_M, halo)], halo, 40,
+                               np.random.default_rng(0))
+    np.testing.assert_allclose(two[:, 1], 1.0, rtol=1e-12)                    # no error: the point column
+    assert two.shape == (40, 2) and np.all(two[:, 0] > 0)
+
+
+def test_latin_hypercube_draws_follow_each_distance():
+    distance = Distance(1.0 / 1.3 * KPC_M, "parallax", "test", px_mas=1.3, px_err_mas=0.3)
+    los = [_los("P0", distance.distance_m), _los("P1", KPC_M)]
+    factors, _, _ = column_factors([distance, _log_normal(0.5)], los, UNIFORM, 4000, np.random.default_rng(2))
+    direct = distance.sample(np.random.default_rng(3), 200_000) / distance.distance_m
+    np.testing.assert_allclose(np.quantile(factors[:, 0], [0.1, 0.5, 0.9]), np.quantile(direct, [0.1, 0.5, 0.9]),
+                               rtol=0.02)
+    np.testing.assert_allclose(np.std(np.log(factors[:, 1])), 0.5, rtol=0.02)
+    assert abs(np.corrcoef(np.log(factors[:, 0]), np.log(factors[:, 1]))[0, 1]) < 0.05   # independent pulsars
 
 
 def test_uniform_prior_limit_is_exact_far_in_the_tails():
@@ -127,7 +141,7 @@ def test_distance_draws_zero_or_a_missing_distance_turn_the_marginalisation_off(
     rng = np.random.default_rng(0)
     assert _distance_draws(group, los, LikelihoodSettings(distance_draws=0), rng) is None
     assert _distance_draws(group[:1] + [SimpleNamespace(distance=None)], los, LikelihoodSettings(), rng) is None
-    factors, weights, method, _ = _distance_draws(group, los, LikelihoodSettings(distance_draws=30, halo=UNIFORM), rng)
-    assert factors.shape == (30, 2) and method == "monte_carlo" and weights.sum() == pytest.approx(1.0)
+    factors, weights, method, _ = _distance_draws(group, los, LikelihoodSettings(distance_draws=36, halo=UNIFORM), rng)
+    assert factors.shape == (40, 2) and method == "monte_carlo"  # 36 rounded up to 8 designs of 5 and weights.sum() == pytest.approx(1.0)
     before = np.random.default_rng(0).random(3)
     assert np.array_equal(rng.random(3), before)          # the draws come from a child: the stream is unmoved

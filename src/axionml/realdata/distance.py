@@ -87,6 +87,20 @@ class Distance:
             return 1e3 / px * PC_M
         return self.distance_m * np.exp(self.sigma_ln * rng.standard_normal(int(n)))
 
+    def quantile(self, u: np.ndarray) -> np.ndarray:
+        """Distances (m) at probabilities ``u`` ∈ (0, 1) of the distribution :meth:`sample` draws from."""
+        u = np.asarray(u, dtype=np.float64)
+        if self.source == "parallax":
+            if not self.px_err_mas > 0:
+                return np.full(u.shape, self.distance_m)
+            from scipy.stats import truncnorm
+
+            px = truncnorm.ppf(u, -self.px_mas / self.px_err_mas, np.inf, loc=self.px_mas, scale=self.px_err_mas)
+            return 1e3 / px * PC_M
+        from scipy.special import ndtri
+
+        return self.distance_m * np.exp(self.sigma_ln * ndtri(u))
+
     def summary(self) -> dict[str, object]:
         return {"distance_kpc": self.distance_m / KPC_M, "distance_source": self.source, "detail": self.detail,
                 "fractional_error": self.fractional_error}

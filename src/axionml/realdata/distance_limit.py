@@ -23,9 +23,11 @@ term does).  The marginal likelihood is the weighted mean of the ``L_k`` over th
 
 solved for ``P = 0.95`` per mass (Brent's method, the masses in logs: exact far in the tails).  Draws: one
 pulsar — Gauss–Hermite nodes of its distance (:meth:`~axionml.realdata.distance.Distance.nodes`, as
-:func:`~axionml.realdata.distance.marginalised_upper_limit`); several — independent Monte-Carlo draws of every
-pulsar's distance (:meth:`~axionml.realdata.distance.Distance.sample`), equal weights.  The *calibrated* variant
-widens every ``σ_k`` by the sign-flip null factor of the mass
+:func:`~axionml.realdata.distance.marginalised_upper_limit`); several — Monte-Carlo draws of every pulsar's
+distance, independent between pulsars, as :data:`N_BATCHES` independent Latin-hypercube designs of
+``⌈distance_draws / N_BATCHES⌉`` points (stratified in each pulsar's distance quantile,
+:meth:`~axionml.realdata.distance.Distance.quantile`; equal weights), whose scatter gives the Monte-Carlo error.
+The *calibrated* variant widens every ``σ_k`` by the sign-flip null factor of the mass
 (:attr:`~axionml.realdata.likelihood.NullSummary.sigma_factor`), ``ℓ_k`` with it.
 """
 
@@ -57,8 +59,13 @@ def column_factors(distances, lines_of_sight, halo, n_draws: int,
         d, w = distances[0].nodes(min(int(n_draws), MAX_NODES))
         drawn, method = d[:, None], "quadrature"
     else:
-        drawn = np.stack([d.sample(rng, n_draws) for d in distances], axis=1)
-        w, method = np.full(int(n_draws), 1.0 / int(n_draws)), "monte_carlo"
+        from scipy.stats import qmc
+
+        per_batch = -(-int(n_draws) // N_BATCHES)
+        u = np.concatenate([qmc.LatinHypercube(d=len(distances), seed=rng).random(per_batch)
+                            for _ in range(N_BATCHES)])
+        drawn = np.stack([d.quantile(u[:, j]) for j, d in enumerate(distances)], axis=1)
+        w, method = np.full(u.shape[0], 1.0 / u.shape[0]), "monte_carlo"
     factors = np.empty(drawn.shape)
     for j, (dist, los) in enumerate(zip(distances, lines_of_sight)):
         d_m = los.distance_m * drawn[:, j] / dist.distance_m
@@ -200,7 +207,7 @@ def distance_limits(terms: DistanceTerms, factors: np.ndarray, weights: np.ndarr
         cal_fixed, cal_marg = limit(*point, widen), limit(factors, weights, widen)
     error = None
     if method == "monte_carlo" and factors.shape[0] >= 2 * N_BATCHES:
-        batches = np.array_split(np.arange(factors.shape[0]), N_BATCHES)
+        batches = np.array_split(np.arange(factors.shape[0]), N_BATCHES)      # independent designs (column_factors)
         error = np.std([limit(factors[b], weights[b], one) for b in batches], axis=0, ddof=1) / np.sqrt(N_BATCHES)
     return DistanceLimits(fixed=fixed, marginalised=marg, calibrated_fixed=cal_fixed, calibrated_marginalised=cal_marg,
                           method=method, n_draws=int(factors.shape[0]), seconds=float(seconds),
