@@ -142,6 +142,6 @@ def test_distance_draws_zero_or_a_missing_distance_turn_the_marginalisation_off(
     assert _distance_draws(group, los, LikelihoodSettings(distance_draws=0), rng) is None
     assert _distance_draws(group[:1] + [SimpleNamespace(distance=None)], los, LikelihoodSettings(), rng) is None
     factors, weights, method, _ = _distance_draws(group, los, LikelihoodSettings(distance_draws=36, halo=UNIFORM), rng)
-    assert factors.shape == (40, 2) and method == "monte_carlo"  # 36 rounded up to 8 designs of 5 and weights.sum() == pytest.approx(1.0)
+    assert factors.shape == (40, 2) and method == "monte_carlo" and weights.sum() == pytest.approx(1.0)   # 8 × 5
     before = np.random.default_rng(0).random(3)
     assert np.array_equal(rng.random(3), before)          # the draws come from a child: the stream is unmoved

@@ -54,7 +54,7 @@ class LikelihoodSettings:
     ``n_null`` — sign-flip null realisations (scatter and global p-value; 0: none); ``pattern_width`` —
     ``profile`` (σ_P per mass with the amplitude profiled) or ``null`` (σ_P once at a = 0);
     ``template_ecorr`` — the templates decorrelated for ECORR as the residuals are (false: binned only, as before);
-    ``distance_draws`` — draws of every pulsar's distance for the limit marginalised over them
+    ``distance_draws`` — draws of every pulsar's distance for the limit marginalised over them (a multiple of 8)
     (:mod:`axionml.realdata.distance_limit`; Gauss–Hermite nodes, at most 64, for a one-pulsar grid; 0: off).
     """
 
