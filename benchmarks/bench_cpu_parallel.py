@@ -67,6 +67,7 @@ def child(batch: int, threads: int, steps: int, warmup: int, bf16: bool) -> dict
 
     from axionml.models.network import AttentionInceptionNet
     from axionml.training.throughput import training_flops_per_sample
+    from bench_cpu_recipe import training_step  # this folder is the script's, first on sys.path
 
     world, rank = int(os.environ.get("WORLD_SIZE", "1")), int(os.environ.get("RANK", "0"))
     torch.set_num_threads(threads)
@@ -78,16 +79,8 @@ def child(batch: int, threads: int, steps: int, warmup: int, bf16: bool) -> dict
     flops = training_flops_per_sample(net, 640)
     # the supervised loss leaves the decoder without gradients (as conf/trainer/ddp.yaml: find_unused_parameters)
     model = torch.nn.parallel.DistributedDataParallel(net, find_unused_parameters=True) if world > 1 else net
-    opt = torch.optim.AdamW(model.parameters(), lr=1e-3)
     torch.manual_seed(1 + rank)
-    x, y = torch.randn(batch, 1, 640), torch.randint(0, 2, (batch,))
-
-    def step():
-        opt.zero_grad(set_to_none=True)
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
-            loss = torch.nn.functional.cross_entropy(model(x).float(), y)
-        loss.backward()
-        opt.step()
+    step = training_step(model, torch.randn(batch, 1, 640), torch.randint(0, 2, (batch,)), bf16)
 
     if world > 1:
         dist.barrier()          # both ranks measure the floor at the same moment, as they train

@@ -39,6 +39,23 @@ def has_bf16() -> bool:
     return "avx512_bf16" in Path("/proc/cpuinfo").read_text()
 
 
+def training_step(model, x, y, bf16: bool):
+    """One AdamW step of ``model`` on the fixed batch ``(x, y)`` (cross-entropy, bf16 autocast if asked), as a
+    closure; ``bench_cpu_parallel.py`` times the same step."""
+    import torch
+
+    opt = torch.optim.AdamW(model.parameters(), lr=1e-3)
+
+    def step():
+        opt.zero_grad(set_to_none=True)
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+            loss = torch.nn.functional.cross_entropy(model(x).float(), y)
+        loss.backward()
+        opt.step()
+
+    return step
+
+
 def child(batch: int, steps: int, warmup: int, bf16: bool) -> dict:
     import torch
     from hydra.utils import instantiate
@@ -58,16 +75,7 @@ def child(batch: int, steps: int, warmup: int, bf16: bool) -> dict:
     matmul = 2 * 2048 ** 3 / best
     net = AttentionInceptionNet(instantiate(OmegaConf.load(REPO / "conf/model/attention_inception.yaml")), 640)
     flops = training_flops_per_sample(net, 640)
-    opt = torch.optim.AdamW(net.parameters(), lr=1e-3)
-    x, y = torch.randn(batch, 1, 640), torch.randint(0, 2, (batch,))
-
-    def step():
-        opt.zero_grad(set_to_none=True)
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
-            loss = torch.nn.functional.cross_entropy(net(x).float(), y)
-        loss.backward()
-        opt.step()
-
+    step = training_step(net, torch.randn(batch, 1, 640), torch.randint(0, 2, (batch,)), bf16)
     for _ in range(warmup):
         step()
     t0, w0 = time.process_time(), time.perf_counter()
